@@ -1,0 +1,63 @@
+"""discoverage: DisCoverage multi-robot exploration (Haumann et al., ICRA 2010).
+
+Each robot owns its Voronoi cell of a convex region and turns toward the heading that
+maximises a sum over the frontier cells of its cell; with no frontier it falls back to
+centroidal coverage. The engine is Rust (``discoverage._core``); this package is its face.
+
+>>> import discoverage as dc
+>>> sim = dc.Simulation(dc.Scenario.preset("paper-fig7"))
+>>> result = sim.run()
+>>> result.end_reason
+'complete'
+"""
+
+from __future__ import annotations
+
+from discoverage._core import (
+    ControlDecision,
+    Controller,
+    RunResult,
+    Scenario,
+    Simulation,
+    __version__,
+    best_heading,
+    objective,
+    objective_derivative,
+    presets,
+)
+from discoverage.errors import (
+    DiscoverageError,
+    DiscoverageIOError,
+    InputError,
+    ParameterError,
+    RegionError,
+    ScenarioFileError,
+    UnknownPresetError,
+)
+
+#: Cell state values in ``Simulation.states``.
+UNKNOWN, FREE, OBSTACLE, FRONTIER = 0, 1, 2, 3
+
+__all__ = [
+    "ControlDecision",
+    "Controller",
+    "DiscoverageError",
+    "DiscoverageIOError",
+    "FREE",
+    "FRONTIER",
+    "InputError",
+    "OBSTACLE",
+    "ParameterError",
+    "RegionError",
+    "RunResult",
+    "Scenario",
+    "ScenarioFileError",
+    "Simulation",
+    "UNKNOWN",
+    "UnknownPresetError",
+    "__version__",
+    "best_heading",
+    "objective",
+    "objective_derivative",
+    "presets",
+]

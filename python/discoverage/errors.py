@@ -1,0 +1,54 @@
+"""The exception classes of discoverage.
+
+Every error raised by the library is a :class:`DiscoverageError`. Errors caused by bad input
+(a value, an array, a scenario file) are also :class:`ValueError`, so ``except ValueError``
+catches them too. ``docs/errors.md`` lists what raises each class.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DiscoverageError",
+    "InputError",
+    "RegionError",
+    "ParameterError",
+    "ScenarioFileError",
+    "UnknownPresetError",
+    "DiscoverageIOError",
+]
+
+
+class DiscoverageError(Exception):
+    """Root of every exception raised by discoverage."""
+
+
+class InputError(DiscoverageError, ValueError):
+    """Bad input: the message names the parameter and the rule it breaks."""
+
+
+class RegionError(InputError):
+    """The region's corners do not describe a convex polygon."""
+
+
+class ParameterError(InputError):
+    """A parameter is out of its domain. ``parameter`` is its name."""
+
+    def __init__(self, message: str, parameter: str = "") -> None:
+        super().__init__(message)
+        self.parameter = parameter
+
+
+class ScenarioFileError(InputError):
+    """A scenario file (TOML) is malformed or incomplete. ``key`` names the offending key."""
+
+    def __init__(self, message: str, key: str = "") -> None:
+        super().__init__(message)
+        self.key = key
+
+
+class UnknownPresetError(InputError):
+    """No preset has that name."""
+
+
+class DiscoverageIOError(DiscoverageError, OSError):
+    """A file could not be read or written."""

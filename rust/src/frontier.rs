@@ -1,0 +1,187 @@
+//! The frontier: unknown cells of the region next to an explored cell.
+//!
+//! Kept up to date from the cells each sensing step reveals, never by rescanning the grid:
+//! a revealed cell stops being frontier, and its unknown neighbours become frontier. The
+//! frontier cells are marked `FRONTIER` in the grid's states and listed in increasing linear
+//! index, so every sum over them has one fixed order (results do not depend on the order in
+//! which robots sensed).
+
+use crate::grid::{state, GridMap, Neighbourhood};
+
+/// The frontier cells of a grid, in increasing linear index.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Frontier {
+    neighbourhood: Neighbourhood,
+    cells: Vec<u32>,
+    added: Vec<u32>,
+}
+
+impl Frontier {
+    /// Computes the frontier of `grid` from scratch (one pass over the grid), marking the
+    /// frontier cells `FRONTIER` and every other unknown cell `UNKNOWN`.
+    pub fn scan(grid: &mut GridMap, neighbourhood: Neighbourhood) -> Frontier {
+        let spec = *grid.spec();
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let offsets = neighbourhood.offsets();
+        let mut cells = Vec::new();
+        let states = grid.states_mut();
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let i = (iy * nx + ix) as usize;
+                if states[i] != state::UNKNOWN && states[i] != state::FRONTIER {
+                    continue;
+                }
+                let touches_free = offsets.iter().any(|&(dx, dy)| {
+                    let (jx, jy) = (ix + dx as i64, iy + dy as i64);
+                    jx >= 0
+                        && jy >= 0
+                        && jx < nx
+                        && jy < ny
+                        && states[(jy * nx + jx) as usize] == state::FREE
+                });
+                if touches_free {
+                    states[i] = state::FRONTIER;
+                    cells.push(i as u32);
+                } else {
+                    states[i] = state::UNKNOWN;
+                }
+            }
+        }
+        Frontier {
+            neighbourhood,
+            cells,
+            added: Vec::new(),
+        }
+    }
+
+    /// Brings the frontier up to date after the cells in `revealed` turned `FREE`.
+    /// Work is proportional to the revealed cells plus the frontier, not to the grid.
+    pub fn update(&mut self, grid: &mut GridMap, revealed: &[u32]) {
+        let spec = *grid.spec();
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let offsets = self.neighbourhood.offsets();
+        let states = grid.states_mut();
+        self.added.clear();
+        for &cell in revealed {
+            let (ix, iy) = (cell as i64 % nx, cell as i64 / nx);
+            for &(dx, dy) in offsets {
+                let (jx, jy) = (ix + dx as i64, iy + dy as i64);
+                if jx < 0 || jy < 0 || jx >= nx || jy >= ny {
+                    continue;
+                }
+                let j = (jy * nx + jx) as usize;
+                if states[j] == state::UNKNOWN {
+                    states[j] = state::FRONTIER;
+                    self.added.push(j as u32);
+                }
+            }
+        }
+        // Revealed cells are FREE now: drop them, then merge the new ones in order.
+        self.cells
+            .retain(|&c| states[c as usize] == state::FRONTIER);
+        if !self.added.is_empty() {
+            self.added.sort_unstable();
+            let old = std::mem::take(&mut self.cells);
+            self.cells = merge_sorted(&old, &self.added);
+        }
+    }
+
+    /// The frontier cells, increasing linear index.
+    pub fn cells(&self) -> &[u32] {
+        &self.cells
+    }
+
+    /// Number of frontier cells.
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// Whether there is no frontier cell.
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// The neighbourhood of the frontier rule.
+    pub fn neighbourhood(&self) -> Neighbourhood {
+        self.neighbourhood
+    }
+}
+
+fn merge_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] <= b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{ConvexRegion, Vec2};
+    use crate::sensing::{DiscSensor, Sensor};
+
+    fn square(side: f64) -> ConvexRegion {
+        ConvexRegion::new(&[[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]]).unwrap()
+    }
+
+    #[test]
+    fn frontier_of_one_free_cell_is_its_ring() {
+        let region = square(5.0);
+        let mut grid = GridMap::for_region(&region, 1.0).unwrap();
+        grid.states_mut()[2 * 5 + 2] = state::FREE;
+        let eight = Frontier::scan(&mut grid.clone(), Neighbourhood::Eight);
+        let four = Frontier::scan(&mut grid, Neighbourhood::Four);
+        assert_eq!(eight.cells(), &[6, 7, 8, 11, 13, 16, 17, 18]);
+        assert_eq!(four.cells(), &[7, 11, 13, 17]);
+    }
+
+    #[test]
+    fn incremental_frontier_equals_full_scan_after_every_reveal() {
+        let region = square(12.0);
+        for nb in [Neighbourhood::Four, Neighbourhood::Eight] {
+            let mut grid = GridMap::for_region(&region, 0.4).unwrap();
+            let mut frontier = Frontier::scan(&mut grid, nb);
+            assert!(frontier.is_empty());
+            let sensor = DiscSensor { radius: 1.3 };
+            let mut revealed = Vec::new();
+            for k in 0..40 {
+                let t = k as f64 * 0.37;
+                let p = Vec2::new(6.0 + 4.5 * t.cos(), 6.0 + 4.0 * (1.3 * t).sin());
+                revealed.clear();
+                sensor.sense(&mut grid, p, &mut revealed);
+                frontier.update(&mut grid, &revealed);
+                let mut fresh = grid.clone();
+                let full = Frontier::scan(&mut fresh, nb);
+                assert_eq!(frontier.cells(), full.cells(), "step {k}");
+                assert_eq!(grid.states(), fresh.states(), "step {k}");
+            }
+            assert!(frontier.len() > 10);
+        }
+    }
+
+    #[test]
+    fn frontier_shrinks_when_cell_revealed() {
+        let region = square(5.0);
+        let mut grid = GridMap::for_region(&region, 1.0).unwrap();
+        let mut frontier = Frontier::scan(&mut grid, Neighbourhood::Eight);
+        let mut revealed = Vec::new();
+        DiscSensor { radius: 0.1 }.sense(&mut grid, Vec2::new(0.5, 0.5), &mut revealed);
+        assert_eq!(revealed, vec![0]);
+        frontier.update(&mut grid, &revealed);
+        assert_eq!(frontier.cells(), &[1, 5, 6]);
+        revealed.clear();
+        DiscSensor { radius: 0.1 }.sense(&mut grid, Vec2::new(1.5, 0.5), &mut revealed);
+        frontier.update(&mut grid, &revealed);
+        assert_eq!(frontier.cells(), &[2, 5, 6, 7]);
+    }
+}

@@ -1,0 +1,319 @@
+//! The occupancy grid: cell geometry and cell states.
+//!
+//! Square cells of side `resolution` metres cover the bounding box of the region from its
+//! lower-left corner (`docs/algorithm.md` §2). Cells are stored row-major with row = y, so
+//! the state array seen from numpy has shape `(ny, nx)` and cell `(ix, iy)` has linear index
+//! `iy * nx + ix`. A state is one byte.
+
+use crate::error::{Error, Result};
+use crate::geometry::{ConvexRegion, Vec2};
+
+/// Cell states (one byte each).
+pub mod state {
+    /// Not yet seen.
+    pub const UNKNOWN: u8 = 0;
+    /// Explored.
+    pub const FREE: u8 = 1;
+    /// Outside the region (or occupied, for a map brought by a robot stack).
+    pub const OBSTACLE: u8 = 2;
+    /// Unknown, with at least one free neighbour.
+    pub const FRONTIER: u8 = 3;
+}
+
+/// The most cells a grid may have (2^31: two GiB of states). Checked before allocating.
+pub const MAX_CELLS: u64 = 1 << 31;
+
+/// Which cells count as neighbours for the frontier rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Neighbourhood {
+    /// Left, right, below, above.
+    Four,
+    /// The 8 surrounding cells (the default).
+    #[default]
+    Eight,
+}
+
+impl Neighbourhood {
+    /// The neighbourhood from its size, 4 or 8.
+    pub fn from_size(size: i64) -> Result<Self> {
+        match size {
+            4 => Ok(Neighbourhood::Four),
+            8 => Ok(Neighbourhood::Eight),
+            _ => Err(Error::param(
+                "neighbourhood",
+                format!("must be 4 or 8, got {size}"),
+            )),
+        }
+    }
+
+    /// 4 or 8.
+    pub fn size(self) -> u32 {
+        match self {
+            Neighbourhood::Four => 4,
+            Neighbourhood::Eight => 8,
+        }
+    }
+
+    /// Offsets `(dx, dy)` of the neighbours.
+    pub fn offsets(self) -> &'static [(i32, i32)] {
+        const FOUR: [(i32, i32); 4] = [(-1, 0), (1, 0), (0, -1), (0, 1)];
+        const EIGHT: [(i32, i32); 8] = [
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ];
+        match self {
+            Neighbourhood::Four => &FOUR,
+            Neighbourhood::Eight => &EIGHT,
+        }
+    }
+}
+
+/// Where the cells are: origin (lower-left corner of cell (0, 0)), side, and shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridSpec {
+    /// Lower-left corner of cell (0, 0), metres.
+    pub origin: Vec2,
+    /// Cell side, metres.
+    pub resolution: f64,
+    /// Columns (cells along x).
+    pub nx: usize,
+    /// Rows (cells along y).
+    pub ny: usize,
+}
+
+impl GridSpec {
+    /// A grid of explicit geometry, validated (finite origin, positive resolution, a size that
+    /// fits in memory).
+    pub fn new(origin: Vec2, resolution: f64, nx: usize, ny: usize) -> Result<Self> {
+        if !(origin.x.is_finite() && origin.y.is_finite()) {
+            return Err(Error::param("origin", "must be finite"));
+        }
+        check_resolution(resolution)?;
+        if nx == 0 || ny == 0 {
+            return Err(Error::param(
+                "grid",
+                format!("needs at least one cell, got {ny} x {nx}"),
+            ));
+        }
+        check_cell_count(nx as u64, ny as u64, resolution)?;
+        Ok(GridSpec {
+            origin,
+            resolution,
+            nx,
+            ny,
+        })
+    }
+
+    /// The grid covering the bounding box of `region` from its lower-left corner.
+    pub fn covering(region: &ConvexRegion, resolution: f64) -> Result<Self> {
+        check_resolution(resolution)?;
+        let (lo, hi) = region.bounding_box();
+        let count = |extent: f64| ((extent / resolution - 1e-9).ceil()).max(1.0);
+        let (fx, fy) = (count(hi.x - lo.x), count(hi.y - lo.y));
+        // Checked in floating point first: a tiny resolution must not overflow usize.
+        if fx * fy > MAX_CELLS as f64 {
+            return Err(cells_error(fx * fy, resolution));
+        }
+        GridSpec::new(lo, resolution, fx as usize, fy as usize)
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Whether the grid has no cells (never true for a validated spec).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Centre of the cell with linear index `index`.
+    #[inline]
+    pub fn centre(&self, index: usize) -> Vec2 {
+        self.centre_of(index % self.nx, index / self.nx)
+    }
+
+    /// Centre of cell `(ix, iy)`: `origin + (i + 0.5) * resolution`.
+    #[inline]
+    pub fn centre_of(&self, ix: usize, iy: usize) -> Vec2 {
+        Vec2::new(
+            self.origin.x + (ix as f64 + 0.5) * self.resolution,
+            self.origin.y + (iy as f64 + 0.5) * self.resolution,
+        )
+    }
+
+    /// Column and row of the cell containing `p`, clamped to the grid.
+    #[inline]
+    pub fn clamped_cell_of(&self, p: Vec2) -> (usize, usize) {
+        let clamp = |v: f64, n: usize| -> usize {
+            if v.is_nan() || v < 0.0 {
+                0
+            } else {
+                (v as usize).min(n - 1)
+            }
+        };
+        (
+            clamp((p.x - self.origin.x) / self.resolution, self.nx),
+            clamp((p.y - self.origin.y) / self.resolution, self.ny),
+        )
+    }
+
+    /// The inclusive range of columns and rows whose cells may have a centre within the box
+    /// `[lo, hi]`, clamped to the grid; `None` when the box misses the grid.
+    pub fn cell_range(&self, lo: Vec2, hi: Vec2) -> Option<((usize, usize), (usize, usize))> {
+        let r = self.resolution;
+        // centre_i = origin + (i + 0.5) r  =>  i = (x - origin)/r - 0.5
+        let first = |x: f64, o: f64| ((x - o) / r - 0.5).ceil();
+        let last = |x: f64, o: f64| ((x - o) / r - 0.5).floor();
+        let (x0, x1) = (first(lo.x, self.origin.x), last(hi.x, self.origin.x));
+        let (y0, y1) = (first(lo.y, self.origin.y), last(hi.y, self.origin.y));
+        let (nx, ny) = (self.nx as f64, self.ny as f64);
+        if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
+            return None;
+        }
+        let (x0, x1) = (x0.max(0.0), x1.min(nx - 1.0));
+        let (y0, y1) = (y0.max(0.0), y1.min(ny - 1.0));
+        if x0 > x1 || y0 > y1 {
+            return None;
+        }
+        Some(((x0 as usize, x1 as usize), (y0 as usize, y1 as usize)))
+    }
+}
+
+fn check_resolution(resolution: f64) -> Result<()> {
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Err(Error::param(
+            "resolution",
+            format!("must be a positive finite number of metres, got {resolution}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_cell_count(nx: u64, ny: u64, resolution: f64) -> Result<()> {
+    match nx.checked_mul(ny) {
+        Some(n) if n <= MAX_CELLS => Ok(()),
+        _ => Err(cells_error(nx as f64 * ny as f64, resolution)),
+    }
+}
+
+fn cells_error(cells: f64, resolution: f64) -> Error {
+    Error::param(
+        "resolution",
+        format!(
+            "{resolution} m gives a grid of {cells:.3e} cells, more than the limit of {MAX_CELLS}; \
+             use a coarser resolution"
+        ),
+    )
+}
+
+/// Cell geometry plus one state byte per cell.
+#[derive(Clone, Debug)]
+pub struct GridMap {
+    spec: GridSpec,
+    states: Vec<u8>,
+}
+
+impl GridMap {
+    /// The grid covering `region`: cells whose centre lies in the region are `UNKNOWN`, the
+    /// others `OBSTACLE`.
+    pub fn for_region(region: &ConvexRegion, resolution: f64) -> Result<Self> {
+        let spec = GridSpec::covering(region, resolution)?;
+        let mut states = vec![state::OBSTACLE; spec.len()];
+        for iy in 0..spec.ny {
+            for ix in 0..spec.nx {
+                if region.contains(spec.centre_of(ix, iy)) {
+                    states[iy * spec.nx + ix] = state::UNKNOWN;
+                }
+            }
+        }
+        Ok(GridMap { spec, states })
+    }
+
+    /// A grid from explicit states (values `UNKNOWN`, `FREE` or `OBSTACLE`; any `FRONTIER`
+    /// value is read as `UNKNOWN` and recomputed by [`crate::frontier::Frontier::scan`]).
+    pub fn from_states(spec: GridSpec, mut states: Vec<u8>) -> Result<Self> {
+        if states.len() != spec.len() {
+            return Err(Error::param(
+                "grid",
+                format!(
+                    "has {} cells, expected {} x {} = {}",
+                    states.len(),
+                    spec.ny,
+                    spec.nx,
+                    spec.len()
+                ),
+            ));
+        }
+        for s in states.iter_mut() {
+            match *s {
+                state::FRONTIER => *s = state::UNKNOWN,
+                state::UNKNOWN | state::FREE | state::OBSTACLE => {}
+                other => {
+                    return Err(Error::param(
+                        "grid",
+                        format!("holds the state value {other}; states are 0, 1, 2 or 3"),
+                    ))
+                }
+            }
+        }
+        Ok(GridMap { spec, states })
+    }
+
+    /// The cell geometry.
+    pub fn spec(&self) -> &GridSpec {
+        &self.spec
+    }
+
+    /// The states, row-major `(ny, nx)`.
+    pub fn states(&self) -> &[u8] {
+        &self.states
+    }
+
+    /// Mutable states, for the frontier and sensing modules.
+    pub(crate) fn states_mut(&mut self) -> &mut [u8] {
+        &mut self.states
+    }
+
+    /// State of the cell with linear index `index`.
+    #[inline]
+    pub fn state(&self, index: usize) -> u8 {
+        self.states[index]
+    }
+
+    /// Counts of (unknown or frontier, free, obstacle) cells: a full pass, for set-up and tests.
+    pub fn count_states(&self) -> StateCounts {
+        let mut c = StateCounts::default();
+        for &s in &self.states {
+            match s {
+                state::FREE => c.free += 1,
+                state::OBSTACLE => c.obstacle += 1,
+                state::FRONTIER => {
+                    c.unknown += 1;
+                    c.frontier += 1
+                }
+                _ => c.unknown += 1,
+            }
+        }
+        c
+    }
+}
+
+/// How many cells are in each state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StateCounts {
+    /// Unknown cells, frontier cells included.
+    pub unknown: usize,
+    /// Of those, frontier cells.
+    pub frontier: usize,
+    /// Explored cells.
+    pub free: usize,
+    /// Obstacle cells (outside the region, or occupied).
+    pub obstacle: usize,
+}

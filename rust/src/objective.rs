@@ -1,0 +1,419 @@
+//! The objective H_i (paper eq. 4-5), its derivative (eq. 7), and the heading search
+//! (eq. 6 and 9): `docs/algorithm.md` §6-7.
+//!
+//! The search works on log-scaled sums, so that nothing underflows: with
+//! `t_q = ln w_q - d_q²/(2 sigma²) - alpha_q²/(2 theta²)` and `m = max_q t_q`, each evaluation
+//! forms `sum exp(t_q - m)`. That is H up to the positive factor `exp(m)`, so the sign of H'
+//! and the maximiser are exact, for frontiers kilometres away and for small theta alike.
+
+use std::f64::consts::{PI, TAU};
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec2;
+
+/// How the heading is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum HeadingMode {
+    /// Track the local maximum of H reached by climbing from the previous heading (the
+    /// paper's direct method).
+    #[default]
+    Local,
+    /// The global maximum of H.
+    Global,
+}
+
+impl HeadingMode {
+    /// `"local"` or `"global"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            HeadingMode::Local => "local",
+            HeadingMode::Global => "global",
+        }
+    }
+
+    /// Parses `"local"` or `"global"`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "local" => Ok(HeadingMode::Local),
+            "global" => Ok(HeadingMode::Global),
+            other => Err(Error::param(
+                "heading_mode",
+                format!("must be \"local\" or \"global\", got {other:?}"),
+            )),
+        }
+    }
+}
+
+/// Wraps an angle into [-π, π): `x - 2π floor((x + π) / 2π)` (paper eq. 3).
+#[inline]
+pub fn wrap_angle(x: f64) -> f64 {
+    x - TAU * ((x + PI) / TAU).floor()
+}
+
+/// Wraps a heading into (-π, π].
+#[inline]
+pub fn wrap_heading(x: f64) -> f64 {
+    let y = wrap_angle(x);
+    if y <= -PI {
+        PI
+    } else {
+        y
+    }
+}
+
+/// The sample step of the heading search: `2π / M`, `M = max(16, ceil(2π / (theta / 4)))`.
+pub fn sample_count(theta: f64) -> usize {
+    let m = (TAU / (theta / 4.0)).ceil();
+    if m.is_finite() {
+        (m as usize).max(16)
+    } else {
+        16
+    }
+}
+
+/// The raw objective H(delta) of eq. 4-5 at each heading, for a robot at `position` and
+/// frontier points with weights (phi times cell area). No scaling: far frontiers underflow
+/// to 0 here, exactly as the formula says.
+pub fn objective(
+    position: Vec2,
+    headings: &[f64],
+    points: &[Vec2],
+    weights: &[f64],
+    theta: f64,
+    sigma: f64,
+) -> Vec<f64> {
+    raw_sums(position, headings, points, weights, theta, sigma, |_| 1.0)
+}
+
+/// The raw derivative dH/d delta of eq. 7 at each heading (same inputs as [`objective`]).
+pub fn objective_derivative(
+    position: Vec2,
+    headings: &[f64],
+    points: &[Vec2],
+    weights: &[f64],
+    theta: f64,
+    sigma: f64,
+) -> Vec<f64> {
+    let inv_t2 = 1.0 / (theta * theta);
+    raw_sums(position, headings, points, weights, theta, sigma, |a| {
+        a * inv_t2
+    })
+}
+
+fn raw_sums(
+    position: Vec2,
+    headings: &[f64],
+    points: &[Vec2],
+    weights: &[f64],
+    theta: f64,
+    sigma: f64,
+    factor: impl Fn(f64) -> f64,
+) -> Vec<f64> {
+    let ka = 1.0 / (2.0 * theta * theta);
+    let kd = 1.0 / (2.0 * sigma * sigma);
+    headings
+        .iter()
+        .map(|&delta| {
+            points
+                .iter()
+                .zip(weights)
+                .map(|(q, &w)| {
+                    let (dx, dy) = (q.x - position.x, q.y - position.y);
+                    let alpha = wrap_angle(dy.atan2(dx) - delta);
+                    w * (-(dx * dx + dy * dy) * kd).exp()
+                        * (-alpha * alpha * ka).exp()
+                        * factor(alpha)
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// Scaled sums at one heading: `s0 = sum e_q`, `s1 = sum e_q alpha_q`,
+/// `s2 = sum e_q alpha_q²`, with `e_q = exp(t_q - m)`.
+#[derive(Clone, Copy, Debug)]
+struct Sums {
+    m: f64,
+    s0: f64,
+    s1: f64,
+    s2: f64,
+}
+
+/// H_i of one robot in log-scaled form, with buffers reused across robots and iterations.
+#[derive(Clone, Debug, Default)]
+pub struct RobotObjective {
+    theta: f64,
+    /// Direction of each frontier point from the robot, radians.
+    gamma: Vec<f64>,
+    /// `ln w_q - d_q² / (2 sigma²)`.
+    log_c: Vec<f64>,
+    alpha: Vec<f64>,
+    t: Vec<f64>,
+}
+
+impl RobotObjective {
+    /// Empties the objective and sets the opening angle theta (radians).
+    pub fn reset(&mut self, theta: f64) {
+        self.theta = theta;
+        self.gamma.clear();
+        self.log_c.clear();
+    }
+
+    /// Adds frontier point `q` of weight `w` (phi times cell area) seen from `p`, with the
+    /// distance width `sigma`. Points of weight 0 add nothing and are left out.
+    #[inline]
+    pub fn push(&mut self, p: Vec2, q: Vec2, w: f64, sigma: f64) {
+        if w > 0.0 {
+            let (dx, dy) = (q.x - p.x, q.y - p.y);
+            self.gamma.push(dy.atan2(dx));
+            self.log_c
+                .push(w.ln() - (dx * dx + dy * dy) / (2.0 * sigma * sigma));
+        }
+    }
+
+    /// Whether no point of positive weight was added.
+    pub fn is_empty(&self) -> bool {
+        self.gamma.is_empty()
+    }
+
+    /// Number of points of positive weight.
+    pub fn len(&self) -> usize {
+        self.gamma.len()
+    }
+
+    fn sums(&mut self, delta: f64) -> Sums {
+        let ka = 1.0 / (2.0 * self.theta * self.theta);
+        let n = self.gamma.len();
+        self.alpha.resize(n, 0.0);
+        self.t.resize(n, 0.0);
+        let mut m = f64::NEG_INFINITY;
+        for q in 0..n {
+            let a = wrap_angle(self.gamma[q] - delta);
+            let t = self.log_c[q] - a * a * ka;
+            self.alpha[q] = a;
+            self.t[q] = t;
+            m = m.max(t);
+        }
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for q in 0..n {
+            let e = (self.t[q] - m).exp();
+            let a = self.alpha[q];
+            s0 += e;
+            s1 += e * a;
+            s2 += e * a * a;
+        }
+        Sums { m, s0, s1, s2 }
+    }
+
+    /// `ln H(delta)` (without the constant of the scaling, exact otherwise).
+    pub fn log_value(&mut self, delta: f64) -> f64 {
+        let s = self.sums(delta);
+        s.m + s.s0.ln()
+    }
+
+    /// `H'(delta)` scaled by the positive factor `exp(-m(delta))`: its sign is exact.
+    pub fn scaled_derivative(&mut self, delta: f64) -> f64 {
+        self.sums(delta).s1 / (self.theta * self.theta)
+    }
+
+    /// The heading that maximises H: in `Local` mode the local maximum climbed to from
+    /// `previous`, in `Global` mode the global maximum (ties: closest to `previous`).
+    /// Returns `previous` (wrapped) when H has no maximum to climb to (empty or flat).
+    pub fn best_heading(&mut self, mode: HeadingMode, previous: f64) -> f64 {
+        if self.is_empty() {
+            return wrap_heading(previous);
+        }
+        match mode {
+            HeadingMode::Local => self.local_maximum(previous),
+            HeadingMode::Global => self.global_maximum(previous),
+        }
+    }
+
+    fn local_maximum(&mut self, d0: f64) -> f64 {
+        let m = sample_count(self.theta);
+        let h = TAU / m as f64;
+        if self.scaled_derivative(d0) >= 0.0 {
+            let mut lo = d0;
+            for k in 1..=m {
+                let x = d0 + k as f64 * h;
+                if self.scaled_derivative(x) <= 0.0 {
+                    return self.refine(lo, x);
+                }
+                lo = x;
+            }
+        } else {
+            let mut hi = d0;
+            for k in 1..=m {
+                let x = d0 - k as f64 * h;
+                if self.scaled_derivative(x) > 0.0 {
+                    return self.refine(x, hi);
+                }
+                hi = x;
+            }
+        }
+        wrap_heading(d0)
+    }
+
+    fn global_maximum(&mut self, d0: f64) -> f64 {
+        let m = sample_count(self.theta);
+        let h = TAU / m as f64;
+        let g: Vec<f64> = (0..m)
+            .map(|j| self.scaled_derivative(-PI + j as f64 * h))
+            .collect();
+        // (log H, heading) of every refined local maximum, in order of j.
+        let mut candidates: Vec<(f64, f64)> = Vec::new();
+        for j in 0..m {
+            if g[j] > 0.0 && g[(j + 1) % m] <= 0.0 {
+                let lo = -PI + j as f64 * h;
+                let x = self.refine(lo, lo + h);
+                candidates.push((self.log_value(x), x));
+            }
+        }
+        let top = candidates
+            .iter()
+            .map(|c| c.0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        // Ties (within 1e-9 in log H): closest to the previous heading, then smallest j.
+        let mut best: Option<(f64, f64)> = None;
+        for &(value, x) in &candidates {
+            if value >= top - 1e-9 {
+                let distance = wrap_angle(x - d0).abs();
+                if best.is_none_or(|(bd, _)| distance < bd) {
+                    best = Some((distance, x));
+                }
+            }
+        }
+        best.map_or(wrap_heading(d0), |(_, x)| x)
+    }
+
+    /// Safeguarded Newton on H' inside `[lo, hi]`, where `H'(lo) > 0 >= H'(hi)`.
+    fn refine(&mut self, mut lo: f64, mut hi: f64) -> f64 {
+        let inv_t2 = 1.0 / (self.theta * self.theta);
+        let mut x = 0.5 * (lo + hi);
+        for _ in 0..100 {
+            let s = self.sums(x);
+            let g = s.s1 * inv_t2;
+            if g > 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            if hi - lo <= 1e-12 {
+                return wrap_heading(0.5 * (lo + hi));
+            }
+            let h2 = s.s2 * inv_t2 * inv_t2 - s.s0 * inv_t2;
+            let xn = x - g / h2;
+            if h2 < 0.0 && lo < xn && xn < hi {
+                if (xn - x).abs() <= 1e-13 {
+                    return wrap_heading(xn);
+                }
+                x = xn;
+            } else {
+                x = 0.5 * (lo + hi);
+            }
+        }
+        wrap_heading(0.5 * (lo + hi))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ring(centre: Vec2, radius: f64, n: usize) -> Vec<Vec2> {
+        (0..n)
+            .map(|k| {
+                let a = TAU * k as f64 / n as f64;
+                centre + radius * Vec2::new(a.cos(), a.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_half_open_interval() {
+        assert_eq!(wrap_angle(PI), -PI);
+        assert!((wrap_angle(3.0 * PI + 0.5) - (-PI + 0.5)).abs() < 1e-12);
+        assert_eq!(wrap_heading(-PI), PI);
+        assert!((wrap_heading(-0.25) + 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn derivative_matches_finite_differences() {
+        let p = Vec2::new(1.0, 2.0);
+        let points = ring(Vec2::new(1.3, 2.2), 1.7, 23);
+        let weights: Vec<f64> = (0..23)
+            .map(|k| 0.5 + (k as f64 * 0.7).sin().abs())
+            .collect();
+        let hs: Vec<f64> = (0..40).map(|k| -3.1 + k as f64 * 0.155).collect();
+        let d = objective_derivative(p, &hs, &points, &weights, 0.5, 2.0);
+        let e = 1e-6;
+        for (k, &x) in hs.iter().enumerate() {
+            let f = objective(p, &[x + e, x - e], &points, &weights, 0.5, 2.0);
+            let fd = (f[0] - f[1]) / (2.0 * e);
+            assert!(
+                (fd - d[k]).abs() < 1e-6 * (1.0 + d[k].abs()),
+                "{x}: {fd} vs {}",
+                d[k]
+            );
+        }
+    }
+
+    #[test]
+    fn single_frontier_point_gives_its_direction() {
+        let mut obj = RobotObjective::default();
+        obj.reset(0.5);
+        let p = Vec2::new(0.0, 0.0);
+        obj.push(p, Vec2::new(-3.0, 4.0), 1.0, 2.0);
+        let expected = 4.0f64.atan2(-3.0);
+        for mode in [HeadingMode::Local, HeadingMode::Global] {
+            let h = obj.best_heading(mode, 0.0);
+            assert!((h - expected).abs() < 1e-9, "{mode:?}: {h}");
+        }
+    }
+
+    #[test]
+    fn far_frontier_still_gives_a_heading() {
+        // 5 km away: exp(-d²/(2 sigma²)) underflows to 0 in the raw formula.
+        let mut obj = RobotObjective::default();
+        obj.reset(0.5);
+        let p = Vec2::new(0.0, 0.0);
+        obj.push(p, Vec2::new(3000.0, -4000.0), 1.0, 2.0);
+        obj.push(p, Vec2::new(3000.0, -4000.4), 1.0, 2.0);
+        assert_eq!(
+            objective(p, &[0.0], &[Vec2::new(3000.0, -4000.0)], &[1.0], 0.5, 2.0)[0],
+            0.0
+        );
+        let h = obj.best_heading(HeadingMode::Local, 2.0);
+        assert!((h - (-4000.0f64).atan2(3000.0)).abs() < 1e-4, "{h}");
+    }
+
+    #[test]
+    fn small_theta_local_search_finds_the_direction() {
+        let mut obj = RobotObjective::default();
+        obj.reset(0.01);
+        let p = Vec2::new(0.0, 0.0);
+        obj.push(p, Vec2::new(0.0, -2.0), 1.0, 2.0);
+        let h = obj.best_heading(HeadingMode::Local, 0.0);
+        assert!((h + PI / 2.0).abs() < 1e-9, "{h}");
+    }
+
+    #[test]
+    fn local_mode_climbs_to_the_nearer_of_two_maxima() {
+        let mut obj = RobotObjective::default();
+        obj.reset(0.5);
+        let p = Vec2::new(0.0, 0.0);
+        obj.push(p, Vec2::new(1.0, 1.0), 1.0, 2.0); // pi/4
+        obj.push(p, Vec2::new(-1.0, -1.0), 1.0, 2.0); // -3pi/4
+        // Each point sits exactly behind the other's maximum, where its angular term has a
+        // cusp (alpha jumps from pi to -pi): that moves the maxima by ~1e-8, no more.
+        let a = obj.best_heading(HeadingMode::Local, 0.5);
+        let b = obj.best_heading(HeadingMode::Local, -2.0);
+        assert!((a - PI / 4.0).abs() < 1e-7, "{a}");
+        assert!((b + 3.0 * PI / 4.0).abs() < 1e-7, "{b}");
+        // Global: equal maxima, the one closer to the previous heading wins.
+        let g = obj.best_heading(HeadingMode::Global, -2.0);
+        assert!((g + 3.0 * PI / 4.0).abs() < 1e-7, "{g}");
+        let g = obj.best_heading(HeadingMode::Global, 1.0);
+        assert!((g - PI / 4.0).abs() < 1e-7, "{g}");
+    }
+}

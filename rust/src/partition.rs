@@ -1,0 +1,411 @@
+//! Voronoi partition of the region among the robots, and nearest-robot ownership
+//! (`docs/algorithm.md` section 4).
+//!
+//! Both rest on [`RobotIndex`], a uniform bucket grid over the robot positions sized to about
+//! one robot per bucket and searched in growing square rings around the query:
+//!
+//! - [`RobotIndex::nearest`] is exactly the brute-force owner (smallest `dx*dx + dy*dy`,
+//!   ties to the lowest index): rings are searched until the distance from the query to the
+//!   unsearched buckets exceeds the best distance found, and candidates compare by
+//!   `(d2, index)` lexicographically.
+//! - [`voronoi_cells`] clips each cell, starting from the region, by the bisectors of the
+//!   other robots nearest first (order `(d2, index)`), and stops once the cell's farthest
+//!   vertex from its robot is closer than half the distance to every remaining robot (a
+//!   robot at distance `D` cuts only points farther than `D/2`). Every cell is computed
+//!   independently with a fixed clipping order, so the result does not depend on the number
+//!   of threads (rayon is used from [`PARALLEL_MIN_ROBOTS`] robots on).
+//!
+//! The geometry (half-planes, clipping) lives in [`crate::geometry`].
+
+use rayon::prelude::*;
+
+use crate::geometry::{
+    distance_sq, ConvexPolygon, ConvexRegion, EdgeTag, HalfPlane, LabelledPolygon, LabelledScratch,
+    Vec2,
+};
+
+/// From this many robots on, [`voronoi_cells`] runs in parallel (rayon) over robots.
+pub const PARALLEL_MIN_ROBOTS: usize = 64;
+
+/// The Voronoi cell of one robot within the region.
+#[derive(Clone, Debug, Default)]
+pub struct Cell {
+    /// The cell, CCW, metres (empty only for a robot outside the region).
+    pub polygon: ConvexPolygon,
+    /// The robots whose bisector contributes an edge (of positive length) to this cell,
+    /// ascending.
+    pub neighbours: Vec<usize>,
+}
+
+/// Voronoi partition of `region` for `positions` (`algorithm.md` section 4): cell i is Q
+/// clipped by the bisector half-planes `{q : (q - m_ij) · (p_j - p_i) <= 0}` of all j != i.
+/// Positions are distinct (the caller validated them); one [`Cell`] per robot, in order.
+pub fn voronoi_cells(region: &ConvexRegion, positions: &[Vec2]) -> Vec<Cell> {
+    voronoi_cells_indexed(region, &RobotIndex::new(positions))
+}
+
+/// [`voronoi_cells`] for the robots of a prebuilt `index` (build one [`RobotIndex`] per
+/// iteration and use it for the partition and for ownership).
+pub fn voronoi_cells_indexed(region: &ConvexRegion, index: &RobotIndex) -> Vec<Cell> {
+    let start = region.as_labelled_polygon();
+    let n = index.len();
+    // Cells are computed in bucket order (spatially coherent, so each cell finds its
+    // neighbourhood of the index warm in cache) and then put into robot order.
+    let by_slot: Vec<Cell> = if n >= PARALLEL_MIN_ROBOTS {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(64)
+            .map_init(CellScratch::default, |scratch, t| {
+                index.cell(&start, t, scratch)
+            })
+            .collect()
+    } else {
+        let mut scratch = CellScratch::default();
+        (0..n)
+            .map(|t| index.cell(&start, t, &mut scratch))
+            .collect()
+    };
+    let mut cells = Vec::with_capacity(n);
+    cells.resize_with(n, Cell::default);
+    for (cell, &(_, i)) in by_slot.into_iter().zip(&index.entries) {
+        cells[i] = cell;
+    }
+    cells
+}
+
+/// Reusable buffers of one cell computation.
+#[derive(Default)]
+struct CellScratch {
+    polygon: LabelledPolygon,
+    clip: LabelledScratch,
+    /// Candidates found but not yet clipped: `(d2.to_bits(), j, entry slot)`. For the
+    /// positive finite `d2` kept here the bit pattern orders like the number, so sorting the
+    /// tuples is the `(d2, j)` order; the slot gives the position without a random access
+    /// into the robot-ordered positions.
+    pending: Vec<(u64, usize, usize)>,
+}
+
+/// Nearest-robot lookup with the exact tie rule of `algorithm.md` section 4 (smallest
+/// `dx*dx + dy*dy`, ties to the lowest index), on a uniform bucket grid over the positions.
+#[derive(Clone, Debug)]
+pub struct RobotIndex {
+    positions: Vec<Vec2>,
+    /// Lower-left corner of the bucket grid (the positions' bounding box minimum).
+    origin: Vec2,
+    /// Bucket side, metres, and its inverse.
+    size: f64,
+    inv_size: f64,
+    nx: usize,
+    ny: usize,
+    /// Bucket b (row-major, `by * nx + bx`) holds entries `starts[b]..starts[b + 1]`.
+    starts: Vec<usize>,
+    /// `(position, robot index)` sorted by bucket, ascending index within a bucket
+    /// (interleaved so one cache line serves both).
+    entries: Vec<(Vec2, usize)>,
+    /// Absolute slack on distance lower bounds, metres: covers the rounding of bucket
+    /// assignment and of the bucket boundaries.
+    margin: f64,
+}
+
+impl RobotIndex {
+    /// Builds the index (O(N)). Non-finite positions are allowed (they put everything in one
+    /// bucket, which is a correct, slow brute force).
+    pub fn new(positions: &[Vec2]) -> RobotIndex {
+        let n = positions.len();
+        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for p in positions {
+            lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        let all_finite = positions.iter().all(|p| p.x.is_finite() && p.y.is_finite());
+        let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+        // About one robot per bucket: side sqrt(w h / N), but at least max(w, h) / N so a
+        // (nearly) collinear set does not get N² buckets. Bucket count <= 2N + 2.
+        let nf = n.max(1) as f64;
+        let mut size = (w * h / nf).sqrt();
+        let alt = w.max(h) / nf;
+        if !(size >= alt) {
+            size = alt;
+        }
+        let (origin, size, nx, ny) = if all_finite && n > 1 && size > 0.0 && size.is_finite() {
+            let nx = ((w / size).floor() as usize)
+                .saturating_add(1)
+                .min(2 * n + 2);
+            let ny = ((h / size).floor() as usize)
+                .saturating_add(1)
+                .min(2 * n + 2);
+            (lo, size, nx, ny)
+        } else {
+            (Vec2::zeros(), 1.0, 1, 1)
+        };
+        let inv_size = 1.0 / size;
+        let scale = if all_finite && n > 0 {
+            lo.x.abs().max(lo.y.abs()).max(hi.x.abs()).max(hi.y.abs())
+        } else {
+            0.0
+        };
+        let mut index = RobotIndex {
+            positions: positions.to_vec(),
+            origin,
+            size,
+            inv_size,
+            nx,
+            ny,
+            starts: vec![0; nx * ny + 1],
+            entries: vec![(Vec2::zeros(), 0); n],
+            margin: 1e-9 * (1.0 + scale + size),
+        };
+        // Counting sort by bucket; filling in index order keeps indices ascending per bucket.
+        let buckets: Vec<usize> = positions.iter().map(|p| index.bucket_id(*p)).collect();
+        for &b in &buckets {
+            index.starts[b + 1] += 1;
+        }
+        for b in 0..nx * ny {
+            index.starts[b + 1] += index.starts[b];
+        }
+        let mut fill = index.starts.clone();
+        for (i, &b) in buckets.iter().enumerate() {
+            let slot = fill[b];
+            fill[b] += 1;
+            index.entries[slot] = (positions[i], i);
+        }
+        index
+    }
+
+    /// Number of robots.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// True when there are no robots.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// The positions, in robot order, metres.
+    #[inline]
+    pub fn positions(&self) -> &[Vec2] {
+        &self.positions
+    }
+
+    /// The owner of `q`: the robot with the smallest `dx*dx + dy*dy` (`dx = q.x - p.x`), ties
+    /// to the lowest index; exactly the brute-force answer. Returns `usize::MAX` for an empty
+    /// index, and some valid index (the lowest, 0) when no distance compares (NaN query).
+    #[inline]
+    pub fn nearest(&self, q: Vec2) -> usize {
+        match self.nearest_with_distance_sq(q) {
+            Some((i, _)) => i,
+            None if self.is_empty() => usize::MAX,
+            None => 0,
+        }
+    }
+
+    /// The owner of `q` and its squared distance, or `None` when the index is empty or the
+    /// query is NaN.
+    pub fn nearest_with_distance_sq(&self, q: Vec2) -> Option<(usize, f64)> {
+        if self.is_empty() {
+            return None;
+        }
+        let (bx, by) = self.bucket_xy(q);
+        let mut best = (f64::INFINITY, usize::MAX);
+        for r in 0.. {
+            self.for_each_ring_range(bx, by, r, |range| {
+                for t in range {
+                    let (pos, j) = self.entries[t];
+                    let d2 = distance_sq(q, pos);
+                    if d2 < best.0 || (d2 == best.0 && j < best.1) {
+                        best = (d2, j);
+                    }
+                }
+            });
+            let lb = self.outside_lower_bound(q, bx, by, r);
+            if lb == f64::INFINITY {
+                break;
+            }
+            let lb = lb * (1.0 - 1e-12) - self.margin;
+            if lb > 0.0 && lb * lb > best.0 {
+                break;
+            }
+        }
+        (best.1 != usize::MAX).then_some((best.1, best.0))
+    }
+
+    /// Bucket coordinates of `q`, clamped to the grid (NaN goes to 0).
+    #[inline]
+    fn bucket_xy(&self, q: Vec2) -> (usize, usize) {
+        let clamp = |f: f64, n: usize| -> usize {
+            if !(f >= 0.0) {
+                0
+            } else if f >= (n - 1) as f64 {
+                n - 1
+            } else {
+                f as usize
+            }
+        };
+        (
+            clamp(((q.x - self.origin.x) * self.inv_size).floor(), self.nx),
+            clamp(((q.y - self.origin.y) * self.inv_size).floor(), self.ny),
+        )
+    }
+
+    #[inline]
+    fn bucket_id(&self, q: Vec2) -> usize {
+        let (bx, by) = self.bucket_xy(q);
+        by * self.nx + bx
+    }
+
+    /// Calls `f` with the entry ranges of the buckets at Chebyshev distance exactly `r` from
+    /// bucket `(bx, by)` (clipped to the grid; rows are contiguous, so a ring is at most
+    /// 2 row ranges plus 2 columns).
+    #[inline]
+    fn for_each_ring_range(
+        &self,
+        bx: usize,
+        by: usize,
+        r: usize,
+        mut f: impl FnMut(std::ops::Range<usize>),
+    ) {
+        let (nx, ny) = (self.nx, self.ny);
+        let x0 = bx.saturating_sub(r);
+        let x1 = (bx + r).min(nx - 1);
+        let row = |y: usize, xa: usize, xb: usize| -> std::ops::Range<usize> {
+            self.starts[y * nx + xa]..self.starts[y * nx + xb + 1]
+        };
+        if r == 0 {
+            f(row(by, bx, bx));
+            return;
+        }
+        if by >= r {
+            f(row(by - r, x0, x1));
+        }
+        if by + r < ny {
+            f(row(by + r, x0, x1));
+        }
+        let y0 = by.saturating_sub(r - 1);
+        let y1 = (by + r - 1).min(ny - 1);
+        for y in y0..=y1 {
+            if bx >= r {
+                f(row(y, bx - r, bx - r));
+            }
+            if bx + r < nx {
+                f(row(y, bx + r, bx + r));
+            }
+        }
+    }
+
+    /// A lower bound on the distance from `q` to every robot outside the block of buckets
+    /// within Chebyshev distance `r` of `(bx, by)`; infinite when the block covers the grid.
+    #[inline]
+    fn outside_lower_bound(&self, q: Vec2, bx: usize, by: usize, r: usize) -> f64 {
+        let mut lb = f64::INFINITY;
+        let (o, s) = (self.origin, self.size);
+        if bx > r {
+            lb = lb.min((q.x - (o.x + (bx - r) as f64 * s)).max(0.0));
+        }
+        if bx + r + 1 < self.nx {
+            lb = lb.min(((o.x + (bx + r + 1) as f64 * s) - q.x).max(0.0));
+        }
+        if by > r {
+            lb = lb.min((q.y - (o.y + (by - r) as f64 * s)).max(0.0));
+        }
+        if by + r + 1 < self.ny {
+            lb = lb.min(((o.y + (by + r + 1) as f64 * s) - q.y).max(0.0));
+        }
+        lb
+    }
+
+    /// The Voronoi cell of the robot in entry `slot`, clipping `start` (the region with edge
+    /// tags) nearest robots first.
+    fn cell(&self, start: &LabelledPolygon, slot: usize, scratch: &mut CellScratch) -> Cell {
+        let (p, i) = self.entries[slot];
+        let CellScratch {
+            polygon,
+            clip,
+            pending,
+        } = scratch;
+        polygon.clone_from(start);
+        pending.clear();
+        let mut r2max = polygon.max_distance_sq(p);
+        let (bx, by) = self.bucket_xy(p);
+        'rings: for r in 0.. {
+            // Robots at distance >= 2 R (R = farthest vertex) can never cut: skip them.
+            let cutoff = 4.0 * r2max;
+            self.for_each_ring_range(bx, by, r, |range| {
+                for t in range {
+                    let (pos, j) = self.entries[t];
+                    if j == i {
+                        continue;
+                    }
+                    let d2 = distance_sq(pos, p);
+                    // d2 == 0: a coincident robot (caller error) has no bisector.
+                    if d2 > 0.0 && d2 < cutoff {
+                        pending.push((d2.to_bits(), j, t));
+                    }
+                }
+            });
+            let lb = self.outside_lower_bound(p, bx, by, r);
+            let lb2 = if lb == f64::INFINITY {
+                f64::INFINITY
+            } else {
+                let l = (lb * (1.0 - 1e-12) - self.margin).max(0.0);
+                l * l
+            };
+            // Every unsearched robot is at d2 >= lb2, so the pending ones below lb2 are the
+            // nearest of all remaining: move them to the front (dropping those that can no
+            // longer cut, d2 >= 4 R²) and clip with them in (d2, j) order. The others wait,
+            // unsorted, for a later ring.
+            let mut kept = 0;
+            let mut ready = 0;
+            for k in 0..pending.len() {
+                let c = pending[k];
+                let d2 = f64::from_bits(c.0);
+                if d2 >= 4.0 * r2max {
+                    continue;
+                }
+                pending[kept] = c;
+                if d2 < lb2 {
+                    pending.swap(kept, ready);
+                    ready += 1;
+                }
+                kept += 1;
+            }
+            pending.truncate(kept);
+            pending[..ready].sort_unstable();
+            for k in 0..ready {
+                let (d2, j, t) = pending[k];
+                if f64::from_bits(d2) >= 4.0 * r2max {
+                    // This and every later candidate (pending or unsearched) is too far.
+                    break 'rings;
+                }
+                let h = HalfPlane::bisector(p, self.entries[t].0);
+                if polygon.clip_in_place(&h, j, clip) {
+                    r2max = polygon.max_distance_sq(p);
+                    if polygon.is_empty() {
+                        break 'rings;
+                    }
+                }
+            }
+            pending.drain(..ready);
+            if lb2 == f64::INFINITY || 4.0 * r2max <= lb2 {
+                break;
+            }
+        }
+        let mut neighbours: Vec<usize> = polygon
+            .tags()
+            .iter()
+            .filter_map(|t| match t {
+                EdgeTag::Cut(j) => Some(*j),
+                EdgeTag::Region(_) => None,
+            })
+            .collect();
+        neighbours.sort_unstable();
+        neighbours.dedup();
+        Cell {
+            polygon: polygon.to_polygon(),
+            neighbours,
+        }
+    }
+}

@@ -1,0 +1,504 @@
+//! Scenarios: the region, density, robots and parameters of one exploration run; the
+//! paper's presets; TOML files.
+//!
+//! A scenario file (every key but `region` and `robots` is optional; defaults are the paper's):
+//!
+//! ```toml
+//! name = "paper-fig7"
+//! region = [[0, 0], [14, 0], [20, 10], [19, 12], [15, 14], [6, 15], [2, 8]]  # metres
+//! resolution = 0.4        # cell side, metres
+//! vision_radius = 2.0     # metres
+//! speed = 0.4             # metres per iteration
+//! theta = 0.5             # opening angle, radians
+//! sigma = 2.0             # distance width, metres
+//! heading_mode = "local"  # or "global"
+//! neighbourhood = 8       # or 4
+//! stay_in_cell = true
+//! robot_radius = 0.0      # metres
+//! max_iterations = 1000
+//! stall_iterations = 100
+//!
+//! [density]               # kind = "uniform" | "gaussian_mixture" | "grid"
+//! kind = "gaussian_mixture"
+//! centres = [[6, 11], [3, 3], [8, 1], [15, 6]]
+//! sigma = 3.0
+//! scale = 3.0
+//!
+//! [[robots]]
+//! position = [8, 7]
+//! heading = 0.0
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{positive, validate_robots, ControllerParams};
+use crate::density::Density;
+use crate::error::{Error, Result};
+use crate::geometry::{ConvexRegion, Vec2};
+use crate::grid::{GridSpec, Neighbourhood};
+use crate::objective::HeadingMode;
+
+/// Where a robot starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotStart {
+    /// Position, metres.
+    pub position: Vec2,
+    /// Heading, radians.
+    pub heading: f64,
+}
+
+/// Everything that defines one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// A label (presets use their name).
+    pub name: String,
+    /// Corners of the convex region Q, metres, as given (either orientation).
+    pub region: Vec<[f64; 2]>,
+    /// The density phi.
+    pub density: Density,
+    /// Start positions and headings.
+    pub robots: Vec<RobotStart>,
+    /// Cell side, metres.
+    pub resolution: f64,
+    /// Vision radius r, metres.
+    pub vision_radius: f64,
+    /// The decision parameters (theta, sigma, speed, heading mode, cell constraint, radius).
+    pub controller: ControllerParams,
+    /// The frontier rule's neighbourhood.
+    pub neighbourhood: Neighbourhood,
+    /// The run ends after this many iterations.
+    pub max_iterations: u64,
+    /// The run ends (stalled) after this many iterations in a row explored nothing new.
+    pub stall_iterations: u64,
+}
+
+/// The preset names, with a line saying what each is.
+pub const PRESETS: &[(&str, &str)] = &[
+    (
+        "paper-fig3",
+        "Fig. 3: one robot at (2, 2), vision radius 1, two Gaussians at (1, 3) and (3, 1)",
+    ),
+    (
+        "paper-fig6",
+        "Fig. 6: one robot from (10, 9) in the 7-corner region, the density of eq. 11",
+    ),
+    (
+        "paper-fig7",
+        "Fig. 7: five robots in the 7-corner region, the density of eq. 11",
+    ),
+    ("paper-fig7f", "Fig. 7(f): the five-robot run with phi = 1"),
+];
+
+/// The 7-corner region of the paper's Section IV.
+pub const PAPER_REGION: [[f64; 2]; 7] = [
+    [0.0, 0.0],
+    [2.0, 8.0],
+    [6.0, 15.0],
+    [15.0, 14.0],
+    [19.0, 12.0],
+    [20.0, 10.0],
+    [14.0, 0.0],
+];
+
+/// The four Gaussian means of eq. 11.
+pub const PAPER_CENTRES: [[f64; 2]; 4] = [[6.0, 11.0], [3.0, 3.0], [8.0, 1.0], [15.0, 6.0]];
+
+/// The five start positions of Fig. 7.
+pub const PAPER_STARTS: [[f64; 2]; 5] = [
+    [8.0, 7.0],
+    [9.0, 6.0],
+    [10.0, 9.0],
+    [10.0, 10.0],
+    [11.0, 9.0],
+];
+
+impl Scenario {
+    /// A scenario with the paper's parameters (Section IV) and no robots yet.
+    pub fn paper_defaults(name: &str, region: &[[f64; 2]], density: Density) -> Scenario {
+        Scenario {
+            name: name.to_string(),
+            region: region.to_vec(),
+            density,
+            robots: Vec::new(),
+            resolution: 0.4,
+            vision_radius: 2.0,
+            controller: ControllerParams::default(),
+            neighbourhood: Neighbourhood::Eight,
+            max_iterations: 1000,
+            stall_iterations: 100,
+        }
+    }
+
+    /// The preset called `name` (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Scenario> {
+        let paper_density = || Density::GaussianMixture {
+            centres: PAPER_CENTRES
+                .iter()
+                .map(|c| Vec2::new(c[0], c[1]))
+                .collect(),
+            sigma: 3.0,
+            scale: 3.0,
+        };
+        let starts = |points: &[[f64; 2]]| -> Vec<RobotStart> {
+            points
+                .iter()
+                .map(|p| RobotStart {
+                    position: Vec2::new(p[0], p[1]),
+                    heading: 0.0,
+                })
+                .collect()
+        };
+        let mut s = match name {
+            "paper-fig3" => {
+                let mut s = Scenario::paper_defaults(
+                    name,
+                    &[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]],
+                    Density::GaussianMixture {
+                        centres: vec![Vec2::new(1.0, 3.0), Vec2::new(3.0, 1.0)],
+                        sigma: 1.0,
+                        scale: 1.0,
+                    },
+                );
+                s.resolution = 0.1;
+                s.vision_radius = 1.0;
+                s.controller.speed = 0.1;
+                s.robots = starts(&[[2.0, 2.0]]);
+                s
+            }
+            "paper-fig6" => {
+                let mut s = Scenario::paper_defaults(name, &PAPER_REGION, paper_density());
+                s.robots = starts(&[[10.0, 9.0]]);
+                s
+            }
+            "paper-fig7" => {
+                let mut s = Scenario::paper_defaults(name, &PAPER_REGION, paper_density());
+                s.robots = starts(&PAPER_STARTS);
+                s
+            }
+            "paper-fig7f" => {
+                let mut s = Scenario::paper_defaults(name, &PAPER_REGION, Density::Uniform);
+                s.robots = starts(&PAPER_STARTS);
+                s
+            }
+            _ => {
+                return Err(Error::UnknownPreset {
+                    name: name.to_string(),
+                    known: PRESETS.iter().map(|p| p.0).collect::<Vec<_>>().join(", "),
+                })
+            }
+        };
+        s.name = name.to_string();
+        Ok(s)
+    }
+
+    /// Checks the whole scenario; returns the validated region and grid geometry.
+    pub fn validate(&self) -> Result<(ConvexRegion, GridSpec)> {
+        let region = ConvexRegion::new(&self.region)?;
+        positive("vision_radius", self.vision_radius)?;
+        self.controller.validate()?;
+        let spec = GridSpec::covering(&region, self.resolution)?;
+        self.density.validate_for(&spec)?;
+        if self.robots.is_empty() {
+            return Err(Error::param("robots", "needs at least one robot"));
+        }
+        let positions: Vec<Vec2> = self.robots.iter().map(|r| r.position).collect();
+        let headings: Vec<f64> = self.robots.iter().map(|r| r.heading).collect();
+        validate_robots(&region, &positions, &headings).map_err(|e| match e {
+            Error::InvalidParameter { name, reason } => Error::InvalidParameter {
+                name: if name == "positions" {
+                    "robots.position".into()
+                } else {
+                    "robots.heading".into()
+                },
+                reason,
+            },
+            other => other,
+        })?;
+        if self.stall_iterations == 0 {
+            return Err(Error::param("stall_iterations", "must be at least 1"));
+        }
+        Ok((region, spec))
+    }
+
+    /// Reads a scenario from TOML text and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Scenario> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| scenario_error(&e))?;
+        let scenario = file.into_scenario()?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Reads and validates the scenario file at `path`.
+    pub fn from_toml_file(path: &std::path::Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Scenario::from_toml_str(&text)
+    }
+
+    /// The scenario as TOML text; [`Scenario::from_toml_str`] reads it back identical.
+    pub fn to_toml_string(&self) -> String {
+        // Serialising plain numbers, strings and arrays cannot fail.
+        toml::to_string(&ScenarioFile::from_scenario(self))
+            .unwrap_or_else(|e| format!("# scenario could not be written: {e}\n"))
+    }
+}
+
+fn scenario_error(e: &toml::de::Error) -> Error {
+    let message = e.message().to_string();
+    // serde names the key in backticks ("missing field `region`", "unknown field `x`").
+    let key = message
+        .split('`')
+        .nth(1)
+        .map(str::to_string)
+        .unwrap_or_else(|| "<document>".to_string());
+    let reason = match e.span() {
+        Some(span) => format!("{message} (at byte {})", span.start),
+        None => message,
+    };
+    Error::InvalidScenario { key, reason }
+}
+
+fn default_resolution() -> f64 {
+    0.4
+}
+fn default_vision_radius() -> f64 {
+    2.0
+}
+fn default_speed() -> f64 {
+    0.4
+}
+fn default_theta() -> f64 {
+    0.5
+}
+fn default_sigma() -> f64 {
+    2.0
+}
+fn default_heading_mode() -> String {
+    "local".into()
+}
+fn default_neighbourhood() -> i64 {
+    8
+}
+fn default_true() -> bool {
+    true
+}
+fn default_max_iterations() -> u64 {
+    1000
+}
+fn default_stall_iterations() -> u64 {
+    100
+}
+fn default_scale() -> f64 {
+    1.0
+}
+
+/// The file form of a scenario (serde), kept apart from [`Scenario`] so the file format
+/// can name things as users do.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    #[serde(default)]
+    name: String,
+    region: Vec<[f64; 2]>,
+    #[serde(default = "default_resolution")]
+    resolution: f64,
+    #[serde(default = "default_vision_radius")]
+    vision_radius: f64,
+    #[serde(default = "default_speed")]
+    speed: f64,
+    #[serde(default = "default_theta")]
+    theta: f64,
+    #[serde(default = "default_sigma")]
+    sigma: f64,
+    #[serde(default = "default_heading_mode")]
+    heading_mode: String,
+    #[serde(default = "default_neighbourhood")]
+    neighbourhood: i64,
+    #[serde(default = "default_true")]
+    stay_in_cell: bool,
+    #[serde(default)]
+    robot_radius: f64,
+    #[serde(default = "default_max_iterations")]
+    max_iterations: u64,
+    #[serde(default = "default_stall_iterations")]
+    stall_iterations: u64,
+    #[serde(default)]
+    density: DensityFile,
+    robots: Vec<RobotFile>,
+}
+
+#[derive(Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum DensityFile {
+    #[default]
+    Uniform,
+    GaussianMixture {
+        centres: Vec<[f64; 2]>,
+        sigma: f64,
+        #[serde(default = "default_scale")]
+        scale: f64,
+    },
+    Grid {
+        /// Rows of values, row 0 at the bottom (y = origin), shape (ny, nx).
+        values: Vec<Vec<f64>>,
+    },
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotFile {
+    position: [f64; 2],
+    #[serde(default)]
+    heading: f64,
+}
+
+impl ScenarioFile {
+    fn into_scenario(self) -> Result<Scenario> {
+        let density = match self.density {
+            DensityFile::Uniform => Density::Uniform,
+            DensityFile::GaussianMixture {
+                centres,
+                sigma,
+                scale,
+            } => Density::GaussianMixture {
+                centres: centres.iter().map(|c| Vec2::new(c[0], c[1])).collect(),
+                sigma,
+                scale,
+            },
+            DensityFile::Grid { values } => {
+                let ny = values.len();
+                let nx = values.first().map_or(0, Vec::len);
+                if let Some(r) = values.iter().position(|row| row.len() != nx) {
+                    return Err(Error::InvalidScenario {
+                        key: "density.values".into(),
+                        reason: format!(
+                            "row {r} has {} values, row 0 has {nx}: rows must be equally long",
+                            values[r].len()
+                        ),
+                    });
+                }
+                Density::Grid {
+                    values: values.into_iter().flatten().collect(),
+                    ny,
+                    nx,
+                }
+            }
+        };
+        Ok(Scenario {
+            name: self.name,
+            region: self.region,
+            density,
+            robots: self
+                .robots
+                .iter()
+                .map(|r| RobotStart {
+                    position: Vec2::new(r.position[0], r.position[1]),
+                    heading: r.heading,
+                })
+                .collect(),
+            resolution: self.resolution,
+            vision_radius: self.vision_radius,
+            controller: ControllerParams {
+                theta: self.theta,
+                sigma: self.sigma,
+                speed: self.speed,
+                heading_mode: HeadingMode::from_name(&self.heading_mode)?,
+                stay_in_cell: self.stay_in_cell,
+                robot_radius: self.robot_radius,
+            },
+            neighbourhood: Neighbourhood::from_size(self.neighbourhood)?,
+            max_iterations: self.max_iterations,
+            stall_iterations: self.stall_iterations,
+        })
+    }
+
+    fn from_scenario(s: &Scenario) -> ScenarioFile {
+        let density = match &s.density {
+            Density::Uniform => DensityFile::Uniform,
+            Density::GaussianMixture {
+                centres,
+                sigma,
+                scale,
+            } => DensityFile::GaussianMixture {
+                centres: centres.iter().map(|c| [c.x, c.y]).collect(),
+                sigma: *sigma,
+                scale: *scale,
+            },
+            Density::Grid { values, nx, .. } => DensityFile::Grid {
+                values: values.chunks((*nx).max(1)).map(<[f64]>::to_vec).collect(),
+            },
+        };
+        let c = &s.controller;
+        ScenarioFile {
+            name: s.name.clone(),
+            region: s.region.clone(),
+            resolution: s.resolution,
+            vision_radius: s.vision_radius,
+            speed: c.speed,
+            theta: c.theta,
+            sigma: c.sigma,
+            heading_mode: c.heading_mode.name().into(),
+            neighbourhood: s.neighbourhood.size() as i64,
+            stay_in_cell: c.stay_in_cell,
+            robot_radius: c.robot_radius,
+            max_iterations: s.max_iterations,
+            stall_iterations: s.stall_iterations,
+            density,
+            robots: s
+                .robots
+                .iter()
+                .map(|r| RobotFile {
+                    position: [r.position.x, r.position.y],
+                    heading: r.heading,
+                })
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_round_trips_through_toml() {
+        for (name, _) in PRESETS {
+            let s = Scenario::preset(name).unwrap();
+            s.validate().unwrap();
+            let text = s.to_toml_string();
+            let back = Scenario::from_toml_str(&text).unwrap();
+            assert_eq!(back, s, "{name}:\n{text}");
+        }
+    }
+
+    #[test]
+    fn missing_key_is_named() {
+        let err = Scenario::from_toml_str("region = [[0,0],[1,0],[0,1]]\n").unwrap_err();
+        match err {
+            Error::InvalidScenario { key, .. } => assert_eq!(key, "robots"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn unknown_key_and_bad_values_are_named() {
+        let base = "region = [[0,0],[4,0],[0,4]]\n[[robots]]\nposition = [1, 1]\n";
+        let err = Scenario::from_toml_str(&format!("thetaa = 1\n{base}")).unwrap_err();
+        assert!(err.to_string().contains("thetaa"), "{err}");
+        let err = Scenario::from_toml_str(&format!("theta = -1\n{base}")).unwrap_err();
+        assert!(err.to_string().contains("`theta`"), "{err}");
+        let err = Scenario::from_toml_str(&format!("heading_mode = \"best\"\n{base}")).unwrap_err();
+        assert!(err.to_string().contains("heading_mode"), "{err}");
+        let ok = Scenario::from_toml_str(base).unwrap();
+        assert_eq!(ok.resolution, 0.4);
+        assert_eq!(ok.density, Density::Uniform);
+    }
+
+    #[test]
+    fn unknown_preset_lists_the_known_ones() {
+        let err = Scenario::preset("fig8").unwrap_err();
+        assert!(err.to_string().contains("paper-fig7f"), "{err}");
+    }
+}
