@@ -1,18 +1,32 @@
 """Type stubs for the Rust extension ``discoverage._core``."""
 
 from os import PathLike
-from typing import Any, Literal, Optional, Union
+from typing import Any, Literal, Optional, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "ControlDecision",
+    "Controller",
+    "RunResult",
+    "Scenario",
+    "Simulation",
+    "__version__",
+    "best_heading",
+    "objective",
+    "objective_derivative",
+    "presets",
+]
+
 __version__: str
 
-ArrayLike = npt.ArrayLike
-EndReason = Literal["complete", "max_iterations", "stalled"]
-HeadingMode = Literal["local", "global"]
-Density = Union[None, str, dict[str, Any], npt.ArrayLike]
+_ArrayLike = npt.ArrayLike
+_EndReason = Literal["complete", "max_iterations", "stalled"]
+_HeadingMode = Literal["local", "global"]
+_Density = Union[None, str, dict[str, Any], npt.ArrayLike]
 
+@final
 class Scenario:
     """A complete description of one exploration run: region, density, robots, parameters.
 
@@ -24,7 +38,7 @@ class Scenario:
     "centres", "sigma", "scale"; "grid" with "values"), or a (ny, nx) array.
     """
 
-    def __init__(self, region: ArrayLike, robots: ArrayLike, **kwargs: Any) -> None: ...
+    def __new__(cls, region: _ArrayLike, robots: _ArrayLike, **kwargs: Any) -> Scenario: ...
     @staticmethod
     def preset(name: str) -> Scenario: ...
     @staticmethod
@@ -59,7 +73,7 @@ class Scenario:
     @property
     def sigma(self) -> float: ...
     @property
-    def heading_mode(self) -> HeadingMode: ...
+    def heading_mode(self) -> _HeadingMode: ...
     @property
     def neighbourhood(self) -> int: ...
     @property
@@ -74,8 +88,9 @@ class Scenario:
     def grid_shape(self) -> tuple[int, int]: ...
     @property
     def time_optimal_rate(self) -> float: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
 
+@final
 class RunResult:
     """Arrays indexed by iteration (index 0: the start, after the initial sensing)."""
 
@@ -98,7 +113,7 @@ class RunResult:
     @property
     def iterations(self) -> int: ...
     @property
-    def end_reason(self) -> Optional[EndReason]: ...
+    def end_reason(self) -> Optional[_EndReason]: ...
     @property
     def cells_in_region(self) -> int: ...
     @property
@@ -106,11 +121,12 @@ class RunResult:
     @property
     def summary(self) -> dict[str, Any]: ...
 
+@final
 class Simulation:
     """One exploration run of a scenario."""
 
-    def __init__(self, scenario: Scenario) -> None: ...
-    def step(self) -> Optional[EndReason]: ...
+    def __new__(cls, scenario: Scenario) -> Simulation: ...
+    def step(self) -> Optional[_EndReason]: ...
     def run(self, max_steps: Optional[int] = None) -> RunResult: ...
     def result(self) -> RunResult: ...
     @property
@@ -118,7 +134,7 @@ class Simulation:
     @property
     def iteration(self) -> int: ...
     @property
-    def end_reason(self) -> Optional[EndReason]: ...
+    def end_reason(self) -> Optional[_EndReason]: ...
     @property
     def done(self) -> bool: ...
     @property
@@ -146,6 +162,7 @@ class Simulation:
     @property
     def cells_in_region(self) -> int: ...
 
+@final
 class ControlDecision:
     """What a Controller decided."""
 
@@ -164,31 +181,32 @@ class ControlDecision:
     @property
     def frontier_owners(self) -> npt.NDArray[np.uint32]: ...
 
+@final
 class Controller:
     """DisCoverage's decision for a robot stack that brings its own occupancy grid."""
 
-    def __init__(
-        self,
-        region: ArrayLike,
+    def __new__(
+        cls,
+        region: _ArrayLike,
         *,
-        density: Density = None,
+        density: _Density = None,
         theta: float = 0.5,
         sigma: float = 2.0,
         speed: float = 0.4,
-        heading_mode: HeadingMode = "local",
+        heading_mode: _HeadingMode = "local",
         neighbourhood: int = 8,
         stay_in_cell: bool = True,
         robot_radius: float = 0.0,
         free_threshold: int = 25,
         occupied_threshold: int = 65,
-    ) -> None: ...
+    ) -> Controller: ...
     def decide(
         self,
-        occupancy: ArrayLike,
-        origin: ArrayLike,
+        occupancy: _ArrayLike,
+        origin: _ArrayLike,
         resolution: float,
-        positions: ArrayLike,
-        headings: Optional[ArrayLike] = None,
+        positions: _ArrayLike,
+        headings: Optional[_ArrayLike] = None,
     ) -> ControlDecision: ...
     @property
     def theta(self) -> float: ...
@@ -197,31 +215,31 @@ class Controller:
     @property
     def speed(self) -> float: ...
     @property
-    def heading_mode(self) -> HeadingMode: ...
+    def heading_mode(self) -> _HeadingMode: ...
 
 def objective(
-    position: ArrayLike,
-    headings: ArrayLike,
-    points: ArrayLike,
-    weights: ArrayLike,
+    position: _ArrayLike,
+    headings: _ArrayLike,
+    points: _ArrayLike,
+    weights: _ArrayLike,
     theta: float = 0.5,
     sigma: float = 2.0,
 ) -> npt.NDArray[np.float64]: ...
 def objective_derivative(
-    position: ArrayLike,
-    headings: ArrayLike,
-    points: ArrayLike,
-    weights: ArrayLike,
+    position: _ArrayLike,
+    headings: _ArrayLike,
+    points: _ArrayLike,
+    weights: _ArrayLike,
     theta: float = 0.5,
     sigma: float = 2.0,
 ) -> npt.NDArray[np.float64]: ...
 def best_heading(
-    position: ArrayLike,
-    points: ArrayLike,
-    weights: ArrayLike,
+    position: _ArrayLike,
+    points: _ArrayLike,
+    weights: _ArrayLike,
     previous: float = 0.0,
     theta: float = 0.5,
     sigma: float = 2.0,
-    mode: HeadingMode = "local",
+    mode: _HeadingMode = "local",
 ) -> float: ...
 def presets() -> list[tuple[str, str]]: ...

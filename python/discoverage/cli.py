@@ -48,10 +48,10 @@ def write_outputs(out: Path, files: dict[str, str], force: bool) -> None:
     staged: list[tuple[str, Path]] = []
     try:
         for name, text in files.items():
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
+            fd, tmp_name = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
             with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
                 f.write(text)
-            staged.append((name, Path(tmp)))
+            staged.append((name, Path(tmp_name)))
         for name, tmp in staged:
             os.replace(tmp, out / name)
     except OSError as e:

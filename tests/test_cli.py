@@ -1,0 +1,99 @@
+"""The command line: `discoverage run`, `presets`, `scenario`, and the console scripts."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import discoverage as dc
+from discoverage import cli
+
+
+def test_presets_lists_every_preset(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["presets"]) == 0
+    out = capsys.readouterr().out
+    for name, description in dc.presets():
+        assert name in out and description in out
+
+
+def test_run_writes_summary_csv_and_trajectories(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], fig7_result: dc.RunResult
+) -> None:
+    out = tmp_path / "fig7"
+    assert cli.main(["run", "paper-fig7", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "complete after" in printed and "time-optimal 50.0" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary == json.loads(json.dumps(fig7_result.summary))
+    rows = list(csv.DictReader((out / "iterations.csv").read_text().splitlines()))
+    assert len(rows) == fig7_result.iterations + 1
+    assert [int(r["explored_cells"]) for r in rows] == fig7_result.explored_cells.tolist()
+    traj = list(csv.DictReader((out / "trajectories.csv").read_text().splitlines()))
+    assert len(traj) == (fig7_result.iterations + 1) * 5
+    last = [r for r in traj if int(r["iteration"]) == fig7_result.iterations]
+    assert [float(r["x"]) for r in last] == fig7_result.positions[-1, :, 0].tolist()
+    assert dc.Scenario.from_toml(out / "scenario.toml") == dc.Scenario.preset("paper-fig7")
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_run_refuses_to_overwrite_without_force(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["run", "paper-fig3", "--out", str(tmp_path), "--max-iterations", "3"]
+    assert cli.main(args) == 0
+    before = (tmp_path / "summary.json").read_text()
+    assert cli.main(["run", "paper-fig6", "--out", str(tmp_path)]) == 2
+    assert "would overwrite" in capsys.readouterr().err
+    assert (tmp_path / "summary.json").read_text() == before
+    assert cli.main(["run", "paper-fig6", "--out", str(tmp_path), "--force",
+                     "--max-iterations", "2"]) == 0
+    assert json.loads((tmp_path / "summary.json").read_text())["scenario"] == "paper-fig6"
+
+
+def test_run_accepts_a_scenario_file_and_overrides(tmp_path: Path) -> None:
+    path = tmp_path / "mine.toml"
+    path.write_text(dc.Scenario.preset("paper-fig7").replace(name="mine").to_toml())
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--max-iterations", "5",
+                     "--heading-mode", "global"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["scenario"], summary["iterations"], summary["end_reason"]) == (
+        "mine", 5, "max_iterations")
+    assert dc.Scenario.from_toml(out / "scenario.toml").heading_mode == "global"
+
+
+def test_bad_input_exits_2_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["run", "paper-fig9", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown preset" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text("region = [[0, 0], [1, 0], [0, 1]]\n")
+    assert cli.main(["run", str(bad), "--out", str(tmp_path / "y")]) == 2
+    assert "robots" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_scenario_command_prints_toml_that_reads_back(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["scenario", "paper-fig7f"]) == 0
+    assert dc.Scenario.from_toml_str(capsys.readouterr().out) == dc.Scenario.preset("paper-fig7f")
+
+
+@pytest.mark.parametrize("command", [[], ["run"], ["presets"], ["scenario"]])
+def test_every_command_has_help(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:
+        cli.main([*command, "--help"])
+    assert e.value.code == 0
+    assert "usage: discoverage" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("script", ["discoverage", "discoverage-bench"])
+def test_console_scripts_are_installed(script: str) -> None:
+    path = shutil.which(script) or str(Path(sys.executable).parent / script)
+    done = subprocess.run([path, "--help"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert f"usage: {script}" in done.stdout

@@ -1,0 +1,47 @@
+"""The docs stay true: README examples run, CI runs the README's test command, the type
+stubs match the extension."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def code_blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", README, flags=re.S)
+
+
+@pytest.mark.parametrize("index", range(len(code_blocks("python"))))
+def test_readme_python_example_runs(index: int, capsys: pytest.CaptureFixture[str]) -> None:
+    exec(compile(code_blocks("python")[index], f"README.md python block {index}", "exec"), {})
+
+
+def test_readme_fig7_numbers_are_what_the_engine_gives() -> None:
+    import discoverage as dc
+
+    s = dc.Simulation(dc.Scenario.preset("paper-fig7")).run().summary
+    assert f"98 % at iteration {s['iterations_to_98']}, complete at {s['iterations']}" in README
+
+
+def test_ci_runs_exactly_the_readme_test_command() -> None:
+    shell = code_blocks("sh")
+    test_command = shell[1].strip()
+    assert "pytest" in test_command and "cargo test" in test_command
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert test_command in ci
+
+
+def test_type_stubs_match_the_extension() -> None:
+    pytest.importorskip("mypy")
+    done = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "discoverage._core"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
