@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +77,7 @@ def test_replace_changes_only_the_named_parameters(fig7: dc.Scenario) -> None:
 
 def test_toml_file_with_only_region_and_robots_takes_paper_defaults() -> None:
     s = dc.Scenario.from_toml_str(
-        'region = [[0, 0], [10, 0], [10, 10], [0, 10]]\n[[robots]]\nposition = [5, 5]\n'
+        "region = [[0, 0], [10, 0], [10, 10], [0, 10]]\n[[robots]]\nposition = [5, 5]\n"
     )
     assert (s.resolution, s.vision_radius, s.theta, s.sigma, s.speed) == (0.4, 2.0, 0.5, 2.0, 0.4)
     assert s.density == {"kind": "uniform"}
@@ -138,7 +137,9 @@ def test_voronoi_cells_partition_the_region(fig7: dc.Scenario) -> None:
         sim.step()
     cells = sim.cells
     assert len(cells) == 5
-    assert sum(shoelace(c) for c in cells) == pytest.approx(shoelace(np.array(PAPER_REGION[::-1], float)), rel=1e-9)
+    assert sum(shoelace(c) for c in cells) == pytest.approx(
+        shoelace(np.array(PAPER_REGION[::-1], float)), rel=1e-9
+    )
     for i, cell in enumerate(cells):
         assert shoelace(cell) > 0  # counter-clockwise
         p = sim.positions[i]
@@ -185,8 +186,9 @@ def test_run_respects_max_steps_and_iteration_limit(fig7: dc.Scenario) -> None:
 
 def test_stall_is_reported_not_looped() -> None:
     # A robot that cannot move (speed tiny) in a big region explores nothing new.
-    s = dc.Scenario([[0, 0], [30, 0], [30, 30], [0, 30]], [[15, 15]], speed=1e-6,
-                    stall_iterations=5)
+    s = dc.Scenario(
+        [[0, 0], [30, 0], [30, 30], [0, 30]], [[15, 15]], speed=1e-6, stall_iterations=5
+    )
     r = dc.Simulation(s).run()
     assert r.end_reason == "stalled"
     assert r.iterations == 5
@@ -252,8 +254,9 @@ def test_controller_on_a_ros_grid_decides_as_the_simulation(fig7: dc.Scenario) -
     for _ in range(20):
         sim.step()
     ctrl = dc.Controller(fig7.region, density=fig7.density)
-    d = ctrl.decide(to_occupancy(sim.states), sim.origin, sim.resolution, sim.positions,
-                    sim.headings)
+    d = ctrl.decide(
+        to_occupancy(sim.states), sim.origin, sim.resolution, sim.positions, sim.headings
+    )
     np.testing.assert_array_equal(d.frontier, sim.frontier)
     sim.step()
     np.testing.assert_array_equal(d.headings, sim.headings)
@@ -281,9 +284,9 @@ def test_controller_reads_occupancy_thresholds() -> None:
     region = [[0, 0], [4, 0], [4, 4], [0, 4]]
     ctrl = dc.Controller(region)
     occ = np.full((10, 10), -1, dtype=np.int16)
-    occ[:, :3] = 10   # free (<= 25)
-    occ[:, 3] = 50    # uncertain: unknown
-    occ[:, 4] = 90    # occupied
+    occ[:, :3] = 10  # free (<= 25)
+    occ[:, 3] = 50  # uncertain: unknown
+    occ[:, 4] = 90  # occupied
     d = ctrl.decide(occ, (0, 0), 0.4, [[0.5, 2.0]])
     # frontier = unknown cells next to free: the uncertain column x = 3 only
     np.testing.assert_allclose(sorted(set(d.frontier[:, 0].round(6))), [1.4])

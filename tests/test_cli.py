@@ -51,8 +51,10 @@ def test_run_refuses_to_overwrite_without_force(
     assert cli.main(["run", "paper-fig6", "--out", str(tmp_path)]) == 2
     assert "would overwrite" in capsys.readouterr().err
     assert (tmp_path / "summary.json").read_text() == before
-    assert cli.main(["run", "paper-fig6", "--out", str(tmp_path), "--force",
-                     "--max-iterations", "2"]) == 0
+    assert (
+        cli.main(["run", "paper-fig6", "--out", str(tmp_path), "--force", "--max-iterations", "2"])
+        == 0
+    )
     assert json.loads((tmp_path / "summary.json").read_text())["scenario"] == "paper-fig6"
 
 
@@ -60,15 +62,33 @@ def test_run_accepts_a_scenario_file_and_overrides(tmp_path: Path) -> None:
     path = tmp_path / "mine.toml"
     path.write_text(dc.Scenario.preset("paper-fig7").replace(name="mine").to_toml())
     out = tmp_path / "out"
-    assert cli.main(["run", str(path), "--out", str(out), "--max-iterations", "5",
-                     "--heading-mode", "global"]) == 0
+    assert (
+        cli.main(
+            [
+                "run",
+                str(path),
+                "--out",
+                str(out),
+                "--max-iterations",
+                "5",
+                "--heading-mode",
+                "global",
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert (summary["scenario"], summary["iterations"], summary["end_reason"]) == (
-        "mine", 5, "max_iterations")
+        "mine",
+        5,
+        "max_iterations",
+    )
     assert dc.Scenario.from_toml(out / "scenario.toml").heading_mode == "global"
 
 
-def test_bad_input_exits_2_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_input_exits_2_with_a_message(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert cli.main(["run", "paper-fig9", "--out", str(tmp_path / "x")]) == 2
     assert "unknown preset" in capsys.readouterr().err
     bad = tmp_path / "bad.toml"

@@ -4,6 +4,7 @@ stubs match the extension."""
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -42,6 +43,23 @@ def test_type_stubs_match_the_extension() -> None:
     pytest.importorskip("mypy")
     done = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "discoverage._core"],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_python_is_formatted_linted_and_typed() -> None:
+    pytest.importorskip("mypy")
+    ruff = shutil.which("ruff")
+    if ruff is None:
+        pytest.skip("ruff is not installed")
+    paths = ["python", "tests"]
+    for cmd in (
+        [ruff, "format", "--check", *paths],
+        [ruff, "check", *paths],
+        [sys.executable, "-m", "mypy"],
+    ):
+        done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, " ".join(cmd) + "\n" + done.stdout + done.stderr

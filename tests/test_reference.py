@@ -52,7 +52,10 @@ def test_region_clockwise_is_normalised_to_ccw():
         ([[0, 0], [4, 0], [4, 0], [0, 4]], "coincident"),
         ([[0, 0], [4, 0], [float("nan"), 4]], "nan"),
         # pentagram: every turn has the same sign, but it winds twice
-        ([[math.cos(a), math.sin(a)] for a in (PI / 2 + k * 4 * PI / 5 for k in range(5))], "star"),
+        (
+            [[math.cos(a), math.sin(a)] for a in (PI / 2 + k * 4 * PI / 5 for k in range(5))],
+            "star",
+        ),
     ],
 )
 def test_region_rejects_non_convex_or_degenerate(corners, what):
@@ -62,7 +65,10 @@ def test_region_rejects_non_convex_or_degenerate(corners, what):
 
 def test_run_rejects_non_convex_region():
     with pytest.raises(ValueError):
-        ref.run(paper_scenario(region=[[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]]), max_iterations=1)
+        ref.run(
+            paper_scenario(region=[[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]]),
+            max_iterations=1,
+        )
 
 
 # ------------------------------------------------------------------------------------------
@@ -158,7 +164,8 @@ def _brute_frontier(free, nb):
             if free[iy, ix]:
                 continue
             if any(
-                0 <= iy + dy < ny and 0 <= ix + dx < nx and free[iy + dy, ix + dx] for dy, dx in offs
+                0 <= iy + dy < ny and 0 <= ix + dx < nx and free[iy + dy, ix + dx]
+                for dy, dx in offs
             ):
                 count += 1
     return count
@@ -227,7 +234,8 @@ def test_voronoi_cells_partition_the_paper_region():
         assert ref.inside_region(cell, pos[i, 0], pos[i, 1])  # robot in its own (convex) cell
     assert sum(areas) == pytest.approx(area_q, rel=1e-12)
     assert area_q == pytest.approx(
-        0.5 * abs(sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(region, np.roll(region, -1, 0))))
+        0.5
+        * abs(sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(region, np.roll(region, -1, 0))))
     )
 
 
@@ -283,7 +291,7 @@ def test_log_domain_agrees_with_raw_objective():
         h = ref.objective([0.0, 0.0], [d], pts, w, 0.5, 2.0)[0]
         dh = ref.objective_derivative([0.0, 0.0], [d], pts, w, 0.5, 2.0)[0]
         assert obj.log_h(d) == pytest.approx(math.log(h), rel=1e-12)
-        _, m, e = obj._terms(d)
+        _, m, _e = obj._terms(d)
         assert obj.dscaled(d) * math.exp(m) == pytest.approx(dh, rel=1e-9)
 
 
@@ -304,7 +312,13 @@ def fig3_frontier(res=0.1):
     region = ref.normalise_region(SQUARE4)
     g = ref.make_grid(region, res)
     phi = ref.density_values(
-        {"kind": "gaussian_mixture", "centres": [[1, 3], [3, 1]], "sigma": 1.0, "scale": 1.0}, g
+        {
+            "kind": "gaussian_mixture",
+            "centres": [[1, 3], [3, 1]],
+            "sigma": 1.0,
+            "scale": 1.0,
+        },
+        g,
     )
     st = ref.initial_states(g)
     ref.sense(st, g, [(2.0, 2.0)], 1.0)
@@ -403,7 +417,9 @@ def test_far_frontier_in_a_run_decision():
     assert int((st == ref.FRONTIER).sum()) == 4
     phi = ref.density_values(None, g)
     params = ref.Params(resolution=1.0, theta=0.5, sigma=2.0, speed=0.4)
-    new_pos, new_head, nfb = ref.decide(st, g, phi, region, np.array([[2.0, 2.0]]), np.array([2.0]), params)
+    new_pos, new_head, nfb = ref.decide(
+        st, g, phi, region, np.array([[2.0, 2.0]]), np.array([2.0]), params
+    )
     assert nfb == 0
     assert new_head[0] == pytest.approx(0.0, abs=1e-9)
     np.testing.assert_allclose(new_pos[0], [2.4, 2.0], atol=1e-9)
@@ -451,9 +467,9 @@ def test_motion_cut_at_region_edge():
     p = np.array([3.9, 3.8])
     assert ref.motion_fraction(p, (0.4, 0.4), region, p[None], 0) == pytest.approx(0.25)
     # robot radius moves the edge inward
-    assert ref.motion_fraction(pos[0], (0.4, 0.0), region, pos, 0, robot_radius=0.05) == pytest.approx(
-        0.125
-    )
+    assert ref.motion_fraction(
+        pos[0], (0.4, 0.0), region, pos, 0, robot_radius=0.05
+    ) == pytest.approx(0.125)
     # on the edge moving out: 0; already outside (s0 > 0): 0 outward, free inward
     assert ref.motion_fraction((4.0, 2.0), (0.4, 0.0), region, pos, 0) == 0.0
     assert ref.motion_fraction((4.1, 2.0), (0.4, 0.0), region, pos, 0) == 0.0
@@ -465,7 +481,9 @@ def test_motion_cut_at_bisector():
     pos = np.array([[1.0, 2.0], [2.0, 2.0]])
     assert ref.motion_fraction(pos[0], (0.4, 0.0), region, pos, 0) == 1.0
     assert ref.motion_fraction(pos[0], (1.0, 0.0), region, pos, 0) == pytest.approx(0.5)
-    assert ref.motion_fraction(pos[0], (1.0, 0.0), region, pos, 0, robot_radius=0.1) == pytest.approx(0.4)
+    assert ref.motion_fraction(
+        pos[0], (1.0, 0.0), region, pos, 0, robot_radius=0.1
+    ) == pytest.approx(0.4)
     assert ref.motion_fraction(pos[0], (1.0, 0.0), region, pos, 0, stay_in_cell=False) == 1.0
     # robots closer than 2 rho: the robot may only move away
     close = np.array([[1.0, 2.0], [1.1, 2.0]])
@@ -485,7 +503,12 @@ def _fallback_setup(density):
 
 
 def test_fallback_target_is_weighted_centroid_of_owned_cells():
-    density = {"kind": "gaussian_mixture", "centres": [[0.5, 3.0]], "sigma": 1.0, "scale": 2.0}
+    density = {
+        "kind": "gaussian_mixture",
+        "centres": [[0.5, 3.0]],
+        "sigma": 1.0,
+        "scale": 2.0,
+    }
     region, g, st, phi = _fallback_setup(density)
     pos = np.array([[1.0, 1.0], [3.0, 3.0]])
     # brute force: cells of Q nearer to robot 0 (ties to robot 0), phi-weighted

@@ -24,6 +24,7 @@ from discoverage._core import (
     objective,
     objective_derivative,
     presets,
+    run_batch,
 )
 from discoverage.errors import (
     DiscoverageError,
@@ -39,25 +40,26 @@ from discoverage.errors import (
 UNKNOWN, FREE, OBSTACLE, FRONTIER = 0, 1, 2, 3
 
 __all__ = [
+    "FREE",
+    "FRONTIER",
+    "OBSTACLE",
+    "UNKNOWN",
     "ControlDecision",
     "Controller",
     "DiscoverageError",
     "DiscoverageIOError",
-    "FREE",
-    "FRONTIER",
     "InputError",
-    "OBSTACLE",
     "ParameterError",
     "RegionError",
     "RunResult",
     "Scenario",
     "ScenarioFileError",
     "Simulation",
-    "UNKNOWN",
     "UnknownPresetError",
     "__version__",
     "best_heading",
     "objective",
     "objective_derivative",
     "presets",
+    "run_batch",
 ]

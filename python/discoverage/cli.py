@@ -16,8 +16,9 @@ import math
 import os
 import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from discoverage import _core
 from discoverage.errors import DiscoverageError, DiscoverageIOError
@@ -97,8 +98,15 @@ def result_files(result: _core.RunResult) -> dict[str, str]:
     pos, head = result.positions, result.headings
     for k in range(pos.shape[0]):
         for i in range(pos.shape[1]):
-            w.writerow([k, i, repr(float(pos[k, i, 0])), repr(float(pos[k, i, 1])),
-                        repr(float(head[k, i]))])
+            w.writerow(
+                [
+                    k,
+                    i,
+                    repr(float(pos[k, i, 0])),
+                    repr(float(pos[k, i, 1])),
+                    repr(float(head[k, i])),
+                ]
+            )
     return {
         "summary.json": json.dumps(summary, indent=2) + "\n",
         "iterations.csv": iterations.getvalue(),

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 __all__ = [
     "DiscoverageError",
+    "DiscoverageIOError",
     "InputError",
-    "RegionError",
     "ParameterError",
+    "RegionError",
     "ScenarioFileError",
     "UnknownPresetError",
-    "DiscoverageIOError",
 ]
 
 

@@ -7,53 +7,61 @@ brute-force argmin over all robots. It is standalone (numpy and the standard lib
 it can be imported from its file path without the compiled extension
 (``importlib.util.spec_from_file_location``; no ``sys.modules`` registration needed).
 
-Entry point: :func:`run` (a scenario mapping in the package's dict form -> :class:`ReferenceResult`).
+Entry point: :func:`run` (a scenario mapping in the package's dict form ->
+:class:`ReferenceResult`).
 """
 
+# No ``from __future__ import annotations`` here (FA100): it turns the dataclass annotations into
+# strings, and ``@dataclass`` then needs the module in ``sys.modules`` (Python < 3.12), which would
+# break loading this file via ``spec_from_file_location`` without registering it. Annotations use
+# ``Optional``/``Union`` instead so they evaluate on Python 3.9.
+
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Optional
+from typing import Any, Optional, Union, cast, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "EPS_INSIDE",
     "EPS_SENSE",
+    "FREE",
+    "FRONTIER",
+    "OBSTACLE",
+    "PAPER_FIG7",
     "TAU",
     "UNKNOWN",
-    "FREE",
-    "OBSTACLE",
-    "FRONTIER",
+    "FrontierObjective",
     "Grid",
     "Params",
     "ReferenceResult",
-    "PAPER_FIG7",
-    "FrontierObjective",
-    "wrap",
-    "wrap_heading",
-    "normalise_region",
+    "clip_half_plane",
+    "decide",
+    "density_values",
+    "fallback_target",
+    "global_candidates",
+    "heading_global",
+    "heading_local",
+    "heading_step_count",
+    "initial_states",
     "inside_region",
     "make_grid",
-    "initial_states",
-    "density_values",
-    "sense",
-    "recompute_frontier",
-    "clip_half_plane",
-    "voronoi_cell",
-    "polygon_area_centroid",
-    "owners",
+    "motion_fraction",
+    "normalise_region",
     "objective",
     "objective_derivative",
-    "heading_step_count",
-    "refine_bracket",
-    "heading_local",
-    "heading_global",
-    "global_candidates",
-    "motion_fraction",
-    "fallback_target",
-    "decide",
+    "owners",
     "parse_scenario",
+    "polygon_area_centroid",
+    "recompute_frontier",
+    "refine_bracket",
     "run",
+    "sense",
+    "voronoi_cell",
+    "wrap",
+    "wrap_heading",
 ]
 
 # --------------------------------------------------------------------------------------------
@@ -69,13 +77,25 @@ FREE = 1
 OBSTACLE = 2
 FRONTIER = 3
 
+FloatArray = NDArray[np.float64]
+"""A float64 array (annotations only)."""
+BoolArray = NDArray[np.bool_]
+StateArray = NDArray[np.uint8]
+IndexArray = NDArray[np.intp]
+
 
 # --------------------------------------------------------------------------------------------
 # Angles (section 6 wrap, section 7 result wrap)
 # --------------------------------------------------------------------------------------------
 
 
-def wrap(x):
+@overload
+def wrap(x: float) -> float: ...
+@overload
+def wrap(x: FloatArray) -> FloatArray: ...
+
+
+def wrap(x: Union[float, FloatArray]) -> Union[float, FloatArray]:
     """``wrap(x) = x - TAU * floor((x + pi) / TAU)``, into [-pi, pi) (section 6, eq. 3)."""
     return x - TAU * np.floor((x + math.pi) / TAU)
 
@@ -93,11 +113,17 @@ def wrap_heading(x: float) -> float:
 # --------------------------------------------------------------------------------------------
 
 
-def _cross(ux, uy, wx, wy):
+@overload
+def _cross(ux: float, uy: float, wx: float, wy: float) -> float: ...
+@overload
+def _cross(ux: float, uy: float, wx: FloatArray, wy: FloatArray) -> FloatArray: ...
+
+
+def _cross(ux: Any, uy: Any, wx: Any, wy: Any) -> Any:
     return ux * wy - uy * wx
 
 
-def normalise_region(corners) -> np.ndarray:
+def normalise_region(corners: ArrayLike) -> FloatArray:
     """Validate the corner list and return it counter-clockwise, shape (n, 2) (section 1).
 
     Raises ``ValueError`` for fewer than 3 corners, non-finite values, coincident consecutive
@@ -142,7 +168,7 @@ def normalise_region(corners) -> np.ndarray:
     return c
 
 
-def inside_region(region: np.ndarray, qx, qy):
+def inside_region(region: FloatArray, qx: ArrayLike, qy: ArrayLike) -> BoolArray:
     """Point-in-Q test (section 1): inside all edge half-planes
     ``cross(b - a, q - a) >= -EPS_INSIDE * |b - a|``. ``region`` must be CCW."""
     qx = np.asarray(qx, dtype=float)
@@ -172,16 +198,16 @@ class Grid:
     resolution: float
     nx: int
     ny: int
-    cx: np.ndarray  # (ny, nx) cell centre x
-    cy: np.ndarray  # (ny, nx) cell centre y
-    in_q: np.ndarray  # (ny, nx) bool, centre inside Q
+    cx: FloatArray  # (ny, nx) cell centre x
+    cy: FloatArray  # (ny, nx) cell centre y
+    in_q: BoolArray  # (ny, nx) bool, centre inside Q
 
     @property
     def shape(self) -> tuple[int, int]:
         return (self.ny, self.nx)
 
 
-def make_grid(region: np.ndarray, resolution: float) -> Grid:
+def make_grid(region: FloatArray, resolution: float) -> Grid:
     """Grid over the bounding box of Q (section 2): ``origin = (min x, min y)``,
     ``nx = ceil((max x - min x) / res - 1e-9)`` (at least 1), likewise ny; centres
     ``origin + (i + 0.5) * res``; a cell is in Q when its centre is inside Q."""
@@ -200,7 +226,7 @@ def make_grid(region: np.ndarray, resolution: float) -> Grid:
     return Grid((ox, oy), res, nx, ny, cx, cy, in_q)
 
 
-def initial_states(grid: Grid) -> np.ndarray:
+def initial_states(grid: Grid) -> StateArray:
     """All cells of Q UNKNOWN, all others OBSTACLE (section 2)."""
     return np.where(grid.in_q, UNKNOWN, OBSTACLE).astype(np.uint8)
 
@@ -210,7 +236,7 @@ def initial_states(grid: Grid) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def density_values(density: Optional[Mapping[str, Any]], grid: Grid) -> np.ndarray:
+def density_values(density: Optional[Mapping[str, Any]], grid: Grid) -> FloatArray:
     """phi at every cell centre, shape (ny, nx) (section 5)."""
     if density is None:
         density = {"kind": "uniform"}
@@ -244,7 +270,7 @@ def density_values(density: Optional[Mapping[str, Any]], grid: Grid) -> np.ndarr
 # --------------------------------------------------------------------------------------------
 
 
-def sense(states: np.ndarray, grid: Grid, positions, radius: float) -> int:
+def sense(states: StateArray, grid: Grid, positions: ArrayLike, radius: float) -> int:
     """Reveal, in place, every cell of Q within ``radius`` of any robot (section 3):
     ``dx*dx + dy*dy <= r*r*(1 + EPS_SENSE)`` with ``dx = cx - px``. Returns the number of cells
     that turned FREE. Does not update the frontier (call :func:`recompute_frontier`)."""
@@ -260,7 +286,7 @@ def sense(states: np.ndarray, grid: Grid, positions, radius: float) -> int:
     return int(newly.sum())
 
 
-def recompute_frontier(states: np.ndarray, neighbourhood: int = 8) -> np.ndarray:
+def recompute_frontier(states: StateArray, neighbourhood: int = 8) -> StateArray:
     """Frontier from scratch (section 2), in place and returned: an unknown cell of Q
     (UNKNOWN or FRONTIER) is FRONTIER iff one of its neighbours (8: the surrounding cells, 4:
     left/right/below/above; none outside the grid) is FREE, else UNKNOWN."""
@@ -288,10 +314,10 @@ def recompute_frontier(states: np.ndarray, neighbourhood: int = 8) -> np.ndarray
 # --------------------------------------------------------------------------------------------
 
 
-def clip_half_plane(poly: np.ndarray, f: Callable[[np.ndarray], float]) -> np.ndarray:
+def clip_half_plane(poly: FloatArray, f: Callable[[FloatArray], float]) -> FloatArray:
     """Sutherland-Hodgman: keep the part of convex polygon ``poly`` (k, 2) where ``f(q) <= 0``
     (f affine). Returns the clipped polygon (possibly with < 3 vertices = empty)."""
-    out: list[np.ndarray] = []
+    out: list[FloatArray] = []
     k = len(poly)
     for idx in range(k):
         a = poly[idx]
@@ -306,7 +332,7 @@ def clip_half_plane(poly: np.ndarray, f: Callable[[np.ndarray], float]) -> np.nd
     return np.array(out, dtype=float).reshape(-1, 2)
 
 
-def voronoi_cell(region: np.ndarray, positions, i: int) -> np.ndarray:
+def voronoi_cell(region: ArrayLike, positions: ArrayLike, i: int) -> FloatArray:
     """V_i (section 4): Q (CCW) clipped by ``(q - m_ij) . (p_j - p_i) <= 0`` for every j != i,
     ``m_ij = (p_i + p_j) / 2``. Returns a CCW polygon (k, 2); k < 3 means empty.
     A robot coincident with p_i gives the degenerate half-plane ``0 <= 0``: no cut."""
@@ -320,8 +346,8 @@ def voronoi_cell(region: np.ndarray, positions, i: int) -> np.ndarray:
         m = (pi + pj) / 2.0
         d = pj - pi
 
-        def f(q, m=m, d=d):
-            return (q[0] - m[0]) * d[0] + (q[1] - m[1]) * d[1]
+        def f(q: FloatArray, m: FloatArray = m, d: FloatArray = d) -> float:
+            return cast(float, (q[0] - m[0]) * d[0] + (q[1] - m[1]) * d[1])
 
         poly = clip_half_plane(poly, f)
         if len(poly) < 3:
@@ -329,7 +355,7 @@ def voronoi_cell(region: np.ndarray, positions, i: int) -> np.ndarray:
     return poly
 
 
-def polygon_area_centroid(poly: np.ndarray) -> tuple[float, Optional[np.ndarray]]:
+def polygon_area_centroid(poly: ArrayLike) -> tuple[float, Optional[FloatArray]]:
     """Signed area and area centroid of a simple polygon (shoelace). Returns (area, None)
     when the polygon has < 3 vertices or zero area (treated as empty, section 8)."""
     poly = np.asarray(poly, dtype=float).reshape(-1, 2)
@@ -351,7 +377,7 @@ def polygon_area_centroid(poly: np.ndarray) -> tuple[float, Optional[np.ndarray]
     return a2 / 2.0, np.array([sx / (3.0 * a2), sy / (3.0 * a2)])
 
 
-def owners(qx, qy, positions) -> np.ndarray:
+def owners(qx: ArrayLike, qy: ArrayLike, positions: ArrayLike) -> IndexArray:
     """Owner of each point (section 4): argmin over robots of ``dx*dx + dy*dy``; np.argmin
     returns the first minimum, i.e. ties go to the lowest index."""
     pos = np.asarray(positions, dtype=float).reshape(-1, 2)
@@ -359,7 +385,7 @@ def owners(qx, qy, positions) -> np.ndarray:
     qy = np.asarray(qy, dtype=float).reshape(-1)
     dx = qx[:, None] - pos[None, :, 0]
     dy = qy[:, None] - pos[None, :, 1]
-    return np.argmin(dx * dx + dy * dy, axis=1)
+    return cast(IndexArray, np.argmin(dx * dx + dy * dy, axis=1))
 
 
 # --------------------------------------------------------------------------------------------
@@ -367,7 +393,7 @@ def owners(qx, qy, positions) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def _geometry(position, points):
+def _geometry(position: ArrayLike, points: ArrayLike) -> tuple[FloatArray, FloatArray]:
     p = np.asarray(position, dtype=float)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     dx = pts[:, 0] - p[0]
@@ -375,7 +401,14 @@ def _geometry(position, points):
     return np.arctan2(dy, dx), dx * dx + dy * dy
 
 
-def objective(position, headings, points, weights, theta, sigma) -> np.ndarray:
+def objective(
+    position: ArrayLike,
+    headings: ArrayLike,
+    points: ArrayLike,
+    weights: ArrayLike,
+    theta: float,
+    sigma: float,
+) -> FloatArray:
     """Raw ``H(delta) = sum_q w_q exp(-d2_q/(2 sigma^2)) exp(-alpha_q^2/(2 theta^2))`` for each
     heading (section 6, eq. 4-5; no log scaling: underflows for far frontiers)."""
     gamma, d2 = _geometry(position, points)
@@ -383,10 +416,17 @@ def objective(position, headings, points, weights, theta, sigma) -> np.ndarray:
     deltas = np.atleast_1d(np.asarray(headings, dtype=float))
     alpha = wrap(gamma[None, :] - deltas[:, None])
     f = w * np.exp(-d2 / (2.0 * sigma * sigma)) * np.exp(-(alpha * alpha) / (2.0 * theta * theta))
-    return f.sum(axis=1)
+    return cast(FloatArray, f.sum(axis=1))
 
 
-def objective_derivative(position, headings, points, weights, theta, sigma) -> np.ndarray:
+def objective_derivative(
+    position: ArrayLike,
+    headings: ArrayLike,
+    points: ArrayLike,
+    weights: ArrayLike,
+    theta: float,
+    sigma: float,
+) -> FloatArray:
     """Raw ``H'(delta) = sum_q w_q exp(-d2/(2 sigma^2)) exp(-alpha^2/(2 theta^2)) alpha/theta^2``
     for each heading (section 6, eq. 7 with d alpha / d delta = -1)."""
     gamma, d2 = _geometry(position, points)
@@ -394,7 +434,7 @@ def objective_derivative(position, headings, points, weights, theta, sigma) -> n
     deltas = np.atleast_1d(np.asarray(headings, dtype=float))
     alpha = wrap(gamma[None, :] - deltas[:, None])
     f = w * np.exp(-d2 / (2.0 * sigma * sigma)) * np.exp(-(alpha * alpha) / (2.0 * theta * theta))
-    return (f * alpha / (theta * theta)).sum(axis=1)
+    return cast(FloatArray, (f * alpha / (theta * theta)).sum(axis=1))
 
 
 class FrontierObjective:
@@ -402,16 +442,24 @@ class FrontierObjective:
 
     ``t_q(delta) = ln w_q - d2_q/(2 sigma^2) - alpha_q^2/(2 theta^2)`` over the cells with
     ``w_q > 0``; per evaluation ``m = max t_q``, ``Hs = sum exp(t_q - m)``,
-    ``Hs' = sum exp(t_q - m) alpha_q/theta^2``, ``Hs'' = sum exp(t_q - m)(alpha^2/theta^4 - 1/theta^2)``,
+    ``Hs' = sum exp(t_q - m) alpha_q/theta^2``,
+    ``Hs'' = sum exp(t_q - m)(alpha^2/theta^4 - 1/theta^2)``,
     ``log H = m + ln Hs``.
     """
 
-    def __init__(self, position, points, weights, theta: float, sigma: float):
+    def __init__(
+        self,
+        position: ArrayLike,
+        points: ArrayLike,
+        weights: ArrayLike,
+        theta: float,
+        sigma: float,
+    ) -> None:
         w = np.asarray(weights, dtype=float).reshape(-1)
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         keep = w > 0
         self.gamma, self.d2 = _geometry(position, pts[keep])
-        self.base = np.log(w[keep]) - self.d2 / (2.0 * sigma * sigma)
+        self.base: FloatArray = np.log(w[keep]) - self.d2 / (2.0 * sigma * sigma)
         self.theta = float(theta)
         self.theta2 = self.theta * self.theta
         self.evaluations = 0
@@ -420,7 +468,7 @@ class FrontierObjective:
     def empty(self) -> bool:
         return self.base.size == 0
 
-    def _terms(self, delta: float):
+    def _terms(self, delta: float) -> tuple[FloatArray, float, FloatArray]:
         self.evaluations += 1
         alpha = wrap(self.gamma - delta)
         t = self.base - (alpha * alpha) / (2.0 * self.theta2)
@@ -514,7 +562,7 @@ def heading_global(obj: FrontierObjective, d0: float, theta: float) -> float:
     best = max(lh for _, _, lh in cands)
     tied = [(j, x, lh) for j, x, lh in cands if lh >= best - 1e-9]
     # min over (distance to d0, j): the first in j order among equal distances
-    j, x, _ = min(tied, key=lambda c: (abs(float(wrap(c[1] - d0))), c[0]))
+    _j, x, _ = min(tied, key=lambda c: (abs(float(wrap(c[1] - d0))), c[0]))
     return x
 
 
@@ -524,7 +572,7 @@ def global_candidates(obj: FrontierObjective, theta: float) -> list[tuple[int, f
     h = TAU / M
     s = [-math.pi + j * h for j in range(M)]
     g = [obj.dscaled(sj) for sj in s]
-    cands = []
+    cands: list[tuple[int, float, float]] = []
     for j in range(M):
         jn = (j + 1) % M
         hi = s[j + 1] if j + 1 < M else s[0] + TAU
@@ -540,10 +588,10 @@ def global_candidates(obj: FrontierObjective, theta: float) -> list[tuple[int, f
 
 
 def motion_fraction(
-    p,
-    step,
-    region: np.ndarray,
-    positions,
+    p: FloatArray,
+    step: FloatArray,
+    region: FloatArray,
+    positions: ArrayLike,
     i: int,
     stay_in_cell: bool = True,
     robot_radius: float = 0.0,
@@ -593,12 +641,12 @@ def motion_fraction(
 
 def fallback_target(
     i: int,
-    positions,
+    positions: ArrayLike,
     grid: Grid,
-    phi: np.ndarray,
-    region: np.ndarray,
-    cell_owner: Optional[np.ndarray] = None,
-) -> Optional[np.ndarray]:
+    phi: FloatArray,
+    region: FloatArray,
+    cell_owner: Optional[IndexArray] = None,
+) -> Optional[FloatArray]:
     """Fallback target of robot i (section 8): the phi-weighted centroid of the grid cells of Q
     it owns (``sum phi q / sum phi``); if it owns none or the weights sum to 0, the area
     centroid of V_i; ``None`` (stay) if V_i is empty. ``cell_owner`` is the owner of each cell
@@ -613,7 +661,10 @@ def fallback_target(
         wsum = float(np.sum(ph[mine]))
         if wsum > 0:
             return np.array(
-                [float(np.sum(ph[mine] * qx[mine])) / wsum, float(np.sum(ph[mine] * qy[mine])) / wsum]
+                [
+                    float(np.sum(ph[mine] * qx[mine])) / wsum,
+                    float(np.sum(ph[mine] * qy[mine])) / wsum,
+                ]
             )
     _, c = polygon_area_centroid(voronoi_cell(region, positions, i))
     return c
@@ -640,14 +691,14 @@ class Params:
 
 
 def decide(
-    states: np.ndarray,
+    states: StateArray,
     grid: Grid,
-    phi: np.ndarray,
-    region: np.ndarray,
-    positions: np.ndarray,
-    headings: np.ndarray,
+    phi: FloatArray,
+    region: FloatArray,
+    positions: ArrayLike,
+    headings: FloatArray,
     params: Params,
-) -> tuple[np.ndarray, np.ndarray, int]:
+) -> tuple[FloatArray, FloatArray, int]:
     """One iteration's decision and move for all robots, on the positions of iteration k
     (sections 4, 6, 7, 8). Returns (new positions, new headings, robots in fallback)."""
     pos = np.asarray(positions, dtype=float)
@@ -690,9 +741,7 @@ def decide(
                 u = u * (params.speed / ulen)
             step = u
             new_head[i] = math.atan2(u[1], u[0]) if ulen > 1e-12 else d0
-        t = motion_fraction(
-            pos[i], step, region, pos, i, params.stay_in_cell, params.robot_radius
-        )
+        t = motion_fraction(pos[i], step, region, pos, i, params.stay_in_cell, params.robot_radius)
         new_pos[i] = pos[i] + t * step
     return new_pos, new_head, n_fallback
 
@@ -701,14 +750,14 @@ def decide(
 class ReferenceResult:
     """Trajectory and metrics of a reference run (section 9)."""
 
-    positions: np.ndarray  # (K+1, N, 2), index 0 = start
-    headings: np.ndarray  # (K+1, N), index 0 = start headings
-    newly_explored: np.ndarray  # (K,) cells turned FREE in iteration k+1's sensing
-    explored_cells: np.ndarray  # (K+1,) FREE cells after S(0) and after each iteration
-    frontier_cells: np.ndarray  # (K+1,)
-    fallback: np.ndarray  # (K,) robots in fallback in each decision
+    positions: FloatArray  # (K+1, N, 2), index 0 = start
+    headings: FloatArray  # (K+1, N), index 0 = start headings
+    newly_explored: NDArray[np.int64]  # (K,) cells turned FREE in iteration k+1's sensing
+    explored_cells: NDArray[np.int64]  # (K+1,) FREE cells after S(0) and after each iteration
+    frontier_cells: NDArray[np.int64]  # (K+1,)
+    fallback: NDArray[np.int64]  # (K,) robots in fallback in each decision
     end_reason: str  # "complete" | "max_iterations" | "stalled"
-    states: np.ndarray  # (ny, nx) uint8 final states
+    states: StateArray  # (ny, nx) uint8 final states
     cells_in_region: int
 
     @property
@@ -716,11 +765,11 @@ class ReferenceResult:
         return len(self.newly_explored)
 
     @property
-    def explored_fraction(self) -> np.ndarray:
+    def explored_fraction(self) -> FloatArray:
         return self.explored_cells / self.cells_in_region
 
 
-_DEFAULTS = {
+_DEFAULTS: dict[str, Any] = {
     "resolution": 0.4,
     "vision_radius": 2.0,
     "speed": 0.4,
@@ -735,7 +784,10 @@ _DEFAULTS = {
 }
 
 
-def parse_scenario(scenario: Mapping[str, Any]):
+ScenarioParts = tuple[FloatArray, Params, Optional[Mapping[str, Any]], FloatArray, FloatArray]
+
+
+def parse_scenario(scenario: Mapping[str, Any]) -> ScenarioParts:
     """Scenario mapping -> (region CCW, params, density mapping, positions (N,2), headings (N,)).
     Minimal validation; missing optional keys take the defaults."""
     if "region" not in scenario:
@@ -771,8 +823,8 @@ def parse_scenario(scenario: Mapping[str, Any]):
         raise ValueError("neighbourhood must be 4 or 8")
     if params.max_iterations < 0 or params.stall_iterations < 0:
         raise ValueError("max_iterations and stall_iterations must be >= 0")
-    positions = []
-    headings = []
+    positions: list[list[float]] = []
+    headings: list[float] = []
     for r in scenario["robots"]:
         if isinstance(r, Mapping):
             positions.append([float(r["position"][0]), float(r["position"][1])])

@@ -269,7 +269,7 @@ impl ConvexRegion {
             let e1 = cur - prev;
             let e2 = next - cur;
             let turn = cross(e1, e2);
-            if !(turn > turn_min) {
+            if turn.is_nan() || turn <= turn_min {
                 let k = ccw[m];
                 if failure.is_none_or(|(f, _)| k < f) {
                     failure = Some((k, turn));
@@ -351,7 +351,7 @@ impl ConvexRegion {
             .zip(&self.edge_lengths)
         {
             let c = u.x * (q.y - a.y) - u.y * (q.x - a.x);
-            if !(c >= -EPS_INSIDE * len) {
+            if c.is_nan() || c < -EPS_INSIDE * len {
                 return false;
             }
         }
@@ -458,6 +458,12 @@ fn area_and_centroid(vertices: &[Vec2]) -> (f64, Vec2) {
         let mean = vertices.iter().fold(Vec2::zeros(), |s, v| s + v) / n as f64;
         (0.0, mean)
     }
+}
+
+/// Whether the signed area is positive (false for NaN).
+#[inline]
+fn has_positive_area(vertices: &[Vec2]) -> bool {
+    twice_signed_area(vertices) > 0.0
 }
 
 /// Twice the signed (shoelace) area, relative to the first vertex.
@@ -652,7 +658,7 @@ impl ConvexPolygon {
 
     /// True when there are fewer than 3 vertices or the signed area is not positive.
     pub fn is_empty(&self) -> bool {
-        self.vertices.len() < 3 || !(twice_signed_area(&self.vertices) > 0.0)
+        self.vertices.len() < 3 || !has_positive_area(&self.vertices)
     }
 
     /// The part inside `h` (see [`clip_in_place`](Self::clip_in_place)).
@@ -715,7 +721,7 @@ impl ConvexPolygon {
             let u = Vec2::new(b.x - a.x, b.y - a.y);
             let len = (u.x * u.x + u.y * u.y).sqrt();
             let c = u.x * (q.y - a.y) - u.y * (q.x - a.x);
-            if !(c >= -eps * len) {
+            if c.is_nan() || c < -eps * len {
                 return false;
             }
         }
@@ -772,7 +778,7 @@ impl LabelledPolygon {
 
     /// True when there are fewer than 3 vertices or the signed area is not positive.
     pub fn is_empty(&self) -> bool {
-        self.vertices.len() < 3 || !(twice_signed_area(&self.vertices) > 0.0)
+        self.vertices.len() < 3 || !has_positive_area(&self.vertices)
     }
 
     /// Keeps the part inside `h`; edges along the clip line get `EdgeTag::Cut(id)`. Same

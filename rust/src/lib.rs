@@ -15,6 +15,7 @@
 //! assert!(summary.iterations < 200);
 //! ```
 
+pub mod batch;
 pub mod controller;
 pub mod density;
 pub mod error;
@@ -23,6 +24,7 @@ pub mod geometry;
 pub mod grid;
 pub mod objective;
 pub mod partition;
+pub mod random;
 pub mod scenario;
 pub mod sensing;
 pub mod simulation;
@@ -30,6 +32,7 @@ pub mod simulation;
 #[cfg(feature = "python")]
 mod python;
 
+pub use batch::{run_batch, BatchControl};
 pub use controller::{Controller, ControllerParams, Decision};
 pub use density::Density;
 pub use error::{Error, Result};
@@ -37,4 +40,4 @@ pub use geometry::{ConvexPolygon, ConvexRegion, Vec2};
 pub use grid::{GridMap, GridSpec, Neighbourhood};
 pub use objective::HeadingMode;
 pub use scenario::{RobotStart, Scenario, PRESETS};
-pub use simulation::{EndReason, History, IterationMetrics, Simulation, Summary};
+pub use simulation::{EndReason, History, IterationMetrics, RunRecord, Simulation, Summary};

@@ -404,8 +404,8 @@ mod tests {
         let p = Vec2::new(0.0, 0.0);
         obj.push(p, Vec2::new(1.0, 1.0), 1.0, 2.0); // pi/4
         obj.push(p, Vec2::new(-1.0, -1.0), 1.0, 2.0); // -3pi/4
-        // Each point sits exactly behind the other's maximum, where its angular term has a
-        // cusp (alpha jumps from pi to -pi): that moves the maxima by ~1e-8, no more.
+                                                      // Each point sits exactly behind the other's maximum, where its angular term has a
+                                                      // cusp (alpha jumps from pi to -pi): that moves the maxima by ~1e-8, no more.
         let a = obj.best_heading(HeadingMode::Local, 0.5);
         let b = obj.best_heading(HeadingMode::Local, -2.0);
         assert!((a - PI / 4.0).abs() < 1e-7, "{a}");

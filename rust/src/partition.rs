@@ -125,7 +125,7 @@ impl RobotIndex {
         let nf = n.max(1) as f64;
         let mut size = (w * h / nf).sqrt();
         let alt = w.max(h) / nf;
-        if !(size >= alt) {
+        if size.is_nan() || size < alt {
             size = alt;
         }
         let (origin, size, nx, ny) = if all_finite && n > 1 && size > 0.0 && size.is_finite() {
@@ -237,7 +237,7 @@ impl RobotIndex {
     #[inline]
     fn bucket_xy(&self, q: Vec2) -> (usize, usize) {
         let clamp = |f: f64, n: usize| -> usize {
-            if !(f >= 0.0) {
+            if f.is_nan() || f < 0.0 {
                 0
             } else if f >= (n - 1) as f64 {
                 n - 1
@@ -374,13 +374,26 @@ impl RobotIndex {
             }
             pending.truncate(kept);
             pending[..ready].sort_unstable();
-            for k in 0..ready {
-                let (d2, j, t) = pending[k];
+            for &(d2, j, t) in &pending[..ready] {
                 if f64::from_bits(d2) >= 4.0 * r2max {
                     // This and every later candidate (pending or unsearched) is too far.
                     break 'rings;
                 }
-                let h = HalfPlane::bisector(p, self.entries[t].0);
+                // Cheap exact pre-test: the bisector cuts only if some vertex v has
+                // (v - p) · (q - p) > |q - p|² / 2. When none does, every signed distance is
+                // <= 0 up to rounding (far below the clip tolerance), so the clip would leave
+                // the polygon unchanged: skip it.
+                let q = self.entries[t].0;
+                let (ex, ey) = (q.x - p.x, q.y - p.y);
+                let half = 0.5 * f64::from_bits(d2);
+                if !polygon
+                    .vertices()
+                    .iter()
+                    .any(|v| (v.x - p.x) * ex + (v.y - p.y) * ey > half)
+                {
+                    continue;
+                }
+                let h = HalfPlane::bisector(p, q);
                 if polygon.clip_in_place(&h, j, clip) {
                     r2max = polygon.max_distance_sq(p);
                     if polygon.is_empty() {

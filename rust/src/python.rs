@@ -15,6 +15,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
+use crate::batch::{run_batch as core_run_batch, BatchControl};
 use crate::controller::{Controller, ControllerParams, Decision};
 use crate::density::Density;
 use crate::error::Error;
@@ -24,7 +25,7 @@ use crate::grid::{state, GridMap, GridSpec, Neighbourhood};
 use crate::objective::{self as core_objective, HeadingMode};
 use crate::partition::Cell;
 use crate::scenario::{RobotStart, Scenario, PRESETS};
-use crate::simulation::{EndReason, Simulation};
+use crate::simulation::{EndReason, History, Simulation, Summary};
 
 // ---------------------------------------------------------------------------------------
 // Errors: each kind maps to one class of `discoverage.errors`.
@@ -534,6 +535,25 @@ impl PyScenario {
         Ok(d)
     }
 
+    /// The same scenario with `count` robots at seeded random start positions (uniform in
+    /// the region, at least `min_separation` metres apart, random headings).
+    #[pyo3(signature = (count, seed, min_separation=None))]
+    fn random_starts(
+        &self,
+        py: Python<'_>,
+        count: usize,
+        seed: u64,
+        min_separation: Option<f64>,
+    ) -> PyResult<Self> {
+        let sep = min_separation.unwrap_or(self.inner.resolution);
+        Ok(PyScenario {
+            inner: self
+                .inner
+                .with_random_starts(count, seed, sep)
+                .or_raise(py)?,
+        })
+    }
+
     /// A copy with some parameters changed, e.g. `s.replace(theta=0.8)`.
     #[pyo3(signature = (**changes))]
     fn replace(&self, py: Python<'_>, changes: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
@@ -852,7 +872,23 @@ struct PyRunResult {
 
 impl PyRunResult {
     fn from_simulation(py: Python<'_>, sim: &Simulation) -> PyResult<Self> {
-        let h = sim.history();
+        let summary = sim.summary();
+        Self::from_parts(
+            py,
+            sim.scenario(),
+            sim.history(),
+            &summary,
+            sim.region_cells(),
+        )
+    }
+
+    fn from_parts(
+        py: Python<'_>,
+        scenario: &Scenario,
+        h: &History,
+        s: &Summary,
+        region_cells: usize,
+    ) -> PyResult<Self> {
         let m = &h.metrics;
         let col_f = |f: fn(&crate::simulation::IterationMetrics) -> f64| {
             PyArray1::from_vec(py, m.iter().map(f).collect()).unbind()
@@ -861,7 +897,7 @@ impl PyRunResult {
             PyArray1::from_vec(py, m.iter().map(|r| f(r) as u64).collect()).unbind()
         };
         let k = h.positions.len();
-        let n = sim.positions().len();
+        let n = scenario.robots.len();
         let flat: Vec<f64> = h
             .positions
             .iter()
@@ -875,14 +911,13 @@ impl PyRunResult {
             .map_err(|e| PyValueError::new_err(e.to_string()))?
             .into_pyarray(py)
             .unbind();
-        let s = sim.summary();
         let summary = PyDict::new(py);
-        summary.set_item("scenario", &sim.scenario().name)?;
+        summary.set_item("scenario", &scenario.name)?;
         summary.set_item("robots", n)?;
         summary.set_item("iterations", s.iterations)?;
         summary.set_item("end_reason", s.end_reason.map(EndReason::name))?;
         summary.set_item("explored_fraction", s.explored_fraction)?;
-        summary.set_item("cells_in_region", sim.region_cells())?;
+        summary.set_item("cells_in_region", region_cells)?;
         for (level, at) in s.iterations_to {
             summary.set_item(format!("iterations_to_{level}"), at)?;
         }
@@ -904,11 +939,11 @@ impl PyRunResult {
             headings,
             iterations: s.iterations,
             end_reason: s.end_reason.map(EndReason::name),
-            cells_in_region: sim.region_cells(),
+            cells_in_region: region_cells,
             scenario: Py::new(
                 py,
                 PyScenario {
-                    inner: sim.scenario().clone(),
+                    inner: scenario.clone(),
                 },
             )?,
             summary: summary.unbind(),
@@ -1136,6 +1171,9 @@ impl PyDecision {
 // ---------------------------------------------------------------------------------------
 // Functions.
 
+/// Position, headings, frontier points and weights of the objective functions.
+type ObjectiveInputs = (Vec2, Vec<f64>, Vec<Vec2>, Vec<f64>);
+
 fn objective_inputs(
     py: Python<'_>,
     position: &Bound<'_, PyAny>,
@@ -1144,7 +1182,7 @@ fn objective_inputs(
     weights: &Bound<'_, PyAny>,
     theta: f64,
     sigma: f64,
-) -> PyResult<(Vec2, Vec<f64>, Vec<Vec2>, Vec<f64>)> {
+) -> PyResult<ObjectiveInputs> {
     let p = point(position, "position")?;
     let h = values1(headings, "headings")?;
     let pts = points(points_obj, "points")?;
@@ -1240,6 +1278,64 @@ fn best_heading(
     }))
 }
 
+/// Runs every scenario to its end in parallel on `threads` threads (None: all cores), with
+/// the GIL released; returns the results in order. `progress(done, total)` is called a few
+/// times a second. Ctrl-C cancels the batch and raises KeyboardInterrupt.
+#[pyfunction]
+#[pyo3(signature = (scenarios, threads=None, progress=None))]
+fn run_batch(
+    py: Python<'_>,
+    scenarios: Vec<PyRef<'_, PyScenario>>,
+    threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Vec<PyRunResult>> {
+    let list: Vec<Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
+    let total = list.len();
+    let control = std::sync::Arc::new(BatchControl::default());
+    let worker = {
+        let control = control.clone();
+        std::thread::Builder::new()
+            .name("discoverage-batch".into())
+            .spawn(move || core_run_batch(&list, threads, &control))
+            .map_err(|e| PyValueError::new_err(format!("cannot start the batch: {e}")))?
+    };
+    let mut interrupted = None;
+    while !worker.is_finished() {
+        py.detach(|| {
+            let start = Instant::now();
+            while !worker.is_finished() && start.elapsed() < Duration::from_millis(100) {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+        });
+        if let Err(e) = py.check_signals() {
+            control.cancel();
+            interrupted = Some(e);
+            break;
+        }
+        if let Some(cb) = &progress {
+            if let Err(e) = cb.call1(py, (control.done(), total)) {
+                control.cancel();
+                interrupted = Some(e);
+                break;
+            }
+        }
+    }
+    let records = py
+        .detach(|| worker.join())
+        .map_err(|_| PyValueError::new_err("internal error: a batch worker stopped"))?;
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    if let Some(cb) = &progress {
+        cb.call1(py, (control.done(), total))?;
+    }
+    records
+        .or_raise(py)?
+        .iter()
+        .map(|r| PyRunResult::from_parts(py, &r.scenario, &r.history, &r.summary, r.region_cells))
+        .collect()
+}
+
 /// The presets: a list of (name, description).
 #[pyfunction]
 fn presets() -> Vec<(&'static str, &'static str)> {
@@ -1258,5 +1354,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(objective_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(best_heading, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     Ok(())
 }

@@ -37,6 +37,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{ConvexRegion, Vec2};
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::objective::HeadingMode;
+use crate::random::SplitMix64;
 
 /// Where a robot starts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,6 +219,63 @@ impl Scenario {
             return Err(Error::param("stall_iterations", "must be at least 1"));
         }
         Ok((region, spec))
+    }
+
+    /// The same scenario with `count` robots at random start positions drawn from `seed`:
+    /// uniform in the region, at least `min_separation` metres apart, headings uniform in
+    /// (-π, π]. The same seed gives the same positions on every machine.
+    pub fn with_random_starts(
+        &self,
+        count: usize,
+        seed: u64,
+        min_separation: f64,
+    ) -> Result<Scenario> {
+        if count == 0 {
+            return Err(Error::param("robots", "needs at least one robot"));
+        }
+        if !(min_separation.is_finite() && min_separation >= 0.0) {
+            return Err(Error::param(
+                "min_separation",
+                format!("must be finite and >= 0, got {min_separation}"),
+            ));
+        }
+        let region = ConvexRegion::new(&self.region)?;
+        let (lo, hi) = region.bounding_box();
+        let mut rng = SplitMix64::new(seed);
+        let mut robots: Vec<RobotStart> = Vec::with_capacity(count);
+        let attempts = 1000 * count + 1000;
+        for _ in 0..attempts {
+            if robots.len() == count {
+                break;
+            }
+            let p = Vec2::new(
+                lo.x + rng.next_f64() * (hi.x - lo.x),
+                lo.y + rng.next_f64() * (hi.y - lo.y),
+            );
+            let heading = std::f64::consts::PI * (1.0 - 2.0 * rng.next_f64());
+            let apart = robots
+                .iter()
+                .all(|r| (r.position - p).norm() >= min_separation.max(1e-9));
+            if region.contains(p) && apart {
+                robots.push(RobotStart {
+                    position: p,
+                    heading,
+                });
+            }
+        }
+        if robots.len() < count {
+            return Err(Error::param(
+                "min_separation",
+                format!(
+                    "could not place {count} robots {min_separation} m apart in the region \
+                     (placed {})",
+                    robots.len()
+                ),
+            ));
+        }
+        let mut s = self.clone();
+        s.robots = robots;
+        Ok(s)
     }
 
     /// Reads a scenario from TOML text and validates it.
@@ -494,6 +552,23 @@ mod tests {
         let ok = Scenario::from_toml_str(base).unwrap();
         assert_eq!(ok.resolution, 0.4);
         assert_eq!(ok.density, Density::Uniform);
+    }
+
+    #[test]
+    fn random_starts_are_seeded_inside_and_apart() {
+        let base = Scenario::preset("paper-fig7").unwrap();
+        let a = base.with_random_starts(5, 42, 0.4).unwrap();
+        let b = base.with_random_starts(5, 42, 0.4).unwrap();
+        let c = base.with_random_starts(5, 43, 0.4).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a.robots, c.robots);
+        a.validate().unwrap();
+        for (i, r) in a.robots.iter().enumerate() {
+            for q in &a.robots[i + 1..] {
+                assert!((r.position - q.position).norm() >= 0.4);
+            }
+        }
+        assert!(base.with_random_starts(1000, 1, 5.0).is_err());
     }
 
     #[test]

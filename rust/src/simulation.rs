@@ -80,6 +80,20 @@ pub struct Summary {
     pub min_distance: f64,
 }
 
+/// What remains of a finished run once its map is dropped: the scenario, the record and the
+/// summary (what a batch of thousands of runs keeps).
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    /// The scenario that was run.
+    pub scenario: Scenario,
+    /// Metrics and trajectories per iteration.
+    pub history: History,
+    /// The summary figures.
+    pub summary: Summary,
+    /// Cells of the region.
+    pub region_cells: usize,
+}
+
 /// One exploration run (Algorithm 1 of the paper).
 pub struct Simulation {
     scenario: Scenario,
@@ -282,6 +296,17 @@ impl Simulation {
             .iter()
             .map(|&c| index.nearest(spec.centre(c as usize)) as u32)
             .collect()
+    }
+
+    /// The run's record, without the map.
+    pub fn into_record(self) -> RunRecord {
+        let summary = self.summary();
+        RunRecord {
+            summary,
+            region_cells: self.region_cells,
+            history: self.history,
+            scenario: self.scenario,
+        }
     }
 
     /// The summary figures of the run so far.

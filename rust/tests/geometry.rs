@@ -489,4 +489,30 @@ proptest! {
             prop_assert!(region.contains(*q));
         }
     }
+
+    #[test]
+    fn clip_by_a_chord_through_two_corners_has_no_duplicates(
+        k in 4usize..24, r in 1e-3f64..1e3, cx in -1e4f64..1e4, cy in -1e4f64..1e4,
+        phase in 0.0f64..7.0, a in 0usize..24, gap in 2usize..22,
+    ) {
+        let corners = regular(k, r, (cx, cy), phase);
+        let region = ConvexRegion::new(&corners).unwrap();
+        let c = region.corners();
+        let (i, j) = (a % k, (a + 2 + gap % (k - 3).max(1)) % k);
+        prop_assume!(i != j);
+        // The line through corners i and j, both ways round.
+        let h = HalfPlane::bisector(Vec2::zeros(), Vec2::new(c[j].y - c[i].y, c[i].x - c[j].x));
+        let h = HalfPlane { normal: h.normal, offset: h.normal.dot(&c[i]) };
+        let comp = HalfPlane { normal: -h.normal, offset: -h.offset };
+        let p = region.as_polygon();
+        let (x, y) = (p.clip(&h), p.clip(&comp));
+        prop_assert!((x.area() + y.area() - region.area()).abs() <= 1e-9 * region.area());
+        let count = |q: &ConvexPolygon| q.vertices().len();
+        // The chord splits the k corners into two chains sharing corners i and j: no
+        // crossing points are added.
+        prop_assert_eq!(count(&x) + count(&y), k + 2, "{:?} | {:?}", x.vertices(), y.vertices());
+        for q in [&x, &y] {
+            assert_convex_ccw(q.vertices(), region.scale());
+        }
+    }
 }

@@ -384,6 +384,50 @@ fn nearest_breaks_exact_ties_to_the_lowest_index() {
     assert_eq!(index.len(), 4);
 }
 
+#[test]
+fn partition_far_from_the_origin_and_at_small_scale_matches_brute_force() {
+    for (offset, side) in [(1e6, 100.0), (-3e5, 1.0), (0.0, 1e-3), (1e4, 1e-2)] {
+        let region = ConvexRegion::new(&[
+            [offset, offset],
+            [offset + side, offset],
+            [offset + 1.3 * side, offset + 0.7 * side],
+            [offset + 0.2 * side, offset + side],
+        ])
+        .unwrap();
+        let mut rng = Lcg(17);
+        let mut positions = Vec::new();
+        while positions.len() < 80 {
+            let q = v(offset + 1.3 * side * rng.next(), offset + side * rng.next());
+            if region.contains(q) {
+                positions.push(q);
+            }
+        }
+        let cells = voronoi_cells(&region, &positions);
+        check_partition(&region, &positions, &cells);
+    }
+}
+
+#[test]
+fn caller_errors_do_not_panic() {
+    let region = square(10.0);
+    // Coincident robots: no bisector between them; both get the same cell.
+    let cells = voronoi_cells(&region, &[v(2.0, 2.0), v(2.0, 2.0), v(8.0, 8.0)]);
+    assert_eq!(cells[0].polygon, cells[1].polygon);
+    assert!((cells[0].polygon.area() - 50.0).abs() < 1e-12);
+    assert_eq!(cells[0].neighbours, vec![2]);
+    // A robot outside the region: its cell is what is left of Q on its side (here nothing).
+    let cells = voronoi_cells(&region, &[v(5.0, 5.0), v(-30.0, 5.0)]);
+    assert!((cells[0].polygon.area() - 100.0).abs() < 1e-12);
+    assert!(cells[1].polygon.is_empty());
+    assert!(cells[1].neighbours.is_empty());
+    // Non-finite positions fall back to one bucket and still answer.
+    let odd = [v(f64::NAN, 0.0), v(1.0, 1.0), v(f64::INFINITY, 2.0)];
+    let index = RobotIndex::new(&odd);
+    assert_eq!(index.nearest(v(1.0, 1.5)), 1);
+    assert_eq!(index.nearest(v(f64::NAN, 1.5)), 0);
+    let _ = voronoi_cells(&region, &odd);
+}
+
 /// A small deterministic generator for the fixed large cases (uniform in [0, 1)).
 struct Lcg(u64);
 impl Lcg {

@@ -2,14 +2,19 @@
 //! grows, and the results do not depend on the number of threads.
 
 use discoverage::partition::voronoi_cells;
-use discoverage::{ConvexRegion, Density, EndReason, HeadingMode, RobotStart, Scenario, Simulation, Vec2};
+use discoverage::{
+    ConvexRegion, Density, EndReason, HeadingMode, RobotStart, Scenario, Simulation, Vec2,
+};
 use proptest::prelude::*;
 
 fn scenario(corners: Vec<[f64; 2]>, starts: Vec<Vec2>, global: bool) -> Scenario {
     let mut s = Scenario::paper_defaults("random", &corners, Density::Uniform);
     s.robots = starts
         .into_iter()
-        .map(|position| RobotStart { position, heading: 0.0 })
+        .map(|position| RobotStart {
+            position,
+            heading: 0.0,
+        })
         .collect();
     s.max_iterations = 400;
     s.stall_iterations = 40;
@@ -34,7 +39,10 @@ fn paper_fig7_completes_and_keeps_robots_apart() {
 fn results_do_not_depend_on_the_number_of_threads() {
     let s = Scenario::preset("paper-fig7").unwrap();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut sim = Simulation::new(&s).unwrap();
             sim.run();
