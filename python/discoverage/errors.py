@@ -52,3 +52,7 @@ class UnknownPresetError(InputError):
 
 class DiscoverageIOError(DiscoverageError, OSError):
     """A file could not be read or written."""
+
+
+class InternalError(DiscoverageError):
+    """A bug in discoverage (a Rust panic caught at the boundary). Please report it."""

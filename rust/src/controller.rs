@@ -48,7 +48,23 @@ impl ControllerParams {
     /// Checks every parameter's domain.
     pub fn validate(&self) -> Result<()> {
         positive("theta", self.theta)?;
+        if self.theta < MIN_THETA {
+            return Err(Error::param(
+                "theta",
+                format!(
+                    "must be at least {MIN_THETA} rad, got {}: the heading search samples \
+                     every theta/4",
+                    self.theta
+                ),
+            ));
+        }
         positive("sigma", self.sigma)?;
+        if self.sigma < MIN_SIGMA {
+            return Err(Error::param(
+                "sigma",
+                format!("must be at least {MIN_SIGMA} m, got {}", self.sigma),
+            ));
+        }
         positive("speed", self.speed)?;
         if !(self.robot_radius.is_finite() && self.robot_radius >= 0.0) {
             return Err(Error::param(
@@ -59,6 +75,14 @@ impl ControllerParams {
         Ok(())
     }
 }
+
+/// The smallest opening angle theta, radians: the heading search samples every theta/4,
+/// so its cost grows as 1/theta.
+pub const MIN_THETA: f64 = 1e-3;
+
+/// The smallest distance width sigma, metres (below it `d²/(2 sigma²)` overflows for
+/// every frontier).
+pub const MIN_SIGMA: f64 = 1e-6;
 
 /// Checks that `value` is positive and finite.
 pub(crate) fn positive(name: &str, value: f64) -> Result<()> {

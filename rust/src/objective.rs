@@ -61,19 +61,26 @@ pub fn wrap_heading(x: f64) -> f64 {
     }
 }
 
-/// The sample step of the heading search: `2π / M`, `M = max(16, ceil(2π / (theta / 4)))`.
+/// The number M of heading samples, `max(16, ceil(2π / (theta / 4)))`, at most
+/// [`MAX_SAMPLES`] (reached for theta below about 4e-4 rad, which the controller rejects).
 pub fn sample_count(theta: f64) -> usize {
     let m = (TAU / (theta / 4.0)).ceil();
-    if m.is_finite() {
-        (m as usize).max(16)
-    } else {
+    if m.is_finite() && m >= 16.0 {
+        (m as usize).min(MAX_SAMPLES)
+    } else if m.is_nan() || m < 16.0 {
         16
+    } else {
+        MAX_SAMPLES
     }
 }
 
+/// The most heading samples the search takes.
+pub const MAX_SAMPLES: usize = 1 << 16;
+
 /// The raw objective H(delta) of eq. 4-5 at each heading, for a robot at `position` and
 /// frontier points with weights (phi times cell area). No scaling: far frontiers underflow
-/// to 0 here, exactly as the formula says.
+/// to 0 here, exactly as the formula says. Inputs are validated (finite values, one weight
+/// per point, weights >= 0, theta and sigma positive).
 pub fn objective(
     position: Vec2,
     headings: &[f64],
@@ -81,8 +88,17 @@ pub fn objective(
     weights: &[f64],
     theta: f64,
     sigma: f64,
-) -> Vec<f64> {
-    raw_sums(position, headings, points, weights, theta, sigma, |_| 1.0)
+) -> Result<Vec<f64>> {
+    check_objective_inputs(position, headings, points, weights, theta, sigma)?;
+    Ok(raw_sums(
+        position,
+        headings,
+        points,
+        weights,
+        theta,
+        sigma,
+        |_| 1.0,
+    ))
 }
 
 /// The raw derivative dH/d delta of eq. 7 at each heading (same inputs as [`objective`]).
@@ -93,11 +109,91 @@ pub fn objective_derivative(
     weights: &[f64],
     theta: f64,
     sigma: f64,
-) -> Vec<f64> {
+) -> Result<Vec<f64>> {
+    check_objective_inputs(position, headings, points, weights, theta, sigma)?;
     let inv_t2 = 1.0 / (theta * theta);
-    raw_sums(position, headings, points, weights, theta, sigma, |a| {
-        a * inv_t2
-    })
+    Ok(raw_sums(
+        position,
+        headings,
+        points,
+        weights,
+        theta,
+        sigma,
+        |a| a * inv_t2,
+    ))
+}
+
+/// The heading search of the engine on given frontier points and weights: the local
+/// maximum climbed to from `previous`, or the global maximum (same checks as [`objective`]).
+pub fn best_heading(
+    position: Vec2,
+    points: &[Vec2],
+    weights: &[f64],
+    previous: f64,
+    theta: f64,
+    sigma: f64,
+    mode: HeadingMode,
+) -> Result<f64> {
+    check_objective_inputs(position, &[previous], points, weights, theta, sigma)?;
+    if theta < crate::controller::MIN_THETA {
+        return Err(Error::param(
+            "theta",
+            format!(
+                "must be at least {} rad for the heading search, got {theta}",
+                crate::controller::MIN_THETA
+            ),
+        ));
+    }
+    let mut objective = RobotObjective::default();
+    objective.reset(theta);
+    for (q, &w) in points.iter().zip(weights) {
+        objective.push(position, *q, w, sigma);
+    }
+    Ok(objective.best_heading(mode, previous))
+}
+
+fn check_objective_inputs(
+    position: Vec2,
+    headings: &[f64],
+    points: &[Vec2],
+    weights: &[f64],
+    theta: f64,
+    sigma: f64,
+) -> Result<()> {
+    let finite = |v: Vec2| v.x.is_finite() && v.y.is_finite();
+    if !finite(position) {
+        return Err(Error::param("position", "must be finite"));
+    }
+    if let Some(i) = headings.iter().position(|h| !h.is_finite()) {
+        return Err(Error::param("headings", format!("entry {i} is not finite")));
+    }
+    if let Some(i) = points.iter().position(|&q| !finite(q)) {
+        return Err(Error::param("points", format!("point {i} is not finite")));
+    }
+    if weights.len() != points.len() {
+        return Err(Error::param(
+            "weights",
+            format!("has {} entries for {} points", weights.len(), points.len()),
+        ));
+    }
+    if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+        return Err(Error::param(
+            "weights",
+            format!(
+                "entry {i} is {}: weights must be finite and >= 0",
+                weights[i]
+            ),
+        ));
+    }
+    for (name, value) in [("theta", theta), ("sigma", sigma)] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::param(
+                name,
+                format!("must be positive and finite, got {value}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn raw_sums(
@@ -345,10 +441,10 @@ mod tests {
             .map(|k| 0.5 + (k as f64 * 0.7).sin().abs())
             .collect();
         let hs: Vec<f64> = (0..40).map(|k| -3.1 + k as f64 * 0.155).collect();
-        let d = objective_derivative(p, &hs, &points, &weights, 0.5, 2.0);
+        let d = objective_derivative(p, &hs, &points, &weights, 0.5, 2.0).unwrap();
         let e = 1e-6;
         for (k, &x) in hs.iter().enumerate() {
-            let f = objective(p, &[x + e, x - e], &points, &weights, 0.5, 2.0);
+            let f = objective(p, &[x + e, x - e], &points, &weights, 0.5, 2.0).unwrap();
             let fd = (f[0] - f[1]) / (2.0 * e);
             assert!(
                 (fd - d[k]).abs() < 1e-6 * (1.0 + d[k].abs()),
@@ -356,6 +452,39 @@ mod tests {
                 d[k]
             );
         }
+    }
+
+    #[test]
+    fn objective_rejects_bad_inputs_by_name() {
+        let p = Vec2::zeros();
+        let q = [Vec2::new(1.0, 0.0)];
+        let name = |r: Result<Vec<f64>>| match r {
+            Err(Error::InvalidParameter { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            name(objective(p, &[0.0], &q, &[1.0, 2.0], 0.5, 2.0)),
+            "weights"
+        );
+        assert_eq!(
+            name(objective(p, &[f64::NAN], &q, &[1.0], 0.5, 2.0)),
+            "headings"
+        );
+        assert_eq!(name(objective(p, &[0.0], &q, &[-1.0], 0.5, 2.0)), "weights");
+        assert_eq!(name(objective(p, &[0.0], &q, &[1.0], 0.0, 2.0)), "theta");
+        assert_eq!(
+            name(objective(p, &[0.0], &q, &[1.0], 0.5, f64::INFINITY)),
+            "sigma"
+        );
+        let nan = Vec2::new(f64::NAN, 0.0);
+        assert_eq!(
+            name(objective(nan, &[0.0], &q, &[1.0], 0.5, 2.0)),
+            "position"
+        );
+        assert_eq!(
+            name(objective(p, &[0.0], &[nan], &[1.0], 0.5, 2.0)),
+            "points"
+        );
     }
 
     #[test]
@@ -380,7 +509,7 @@ mod tests {
         obj.push(p, Vec2::new(3000.0, -4000.0), 1.0, 2.0);
         obj.push(p, Vec2::new(3000.0, -4000.4), 1.0, 2.0);
         assert_eq!(
-            objective(p, &[0.0], &[Vec2::new(3000.0, -4000.0)], &[1.0], 0.5, 2.0)[0],
+            objective(p, &[0.0], &[Vec2::new(3000.0, -4000.0)], &[1.0], 0.5, 2.0).unwrap()[0],
             0.0
         );
         let h = obj.best_heading(HeadingMode::Local, 2.0);

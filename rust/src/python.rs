@@ -50,6 +50,27 @@ fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
     made.unwrap_or_else(|_| PyValueError::new_err(message))
 }
 
+/// Runs `f` without the GIL; a panic inside (a bug, never an input error) comes back as
+/// `discoverage.errors.InternalError` instead of unwinding into Python.
+fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)))
+        .map_err(|payload| internal_error(py, &payload))
+}
+
+fn internal_error(py: Python<'_>, payload: &Box<dyn std::any::Any + Send>) -> PyErr {
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    let message = format!("internal error (please report it): {what}");
+    py.import("discoverage.errors")
+        .and_then(|m| m.getattr("InternalError"))
+        .and_then(|cls| cls.call1((message.clone(),)))
+        .map(PyErr::from_value)
+        .unwrap_or_else(|_| pyo3::exceptions::PyRuntimeError::new_err(message))
+}
+
 trait OrRaise<T> {
     fn or_raise(self, py: Python<'_>) -> PyResult<T>;
 }
@@ -70,6 +91,9 @@ fn param_error(py: Python<'_>, name: &str, reason: impl Into<String>) -> PyErr {
 /// An `(n, 2)` array-like of finite-or-not floats (finiteness is the core's to judge).
 fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec2>> {
     let py = obj.py();
+    if obj.len().is_ok_and(|n| n == 0) {
+        return Ok(Vec::new()); // an empty list or (0,)-shaped array: no points
+    }
     let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         param_error(
             py,
@@ -689,15 +713,15 @@ impl PySimulation {
     #[new]
     fn new(py: Python<'_>, scenario: &PyScenario) -> PyResult<Self> {
         let s = scenario.inner.clone();
-        let inner = py.detach(move || Simulation::new(&s)).or_raise(py)?;
+        let inner = guarded(py, move || Simulation::new(&s))?.or_raise(py)?;
         Ok(PySimulation { inner })
     }
 
     /// One iteration (decide, move, sense). Returns the end reason once the run is over,
     /// else None.
-    fn step(&mut self, py: Python<'_>) -> Option<&'static str> {
+    fn step(&mut self, py: Python<'_>) -> PyResult<Option<&'static str>> {
         let sim = &mut self.inner;
-        py.detach(move || sim.step()).map(EndReason::name)
+        Ok(guarded(py, move || sim.step())?.map(EndReason::name))
     }
 
     /// Runs until the run ends (or `max_steps` more iterations), then returns the result.
@@ -708,7 +732,7 @@ impl PySimulation {
         let mut left = max_steps.unwrap_or(u64::MAX);
         while left > 0 && self.inner.end_reason().is_none() {
             let sim = &mut self.inner;
-            let done = py.detach(|| {
+            let done = guarded(py, || {
                 let start = Instant::now();
                 while left > 0 && start.elapsed() < SIGNAL_CHECK {
                     left -= 1;
@@ -717,7 +741,7 @@ impl PySimulation {
                     }
                 }
                 false
-            });
+            })?;
             py.check_signals()?;
             if done {
                 break;
@@ -1120,17 +1144,20 @@ impl PyController {
         }
         let neighbourhood = self.neighbourhood;
         let controller = &self.inner;
-        let decided = py.detach(move || -> crate::error::Result<(Decision, Vec<Vec2>)> {
-            let mut map = GridMap::from_states(spec, states)?;
-            let frontier = Frontier::scan(&mut map, neighbourhood);
-            let d = controller.decide(&map, frontier.cells(), &positions, &headings)?;
-            let centres = frontier
-                .cells()
-                .iter()
-                .map(|&c| spec.centre(c as usize))
-                .collect();
-            Ok((d, centres))
-        });
+        let decided = guarded(
+            py,
+            move || -> crate::error::Result<(Decision, Vec<Vec2>)> {
+                let mut map = GridMap::from_states(spec, states)?;
+                let frontier = Frontier::scan(&mut map, neighbourhood);
+                let d = controller.decide(&map, frontier.cells(), &positions, &headings)?;
+                let centres = frontier
+                    .cells()
+                    .iter()
+                    .map(|&c| spec.centre(c as usize))
+                    .collect();
+                Ok((d, centres))
+            },
+        )?;
         let (d, centres) = decided.or_raise(py)?;
         Ok(PyDecision {
             headings: PyArray1::from_vec(py, d.headings).unbind(),
@@ -1175,41 +1202,17 @@ impl PyDecision {
 type ObjectiveInputs = (Vec2, Vec<f64>, Vec<Vec2>, Vec<f64>);
 
 fn objective_inputs(
-    py: Python<'_>,
     position: &Bound<'_, PyAny>,
     headings: &Bound<'_, PyAny>,
     points_obj: &Bound<'_, PyAny>,
     weights: &Bound<'_, PyAny>,
-    theta: f64,
-    sigma: f64,
 ) -> PyResult<ObjectiveInputs> {
-    let p = point(position, "position")?;
-    let h = values1(headings, "headings")?;
-    let pts = points(points_obj, "points")?;
-    let w = values1(weights, "weights")?;
-    if w.len() != pts.len() {
-        return Err(param_error(
-            py,
-            "weights",
-            format!("has {} entries for {} points", w.len(), pts.len()),
-        ));
-    }
-    crate::controller::positive("theta", theta).or_raise(py)?;
-    crate::controller::positive("sigma", sigma).or_raise(py)?;
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    if !(p.x.is_finite() && p.y.is_finite()) {
-        return Err(param_error(py, "position", "must be finite"));
-    }
-    if !finite(&h) {
-        return Err(param_error(py, "headings", "must be finite"));
-    }
-    if !pts.iter().all(|q| q.x.is_finite() && q.y.is_finite()) {
-        return Err(param_error(py, "points", "must be finite"));
-    }
-    if !w.iter().all(|x| x.is_finite() && *x >= 0.0) {
-        return Err(param_error(py, "weights", "must be finite and >= 0"));
-    }
-    Ok((p, h, pts, w))
+    Ok((
+        point(position, "position")?,
+        values1(headings, "headings")?,
+        points(points_obj, "points")?,
+        values1(weights, "weights")?,
+    ))
 }
 
 /// H(delta) of eq. 4-5 for a robot at `position`, at each of `headings`, over frontier
@@ -1225,10 +1228,11 @@ fn objective<'py>(
     theta: f64,
     sigma: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (p, h, pts, w) =
-        objective_inputs(py, &position, &headings, &points, &weights, theta, sigma)?;
-    let out = py.detach(move || core_objective::objective(p, &h, &pts, &w, theta, sigma));
-    Ok(PyArray1::from_vec(py, out))
+    let (p, h, pts, w) = objective_inputs(&position, &headings, &points, &weights)?;
+    let out = guarded(py, move || {
+        core_objective::objective(p, &h, &pts, &w, theta, sigma)
+    })?;
+    Ok(PyArray1::from_vec(py, out.or_raise(py)?))
 }
 
 /// dH/d delta of eq. 7 (same arguments as `objective`).
@@ -1243,11 +1247,11 @@ fn objective_derivative<'py>(
     theta: f64,
     sigma: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (p, h, pts, w) =
-        objective_inputs(py, &position, &headings, &points, &weights, theta, sigma)?;
-    let out =
-        py.detach(move || core_objective::objective_derivative(p, &h, &pts, &w, theta, sigma));
-    Ok(PyArray1::from_vec(py, out))
+    let (p, h, pts, w) = objective_inputs(&position, &headings, &points, &weights)?;
+    let out = guarded(py, move || {
+        core_objective::objective_derivative(p, &h, &pts, &w, theta, sigma)
+    })?;
+    Ok(PyArray1::from_vec(py, out.or_raise(py)?))
 }
 
 /// The heading search of the engine on given frontier points: the maximiser of H from
@@ -1265,17 +1269,12 @@ fn best_heading(
     sigma: f64,
     mode: &str,
 ) -> PyResult<f64> {
-    let prev = PyTuple::new(py, [previous])?.into_any();
-    let (p, h, pts, w) = objective_inputs(py, &position, &prev, &points, &weights, theta, sigma)?;
+    let (p, _, pts, w) = objective_inputs(&position, &PyTuple::empty(py), &points, &weights)?;
     let mode = HeadingMode::from_name(mode).or_raise(py)?;
-    Ok(py.detach(move || {
-        let mut obj = core_objective::RobotObjective::default();
-        obj.reset(theta);
-        for (q, &wq) in pts.iter().zip(&w) {
-            obj.push(p, *q, wq, sigma);
-        }
-        obj.best_heading(mode, h[0])
-    }))
+    guarded(py, move || {
+        core_objective::best_heading(p, &pts, &w, previous, theta, sigma, mode)
+    })?
+    .or_raise(py)
 }
 
 /// Runs every scenario to its end in parallel on `threads` threads (None: all cores), with
@@ -1322,7 +1321,7 @@ fn run_batch(
     }
     let records = py
         .detach(|| worker.join())
-        .map_err(|_| PyValueError::new_err("internal error: a batch worker stopped"))?;
+        .map_err(|payload| internal_error(py, &payload))?;
     if let Some(e) = interrupted {
         return Err(e);
     }

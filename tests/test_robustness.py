@@ -1,0 +1,419 @@
+"""Hostile input, invariants, determinism and concurrency.
+
+Fuzz tests throw random and adversarial values at every entry point for a bounded number of
+examples: each call either returns a valid result or raises a DiscoverageError, never a
+panic, a hang or a crash.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import discoverage as dc
+
+SQUARE = [[0, 0], [10, 0], [10, 10], [0, 10]]
+FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+nasty_floats = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.sampled_from([0.0, -0.0, 1e-300, -1e-300, 1e300, 5e-324, 0.4, 2.0, -1.0]),
+)
+plain_floats = st.floats(-20, 20, allow_nan=False)
+
+
+def hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull, counter-clockwise (Andrew's monotone chain)."""
+    pts = sorted(map(tuple, points))
+
+    def cross(o: Any, a: Any, b: Any) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    lower: list[Any] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list[Any] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def inside(region: np.ndarray, p: np.ndarray, eps: float = 1e-7) -> bool:
+    a, b = region, np.roll(region, -1, axis=0)
+    c = (b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (p[0] - a[:, 0])
+    return bool(np.all(c >= -eps * np.linalg.norm(b - a, axis=1)))
+
+
+def check_run(sim: dc.Simulation, steps: int) -> None:
+    """Runs a few steps and checks what must hold of any valid simulation."""
+    region = np.array(sim.scenario.region, dtype=float)
+    a, b = region[1] - region[0], region[2] - region[1]
+    if a[0] * b[1] - a[1] * b[0] < 0:
+        region = region[::-1]
+    before = np.count_nonzero(sim.states == dc.FREE)
+    for _ in range(steps):
+        cells = sim.cells
+        end = sim.step()
+        for i, p in enumerate(sim.positions):
+            assert np.all(np.isfinite(p))
+            assert inside(region, p)
+            if sim.scenario.stay_in_cell and len(cells[i]) >= 3:
+                assert inside(cells[i], p, eps=1e-6)
+        h = sim.headings
+        assert np.all((h > -math.pi) & (h <= math.pi))
+        now = np.count_nonzero(sim.states == dc.FREE)
+        assert now >= before
+        before = now
+        if end is not None:
+            assert end in ("complete", "max_iterations", "stalled")
+            break
+
+
+# --- fuzz: scenarios ---------------------------------------------------------------------
+
+
+@FUZZ
+@given(
+    region=st.lists(st.tuples(nasty_floats, nasty_floats), min_size=0, max_size=7),
+    robots=st.lists(st.tuples(nasty_floats, nasty_floats), min_size=0, max_size=4),
+    theta=nasty_floats,
+    sigma=nasty_floats,
+    resolution=nasty_floats,
+    vision_radius=nasty_floats,
+    speed=nasty_floats,
+)
+def test_adversarial_scenarios_raise_discoverage_errors(
+    region: list[Any],
+    robots: list[Any],
+    theta: float,
+    sigma: float,
+    resolution: float,
+    vision_radius: float,
+    speed: float,
+) -> None:
+    try:
+        s = dc.Scenario(
+            region,
+            robots,
+            theta=theta,
+            sigma=sigma,
+            resolution=resolution,
+            vision_radius=vision_radius,
+            speed=speed,
+            max_iterations=5,
+        )
+    except dc.DiscoverageError as e:
+        assert isinstance(e, ValueError) and str(e)
+        return
+    check_run(dc.Simulation(s), 5)
+
+
+@FUZZ
+@given(
+    corners=st.lists(st.tuples(plain_floats, plain_floats), min_size=3, max_size=12),
+    robots=st.lists(st.tuples(st.floats(0, 1), st.floats(0, 1)), min_size=1, max_size=6),
+    theta=st.floats(0.001, 4.0),
+    sigma=st.floats(0.01, 50.0),
+    resolution=st.floats(0.05, 3.0),
+    vision_radius=st.floats(0.01, 10.0),
+    speed=st.floats(0.001, 5.0),
+    robot_radius=st.floats(0.0, 1.0),
+    mode=st.sampled_from(["local", "global"]),
+    neighbourhood=st.sampled_from([4, 8]),
+)
+def test_random_convex_scenarios_run_and_keep_invariants(
+    corners: list[Any],
+    robots: list[Any],
+    theta: float,
+    sigma: float,
+    resolution: float,
+    vision_radius: float,
+    speed: float,
+    robot_radius: float,
+    mode: str,
+    neighbourhood: int,
+) -> None:
+    region = hull(np.array(corners))
+    lo, hi = region.min(axis=0), region.max(axis=0)
+    starts = [lo + np.array(u) * (hi - lo) for u in robots]
+    starts = [p for p in starts if inside(region, p, eps=0)]
+    try:
+        s = dc.Scenario(
+            region,
+            starts,
+            theta=theta,
+            sigma=sigma,
+            resolution=resolution,
+            vision_radius=vision_radius,
+            speed=speed,
+            robot_radius=robot_radius,
+            heading_mode=mode,
+            neighbourhood=neighbourhood,
+            max_iterations=30,
+            stall_iterations=10,
+        )
+    except dc.InputError:
+        return  # degenerate hull, robots on one point, grid too large ...
+    check_run(dc.Simulation(s), 30)
+    r = dc.Simulation(s).run()
+    assert r.end_reason in ("complete", "max_iterations", "stalled")
+    assert r.iterations <= 30
+
+
+@FUZZ
+@given(text=st.text(max_size=300))
+def test_arbitrary_toml_text_is_read_or_rejected(text: str) -> None:
+    try:
+        dc.Scenario.from_toml_str(text)
+    except dc.InputError:
+        pass
+
+
+@FUZZ
+@given(
+    line=st.integers(0, 40),
+    garbage=st.sampled_from(["", "=", "[", "nan", "-1", '"x"', "[[0,0]]", "1e999", "{}"]),
+)
+def test_mutated_preset_files_are_read_or_rejected_naming_a_key(line: int, garbage: str) -> None:
+    lines = dc.Scenario.preset("paper-fig7").to_toml().splitlines()
+    if line < len(lines):
+        key = lines[line].split("=")[0].strip()
+        lines[line] = f"{key} = {garbage}" if "=" in lines[line] else garbage
+    try:
+        dc.Scenario.from_toml_str("\n".join(lines))
+    except dc.ScenarioFileError as e:
+        assert e.key
+    except dc.InputError:
+        pass
+
+
+# --- fuzz: controller and objective ------------------------------------------------------
+
+
+@FUZZ
+@given(
+    shape=st.tuples(st.integers(0, 12), st.integers(0, 12)),
+    dtype=st.sampled_from(["int8", "int16", "int64", "uint8", "float64", "bool"]),
+    values=st.lists(st.integers(-3, 120), min_size=1, max_size=5),
+    origin=st.tuples(nasty_floats, nasty_floats),
+    resolution=nasty_floats,
+    positions=st.lists(st.tuples(st.floats(-2, 12), st.floats(-2, 12)), min_size=0, max_size=4),
+    headings=st.one_of(st.none(), st.lists(nasty_floats, min_size=0, max_size=4)),
+)
+def test_controller_fuzz_returns_or_raises_cleanly(
+    shape: tuple[int, int],
+    dtype: str,
+    values: list[int],
+    origin: tuple[float, float],
+    resolution: float,
+    positions: list[Any],
+    headings: list[float] | None,
+) -> None:
+    ctrl = dc.Controller(SQUARE)
+    rng = np.random.default_rng(len(values))
+    grid = rng.choice(values, size=shape).astype(dtype)
+    try:
+        d = ctrl.decide(grid, origin, resolution, positions, headings)
+    except dc.DiscoverageError as e:
+        assert isinstance(e, ValueError)
+        return
+    n = len(positions)
+    assert d.headings.shape == (n,) and d.next_positions.shape == (n, 2)
+    assert np.all(np.isfinite(d.next_positions))
+    for p in d.next_positions:
+        assert inside(np.array(SQUARE, float), p)
+
+
+@FUZZ
+@given(
+    position=st.tuples(nasty_floats, nasty_floats),
+    headings=st.lists(nasty_floats, max_size=5),
+    points=st.lists(st.tuples(nasty_floats, nasty_floats), max_size=5),
+    weights=st.lists(nasty_floats, max_size=5),
+    theta=nasty_floats,
+    sigma=nasty_floats,
+)
+def test_objective_fuzz_returns_or_raises_cleanly(
+    position: Any, headings: Any, points: Any, weights: Any, theta: float, sigma: float
+) -> None:
+    for f in (dc.objective, dc.objective_derivative):
+        try:
+            out = f(position, headings, points, weights, theta, sigma)
+        except dc.InputError:
+            continue
+        assert out.shape == (len(headings),)
+    try:
+        h = dc.best_heading(position, points, weights, 0.0, theta, sigma)
+    except dc.InputError:
+        return
+    assert -math.pi < h <= math.pi
+
+
+# --- input forms -------------------------------------------------------------------------
+
+
+def test_arrays_of_any_layout_and_numeric_dtype_read_the_same(fig7: dc.Scenario) -> None:
+    pos = np.asarray(fig7.robot_positions)
+    region = np.asarray(fig7.region)
+    variants = [
+        (region.astype(np.int64), pos),
+        (np.asfortranarray(region), np.asfortranarray(pos)),
+        (region.astype(np.float32), pos.astype(np.float32)),
+        (np.repeat(region, 2, axis=0)[::2], np.repeat(pos, 3, axis=1)[:, ::3]),  # strided
+        (region.tolist(), [tuple(p) for p in pos]),
+    ]
+    for r, p in variants:
+        assert dc.Scenario(r, p, density=fig7.density, name="paper-fig7") == fig7
+
+
+@pytest.mark.parametrize(
+    ("robots", "message"),
+    [
+        ([], "at least one robot"),
+        (np.zeros((0, 2)), "at least one robot"),
+        ([["a", "b"]], "shape (n, 2)"),
+        ([[1 + 2j, 3]], "shape (n, 2)"),
+        ([[1, 2, 3]], "shape (n, 2)"),
+        ([1.0, 2.0], "shape (n, 2)"),
+        ([[float("nan"), 1.0]], "not finite"),
+    ],
+)
+def test_bad_robot_arrays_are_rejected_clearly(robots: Any, message: str) -> None:
+    with pytest.raises(dc.ParameterError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        dc.Scenario(SQUARE, robots)
+
+
+def test_zero_theta_small_theta_and_tiny_sigma_are_rejected_before_any_work() -> None:
+    for kwargs, name in [({"theta": 1e-4}, "theta"), ({"sigma": 1e-9}, "sigma")]:
+        with pytest.raises(dc.ParameterError) as e:
+            dc.Scenario(SQUARE, [[5, 5]], **kwargs)
+        assert e.value.parameter == name
+    with pytest.raises(dc.ParameterError, match="limit"):
+        dc.Scenario([[0, 0], [1e6, 0], [1e6, 1e6], [0, 1e6]], [[5, 5]], resolution=0.01)
+
+
+# --- determinism -------------------------------------------------------------------------
+
+
+def test_same_scenario_gives_bit_identical_results(fig7: dc.Scenario) -> None:
+    a, b = dc.Simulation(fig7).run(), dc.Simulation(fig7).run()
+    assert a.positions.tobytes() == b.positions.tobytes()
+    assert a.headings.tobytes() == b.headings.tobytes()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_results_do_not_depend_on_robot_order(fig7: dc.Scenario, seed: int) -> None:
+    s = fig7.random_starts(6, seed) if seed else fig7
+    perm = np.random.default_rng(seed).permutation(s.num_robots)
+    shuffled = s.replace(robots=s.robot_positions[perm], headings=s.robot_headings[perm])
+    a, b = dc.Simulation(s).run(), dc.Simulation(shuffled).run()
+    assert a.iterations == b.iterations
+    assert a.positions[:, perm].tobytes() == b.positions.tobytes()
+    assert a.explored_cells.tobytes() == b.explored_cells.tobytes()
+
+
+def test_batch_is_identical_on_one_and_two_threads(fig7: dc.Scenario) -> None:
+    scenarios = [fig7.random_starts(5, seed) for seed in range(8)]
+    one = dc.run_batch(scenarios, threads=1)
+    two = dc.run_batch(scenarios, threads=2)
+    for a, b, s in zip(one, two, scenarios):
+        assert a.positions.tobytes() == b.positions.tobytes()
+        assert a.positions.tobytes() == dc.Simulation(s).run().positions.tobytes()
+
+
+def test_random_starts_are_reproducible_from_the_seed(fig7: dc.Scenario) -> None:
+    a, b, c = fig7.random_starts(5, 11), fig7.random_starts(5, 11), fig7.random_starts(5, 12)
+    assert a == b and a != c
+    np.testing.assert_array_equal(a.robot_positions, b.robot_positions)
+
+
+# --- concurrency -------------------------------------------------------------------------
+
+
+def long_scenario() -> dc.Scenario:
+    """Seconds of work: a fine grid, slow robots."""
+    return dc.Scenario.preset("paper-fig7").replace(
+        resolution=0.05,
+        speed=0.01,
+        vision_radius=0.3,
+        stall_iterations=10**6,
+        max_iterations=10**9,
+    )
+
+
+def test_simulations_in_several_threads_match_sequential_runs(fig7: dc.Scenario) -> None:
+    scenarios = [fig7.random_starts(5, seed) for seed in range(6)]
+    expected = [dc.Simulation(s).run().positions for s in scenarios]
+    got: dict[int, np.ndarray] = {}
+
+    def work(k: int) -> None:
+        got[k] = dc.Simulation(scenarios[k]).run().positions
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k in range(6):
+        assert got[k].tobytes() == expected[k].tobytes()
+
+
+def test_run_releases_the_gil() -> None:
+    sim = dc.Simulation(long_scenario())
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    sim.run(max_steps=400)
+    stop.set()
+    t.join()
+    assert ticks > 10  # the counter ran while run() worked
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_ctrl_c_interrupts_run_and_the_simulation_stays_usable() -> None:
+    sim = dc.Simulation(long_scenario())
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sim.run()
+    waited = time.monotonic() - start
+    timer.join()
+    assert waited < 0.3 + 1.0, f"took {waited:.2f} s to answer Ctrl-C"
+    k = sim.iteration
+    assert k > 0 and sim.end_reason is None
+    assert sim.step() is None and sim.iteration == k + 1
+    assert sim.result().iterations == k + 1
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_ctrl_c_cancels_a_batch() -> None:
+    scenarios = [long_scenario()] * 4
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        dc.run_batch(scenarios, threads=2)
+    timer.join()
+    assert time.monotonic() - start < 0.3 + 1.0
