@@ -12,6 +12,7 @@ import os
 import signal
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -417,3 +418,46 @@ def test_ctrl_c_cancels_a_batch() -> None:
         dc.run_batch(scenarios, threads=2)
     timer.join()
     assert time.monotonic() - start < 0.3 + 1.0
+
+
+# --- files -------------------------------------------------------------------------------
+
+
+def test_interrupted_write_leaves_no_partial_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from discoverage import cli
+
+    files = {"a.txt": "x" * 1000, "b.txt": "y" * 1000, "c.txt": "z"}
+    real_fdopen = os.fdopen
+    calls = 0
+
+    def failing_fdopen(*args: Any, **kwargs: Any) -> Any:
+        nonlocal calls
+        calls += 1
+        if calls == 3:
+            raise KeyboardInterrupt
+        return real_fdopen(*args, **kwargs)
+
+    monkeypatch.setattr(cli.os, "fdopen", failing_fdopen)
+    with pytest.raises(KeyboardInterrupt):
+        cli.write_outputs(tmp_path, files, force=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_failed_rename_keeps_earlier_results_whole(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from discoverage import cli
+
+    cli.write_outputs(tmp_path, {"a.txt": "old a", "b.txt": "old b"}, force=False)
+
+    def failing_replace(src: Any, dst: Any) -> None:
+        raise OSError("disk full")
+
+    monkeypatch.setattr(cli.os, "replace", failing_replace)
+    with pytest.raises(dc.DiscoverageIOError, match="disk full"):
+        cli.write_outputs(tmp_path, {"a.txt": "new a", "b.txt": "new b"}, force=True)
+    assert (tmp_path / "a.txt").read_text() == "old a"
+    assert (tmp_path / "b.txt").read_text() == "old b"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]

@@ -50,9 +50,14 @@ def write_outputs(out: Path, files: dict[str, str], force: bool) -> None:
     try:
         for name, text in files.items():
             fd, tmp_name = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
-            with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            staged.append((name, Path(tmp_name)))  # before writing: cleaned up if interrupted
+            try:
+                f = os.fdopen(fd, "w", encoding="utf-8", newline="")
+            except BaseException:
+                os.close(fd)
+                raise
+            with f:
                 f.write(text)
-            staged.append((name, Path(tmp_name)))
         for name, tmp in staged:
             os.replace(tmp, out / name)
     except OSError as e:
