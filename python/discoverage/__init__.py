@@ -23,8 +23,10 @@ from discoverage._core import (
     best_heading,
     objective,
     objective_derivative,
+    partition,
     presets,
     run_batch,
+    time_partition,
 )
 from discoverage.errors import (
     DiscoverageError,
@@ -62,6 +64,8 @@ __all__ = [
     "best_heading",
     "objective",
     "objective_derivative",
+    "partition",
     "presets",
     "run_batch",
+    "time_partition",
 ]

@@ -17,8 +17,10 @@ __all__ = [
     "best_heading",
     "objective",
     "objective_derivative",
+    "partition",
     "presets",
     "run_batch",
+    "time_partition",
 ]
 
 __version__: str
@@ -134,6 +136,8 @@ class Simulation:
     def step(self) -> _EndReason | None: ...
     def run(self, max_steps: int | None = None) -> RunResult: ...
     def result(self) -> RunResult: ...
+    def reveal(self, points: _ArrayLike, radius: float | None = None) -> int: ...
+    def profile(self, steps: int) -> dict[str, npt.NDArray[np.float64]]: ...
     @property
     def scenario(self) -> Scenario: ...
     @property
@@ -248,6 +252,13 @@ def best_heading(
     mode: _HeadingMode = "local",
 ) -> float: ...
 def presets() -> list[tuple[str, str]]: ...
+def partition(region: _ArrayLike, positions: _ArrayLike) -> list[npt.NDArray[np.float64]]: ...
+def time_partition(
+    region: _ArrayLike,
+    positions: _ArrayLike,
+    repeats: int = 5,
+    threads: int | None = None,
+) -> list[float]: ...
 def run_batch(
     scenarios: Sequence[Scenario],
     threads: int | None = None,

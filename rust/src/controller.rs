@@ -7,12 +7,15 @@
 
 use rayon::prelude::*;
 
-use crate::density::Density;
+use crate::density::{Density, DensityBlock};
 use crate::error::{Error, Result};
-use crate::geometry::{ConvexPolygon, ConvexRegion, HalfPlane, Vec2};
+use crate::geometry::{distance_sq, ConvexRegion, HalfPlane, Vec2};
 use crate::grid::GridMap;
 use crate::objective::{wrap_heading, HeadingMode, RobotObjective};
-use crate::partition::{voronoi_cells, Cell, RobotIndex};
+use crate::partition::{voronoi_cells_indexed, Cell, RobotIndex, PARALLEL_MIN_ROBOTS};
+
+/// Frontier cells from which ownership is computed in parallel.
+const PARALLEL_MIN_CELLS: usize = 16384;
 
 /// Parameters of the decision.
 #[derive(Clone, Debug, PartialEq)]
@@ -162,7 +165,7 @@ impl Controller {
     ) -> Result<Decision> {
         validate_robots(&self.region, positions, headings)?;
         self.density.validate_for(grid.spec())?;
-        Ok(self.decide_unchecked(grid, frontier, positions, headings))
+        Ok(self.decide_unchecked(grid, frontier, positions, headings, None))
     }
 
     /// [`Controller::decide`] without the input checks, for the simulation loop whose
@@ -173,48 +176,72 @@ impl Controller {
         frontier: &[u32],
         positions: &[Vec2],
         headings: &[f64],
+        mut times: Option<&mut PhaseTimes>,
     ) -> Decision {
-        let cells = voronoi_cells(&self.region, positions);
+        let mut clock = Clock::start(times.is_some());
         let index = RobotIndex::new(positions);
+        let cells = voronoi_cells_indexed(&self.region, &index);
+        let partition = clock.lap();
         let spec = grid.spec();
+        let n = positions.len();
 
         // Ownership: each frontier cell to its nearest robot (ties: lowest index).
-        let owners: Vec<u32> = frontier
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&c| index.nearest(spec.centre(c as usize)) as u32)
-            .collect();
-        let mut owned: Vec<Vec<u32>> = vec![Vec::new(); positions.len()];
+        let nearest = |&c: &u32| index.nearest(spec.centre(c as usize)) as u32;
+        let owners: Vec<u32> = if frontier.len() >= PARALLEL_MIN_CELLS {
+            frontier.par_iter().with_min_len(1024).map(nearest).collect()
+        } else {
+            frontier.iter().map(nearest).collect()
+        };
+        // Group by owner (a counting sort, so each robot's cells keep increasing index).
+        let mut start = vec![0usize; n + 1];
+        for &o in &owners {
+            start[o as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut owned = vec![0u32; frontier.len()];
+        let mut fill = start.clone();
         for (&c, &o) in frontier.iter().zip(&owners) {
-            owned[o as usize].push(c);
+            owned[fill[o as usize]] = c;
+            fill[o as usize] += 1;
         }
 
+        let ownership = clock.lap();
         let area = spec.resolution * spec.resolution;
-        let moves: Vec<Move> = (0..positions.len())
-            .into_par_iter()
-            .map_init(RobotObjective::default, |objective, i| {
-                let p = positions[i];
-                objective.reset(self.params.theta);
-                for &c in &owned[i] {
-                    let q = spec.centre(c as usize);
-                    let w = self.density.at_cell(q, c as usize) * area;
-                    objective.push(p, q, w, self.params.sigma);
+        let decide_one = |objective: &mut RobotObjective, i: usize| -> Move {
+            let p = positions[i];
+            objective.reset(self.params.theta);
+            for &c in &owned[start[i]..start[i + 1]] {
+                let q = spec.centre(c as usize);
+                let w = self.density.at_cell(q, c as usize) * area;
+                objective.push(p, q, w, self.params.sigma);
+            }
+            if objective.is_empty() {
+                self.fallback_move(grid, &index, positions, &cells[i], i, headings[i])
+            } else {
+                let delta = objective.best_heading(self.params.heading_mode, headings[i]);
+                let step = self.params.speed * Vec2::new(delta.cos(), delta.sin());
+                Move {
+                    heading: delta,
+                    fallback: false,
+                    target: p + step,
+                    step,
                 }
-                if objective.is_empty() {
-                    self.fallback_move(grid, &index, positions, &cells[i], i, headings[i])
-                } else {
-                    let delta = objective.best_heading(self.params.heading_mode, headings[i]);
-                    let step = self.params.speed * Vec2::new(delta.cos(), delta.sin());
-                    Move {
-                        heading: delta,
-                        fallback: false,
-                        target: p + step,
-                        step,
-                    }
-                }
-            })
-            .collect();
+            }
+        };
+        // Threads pay off only for many robots; below that their wake-up costs more.
+        let moves: Vec<Move> = if n >= PARALLEL_MIN_ROBOTS {
+            (0..n)
+                .into_par_iter()
+                .map_init(RobotObjective::default, decide_one)
+                .collect()
+        } else {
+            let mut objective = RobotObjective::default();
+            (0..n).map(|i| decide_one(&mut objective, i)).collect()
+        };
 
+        let heading = clock.lap();
         let next_positions = moves
             .iter()
             .enumerate()
@@ -223,6 +250,15 @@ impl Controller {
                 positions[i] + t * m.step
             })
             .collect();
+        if let Some(times) = times.as_deref_mut() {
+            *times = PhaseTimes {
+                partition,
+                ownership,
+                heading,
+                motion: clock.lap(),
+                sensing: 0.0,
+            };
+        }
         Decision {
             headings: moves.iter().map(|m| m.heading).collect(),
             fallback: moves.iter().map(|m| m.fallback).collect(),
@@ -246,7 +282,7 @@ impl Controller {
     ) -> Move {
         let p = positions[i];
         let target = self
-            .weighted_centroid(grid, index, &cell.polygon, i)
+            .weighted_centroid(grid, index, positions, cell, i)
             .or_else(|| cell.polygon.centroid())
             .unwrap_or(p);
         let mut step = target - p;
@@ -272,11 +308,12 @@ impl Controller {
         &self,
         grid: &GridMap,
         index: &RobotIndex,
-        polygon: &ConvexPolygon,
+        positions: &[Vec2],
+        cell: &Cell,
         i: usize,
     ) -> Option<Vec2> {
         let spec = grid.spec();
-        let vertices = polygon.vertices();
+        let vertices = cell.polygon.vertices();
         if vertices.is_empty() {
             return None;
         }
@@ -285,15 +322,24 @@ impl Controller {
             lo = lo.inf(v);
             hi = hi.sup(v);
         }
-        // Widen a little: cells exactly on the cell's border are decided by `nearest`.
-        let pad = Vec2::new(1e-9, 1e-9) * (1.0 + hi.abs().max());
+        // One cell of slack around the polygon: cells on its border are decided by `owns`.
+        let pad = Vec2::new(spec.resolution, spec.resolution);
         let ((x0, x1), (y0, y1)) = spec.cell_range(lo - pad, hi + pad)?;
+        let phi = DensityBlock::new(&self.density, spec, (x0, x1), (y0, y1));
         let (mut sum, mut weight) = (Vec2::zeros(), 0.0);
         for iy in y0..=y1 {
-            for ix in x0..=x1 {
+            let y = spec.centre_of(0, iy).y;
+            let Some((xl, xr)) = cell.polygon.span_at(y.clamp(lo.y, hi.y)) else {
+                continue;
+            };
+            let Some((c0, c1)) = spec.column_range(xl - spec.resolution, xr + spec.resolution)
+            else {
+                continue;
+            };
+            for ix in c0.max(x0)..=c1.min(x1) {
                 let q = spec.centre_of(ix, iy);
-                if self.region.contains(q) && index.nearest(q) == i {
-                    let w = self.density.at_cell(q, iy * spec.nx + ix);
+                if self.region.contains(q) && owns(index, positions, cell, i, q) {
+                    let w = phi.at(ix, iy);
                     sum += w * q;
                     weight += w;
                 }
@@ -334,11 +380,67 @@ impl Controller {
     }
 }
 
+/// Seconds spent in each phase of one iteration, when profiling (see
+/// [`crate::Simulation::set_profiling`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Voronoi cells (and the robot index).
+    pub partition: f64,
+    /// Frontier cells to their nearest robot.
+    pub ownership: f64,
+    /// Objective, heading search and centroidal fallback targets.
+    pub heading: f64,
+    /// The move, cut at each robot's motion region.
+    pub motion: f64,
+    /// Sensing and the frontier update.
+    pub sensing: f64,
+}
+
+/// Lap times, or nothing at all when not profiling.
+struct Clock(Option<std::time::Instant>);
+
+impl Clock {
+    fn start(on: bool) -> Clock {
+        Clock(on.then(std::time::Instant::now))
+    }
+    fn lap(&mut self) -> f64 {
+        match &mut self.0 {
+            Some(last) => {
+                let now = std::time::Instant::now();
+                let dt = (now - *last).as_secs_f64();
+                *last = now;
+                dt
+            }
+            None => 0.0,
+        }
+    }
+}
+
 struct Move {
     heading: f64,
     fallback: bool,
     target: Vec2,
     step: Vec2,
+}
+
+/// Whether robot `i` owns point `q` (nearest robot, ties to the lowest index): decided from
+/// the cell's neighbours alone when `q` is clearly nearer to or farther from `i`, and by the
+/// exact nearest-robot search on near-ties (a point of V_i's border).
+#[inline]
+fn owns(index: &RobotIndex, positions: &[Vec2], cell: &Cell, i: usize, q: Vec2) -> bool {
+    let di = distance_sq(q, positions[i]);
+    let mut margin = f64::INFINITY;
+    for &j in &cell.neighbours {
+        margin = margin.min(distance_sq(q, positions[j]) - di);
+    }
+    let tol = 1e-9 * (1.0 + di);
+    if margin > tol {
+        true
+    } else if margin < -tol {
+        false
+    } else {
+        index.nearest(q) == i
+    }
 }
 
 /// Checks robot positions (finite, inside the region, distinct) and headings (finite).

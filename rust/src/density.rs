@@ -149,6 +149,70 @@ impl Density {
     }
 }
 
+/// phi on a rectangular block of map cells, for sums over many cells: a Gaussian mixture
+/// is separable, `exp(-(dx² + dy²)/(2s²)) = exp(-dx²/(2s²)) exp(-dy²/(2s²))`, so the block
+/// needs one exponential per column and row and centre instead of one per cell and centre.
+pub struct DensityBlock<'a> {
+    density: &'a Density,
+    nx: usize,
+    x0: usize,
+    y0: usize,
+    cols: usize,
+    rows: usize,
+    /// Per centre j: the column factors, then (in `ey`) the row factors.
+    ex: Vec<f64>,
+    ey: Vec<f64>,
+}
+
+impl<'a> DensityBlock<'a> {
+    /// The block of columns `x0..=x1` and rows `y0..=y1` of the grid `spec`.
+    pub fn new(density: &'a Density, spec: &GridSpec, (x0, x1): (usize, usize), (y0, y1): (usize, usize)) -> Self {
+        let (cols, rows) = (x1 + 1 - x0, y1 + 1 - y0);
+        let (mut ex, mut ey) = (Vec::new(), Vec::new());
+        if let Density::GaussianMixture { centres, sigma, .. } = density {
+            let k = 1.0 / (2.0 * sigma * sigma);
+            for c in centres {
+                ex.extend((x0..=x1).map(|ix| {
+                    let dx = spec.centre_of(ix, 0).x - c.x;
+                    (-dx * dx * k).exp()
+                }));
+                ey.extend((y0..=y1).map(|iy| {
+                    let dy = spec.centre_of(0, iy).y - c.y;
+                    (-dy * dy * k).exp()
+                }));
+            }
+        }
+        DensityBlock {
+            density,
+            nx: spec.nx,
+            x0,
+            y0,
+            cols,
+            rows,
+            ex,
+            ey,
+        }
+    }
+
+    /// phi at the centre of cell `(ix, iy)` (inside the block).
+    #[inline]
+    pub fn at(&self, ix: usize, iy: usize) -> f64 {
+        match self.density {
+            Density::Uniform => 1.0,
+            Density::GaussianMixture { scale, .. } => {
+                let (cx, cy) = (ix - self.x0, iy - self.y0);
+                let centres = self.ex.len() / self.cols.max(1);
+                let mut sum = 0.0;
+                for j in 0..centres {
+                    sum += self.ex[j * self.cols + cx] * self.ey[j * self.rows + cy];
+                }
+                scale * sum
+            }
+            Density::Grid { values, .. } => values[iy * self.nx + ix],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +226,23 @@ mod tests {
         };
         let tail = (-(9.0f64 + 64.0) / 18.0).exp();
         assert!((d.at_point(Vec2::new(6.0, 11.0)) - 3.0 * (1.0 + tail)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn density_block_equals_pointwise_density() {
+        let d = Density::GaussianMixture {
+            centres: vec![Vec2::new(6.0, 11.0), Vec2::new(3.0, 3.0), Vec2::new(8.0, 1.0)],
+            sigma: 3.0,
+            scale: 3.0,
+        };
+        let spec = GridSpec::new(Vec2::new(-1.0, 0.5), 0.4, 40, 30).unwrap();
+        let block = DensityBlock::new(&d, &spec, (3, 25), (2, 17));
+        for iy in 2..=17 {
+            for ix in 3..=25 {
+                let exact = d.at_cell(spec.centre_of(ix, iy), iy * 40 + ix);
+                assert!((block.at(ix, iy) - exact).abs() <= 1e-14 * exact, "{ix} {iy}");
+            }
+        }
     }
 
     #[test]

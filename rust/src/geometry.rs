@@ -734,6 +734,32 @@ impl ConvexPolygon {
     pub fn max_distance_sq(&self, p: Vec2) -> f64 {
         max_distance_sq(&self.vertices, p)
     }
+
+    /// An interval `[x0, x1]` that contains the polygon's intersection with the horizontal
+    /// line at `y` (`None` when the line misses it). Edges nearly parallel to the line,
+    /// whose crossing point is ill-conditioned, contribute both their end points, so the
+    /// interval may be a little wider than the exact one, never narrower.
+    pub fn span_at(&self, y: f64) -> Option<(f64, f64)> {
+        let n = self.vertices.len();
+        let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..n {
+            let (a, b) = (self.vertices[k], self.vertices[(k + 1) % n]);
+            let (lo, hi) = if a.y <= b.y { (a, b) } else { (b, a) };
+            if y < lo.y || y > hi.y {
+                continue;
+            }
+            let dy = hi.y - lo.y;
+            if dy <= 1e-9 * (1.0 + (hi.x - lo.x).abs()) {
+                x0 = x0.min(lo.x.min(hi.x));
+                x1 = x1.max(lo.x.max(hi.x));
+            } else {
+                let x = lo.x + (y - lo.y) * (hi.x - lo.x) / dy;
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+            }
+        }
+        (x0 <= x1).then_some((x0, x1))
+    }
 }
 
 #[inline]

@@ -164,6 +164,18 @@ impl GridSpec {
         )
     }
 
+    /// The inclusive range of columns whose centres lie within `[x0, x1]`, clamped to the
+    /// grid; `None` when there is none.
+    pub fn column_range(&self, x0: f64, x1: f64) -> Option<(usize, usize)> {
+        let r = self.resolution;
+        let first = ((x0 - self.origin.x) / r - 0.5).ceil().max(0.0);
+        let last = ((x1 - self.origin.x) / r - 0.5)
+            .floor()
+            .min(self.nx as f64 - 1.0);
+        (first.is_finite() && last.is_finite() && first <= last)
+            .then(|| (first as usize, last as usize))
+    }
+
     /// The inclusive range of columns and rows whose cells may have a centre within the box
     /// `[lo, hi]`, clamped to the grid; `None` when the box misses the grid.
     pub fn cell_range(&self, lo: Vec2, hi: Vec2) -> Option<((usize, usize), (usize, usize))> {

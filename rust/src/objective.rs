@@ -47,7 +47,22 @@ impl HeadingMode {
 /// Wraps an angle into [-π, π): `x - 2π floor((x + π) / 2π)` (paper eq. 3).
 #[inline]
 pub fn wrap_angle(x: f64) -> f64 {
-    x - TAU * ((x + PI) / TAU).floor()
+    x - TAU * floor((x + PI) / TAU)
+}
+
+/// `y.floor()`, bit for bit, without a call into libm (baseline x86-64 has no rounding
+/// instruction): through the truncating integer conversion where that is exact.
+#[inline(always)]
+fn floor(y: f64) -> f64 {
+    if !(y.abs() < 4.0e15) {
+        return y.floor(); // huge (already integral), infinite or NaN
+    }
+    let t = y as i64 as f64;
+    if t > y {
+        t - 1.0
+    } else {
+        t
+    }
 }
 
 /// Wraps a heading into (-π, π].
@@ -243,6 +258,8 @@ pub struct RobotObjective {
     gamma: Vec<f64>,
     /// `ln w_q - d_q² / (2 sigma²)`.
     log_c: Vec<f64>,
+    /// `max_q log_c_q`: an upper bound of every `t_q`, the scale of the one-pass sums.
+    log_c_max: f64,
     alpha: Vec<f64>,
     t: Vec<f64>,
 }
@@ -253,6 +270,7 @@ impl RobotObjective {
         self.theta = theta;
         self.gamma.clear();
         self.log_c.clear();
+        self.log_c_max = f64::NEG_INFINITY;
     }
 
     /// Adds frontier point `q` of weight `w` (phi times cell area) seen from `p`, with the
@@ -261,9 +279,10 @@ impl RobotObjective {
     pub fn push(&mut self, p: Vec2, q: Vec2, w: f64, sigma: f64) {
         if w > 0.0 {
             let (dx, dy) = (q.x - p.x, q.y - p.y);
+            let log_c = w.ln() - (dx * dx + dy * dy) / (2.0 * sigma * sigma);
             self.gamma.push(dy.atan2(dx));
-            self.log_c
-                .push(w.ln() - (dx * dx + dy * dy) / (2.0 * sigma * sigma));
+            self.log_c.push(log_c);
+            self.log_c_max = self.log_c_max.max(log_c);
         }
     }
 
@@ -277,7 +296,28 @@ impl RobotObjective {
         self.gamma.len()
     }
 
+    /// The scaled sums at `delta`. One pass, scaled by `max_q log_c_q` (no term exceeds 1);
+    /// when that scale underflows every term (no frontier within a few theta of `delta`,
+    /// far apart in distance), a second pass scales by the exact `max_q t_q` instead.
     fn sums(&mut self, delta: f64) -> Sums {
+        let ka = 1.0 / (2.0 * self.theta * self.theta);
+        let m = self.log_c_max;
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for (&g, &c) in self.gamma.iter().zip(&self.log_c) {
+            let a = wrap_angle(g - delta);
+            let e = (c - a * a * ka - m).exp();
+            s0 += e;
+            s1 += e * a;
+            s2 += e * a * a;
+        }
+        if s0 >= 1e-250 {
+            return Sums { m, s0, s1, s2 };
+        }
+        self.exact_sums(delta)
+    }
+
+    /// The sums scaled by the exact maximum `m = max_q t_q` (two passes).
+    fn exact_sums(&mut self, delta: f64) -> Sums {
         let ka = 1.0 / (2.0 * self.theta * self.theta);
         let n = self.gamma.len();
         self.alpha.resize(n, 0.0);
@@ -328,24 +368,24 @@ impl RobotObjective {
     fn local_maximum(&mut self, d0: f64) -> f64 {
         let m = sample_count(self.theta);
         let h = TAU / m as f64;
-        if self.scaled_derivative(d0) >= 0.0 {
-            let mut lo = d0;
-            for k in 1..=m {
-                let x = d0 + k as f64 * h;
-                if self.scaled_derivative(x) <= 0.0 {
-                    return self.refine(lo, x);
-                }
-                lo = x;
+        let at_d0 = self.sums(d0);
+        // Walk from d0 in the direction H' points to the first sign change of H'.
+        let up = at_d0.s1 >= 0.0;
+        let (mut near, mut at_near) = (d0, at_d0);
+        for k in 1..=m {
+            let x = if up {
+                d0 + k as f64 * h
+            } else {
+                d0 - k as f64 * h
+            };
+            let at_x = self.sums(x);
+            let changed = if up { at_x.s1 <= 0.0 } else { at_x.s1 > 0.0 };
+            if changed {
+                let (lo, hi) = if up { (near, x) } else { (x, near) };
+                let start = self.newton_start(lo, hi, [(near, at_near), (x, at_x)]);
+                return self.refine(lo, hi, start);
             }
-        } else {
-            let mut hi = d0;
-            for k in 1..=m {
-                let x = d0 - k as f64 * h;
-                if self.scaled_derivative(x) > 0.0 {
-                    return self.refine(x, hi);
-                }
-                hi = x;
-            }
+            (near, at_near) = (x, at_x);
         }
         wrap_heading(d0)
     }
@@ -361,7 +401,7 @@ impl RobotObjective {
         for j in 0..m {
             if g[j] > 0.0 && g[(j + 1) % m] <= 0.0 {
                 let lo = -PI + j as f64 * h;
-                let x = self.refine(lo, lo + h);
+                let x = self.refine(lo, lo + h, 0.5 * (2.0 * lo + h));
                 candidates.push((self.log_value(x), x));
             }
         }
@@ -382,30 +422,51 @@ impl RobotObjective {
         best.map_or(wrap_heading(d0), |(_, x)| x)
     }
 
-    /// Safeguarded Newton on H' inside `[lo, hi]`, where `H'(lo) > 0 >= H'(hi)`.
-    fn refine(&mut self, mut lo: f64, mut hi: f64) -> f64 {
-        let inv_t2 = 1.0 / (self.theta * self.theta);
-        let mut x = 0.5 * (lo + hi);
+    /// Where to start refining `[lo, hi]`: the Newton point from the bracket end nearer
+    /// to the previous heading (the maximum moves little between iterations), else from the
+    /// other end, else the midpoint.
+    fn newton_start(&self, lo: f64, hi: f64, ends: [(f64, Sums); 2]) -> f64 {
+        for (x, s) in ends {
+            if let Some(xn) = self.newton_point(x, &s) {
+                if lo < xn && xn < hi {
+                    return xn;
+                }
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    /// `x - H'(x) / H''(x)` where `H''(x) < 0` (the scale of the sums cancels).
+    #[inline]
+    fn newton_point(&self, x: f64, s: &Sums) -> Option<f64> {
+        let t2 = self.theta * self.theta;
+        let h2 = s.s2 - s.s0 * t2; // H'' times theta⁴ exp(-m)
+        (h2 < 0.0).then(|| x - s.s1 * t2 / h2)
+    }
+
+    /// Safeguarded Newton on H' inside `[lo, hi]`, where `H'(lo) > 0 >= H'(hi)`, from `x`:
+    /// a Newton step that stays strictly inside the bracket is taken, else the bracket is
+    /// bisected. Stops when the bracket is 1e-12 wide, or when the Newton step is below
+    /// 1e-9 (quadratic convergence then leaves an error far below 1e-12).
+    fn refine(&mut self, mut lo: f64, mut hi: f64, mut x: f64) -> f64 {
         for _ in 0..100 {
             let s = self.sums(x);
-            let g = s.s1 * inv_t2;
-            if g > 0.0 {
+            if s.s1 > 0.0 {
                 lo = x;
             } else {
                 hi = x;
             }
             if hi - lo <= 1e-12 {
-                return wrap_heading(0.5 * (lo + hi));
+                break;
             }
-            let h2 = s.s2 * inv_t2 * inv_t2 - s.s0 * inv_t2;
-            let xn = x - g / h2;
-            if h2 < 0.0 && lo < xn && xn < hi {
-                if (xn - x).abs() <= 1e-13 {
-                    return wrap_heading(xn);
+            match self.newton_point(x, &s) {
+                Some(xn) if lo < xn && xn < hi => {
+                    if (xn - x).abs() <= 1e-9 {
+                        return wrap_heading(xn);
+                    }
+                    x = xn;
                 }
-                x = xn;
-            } else {
-                x = 0.5 * (lo + hi);
+                _ => x = 0.5 * (lo + hi),
             }
         }
         wrap_heading(0.5 * (lo + hi))

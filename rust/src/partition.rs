@@ -85,6 +85,10 @@ struct CellScratch {
     pending: Vec<(u64, usize, usize)>,
 }
 
+/// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
+/// the lowest index on ties).
+const BRUTE_FORCE_MAX: usize = 24;
+
 /// Nearest-robot lookup with the exact tie rule of `algorithm.md` section 4 (smallest
 /// `dx*dx + dy*dy`, ties to the lowest index), on a uniform bucket grid over the positions.
 #[derive(Clone, Debug)]
@@ -208,6 +212,17 @@ impl RobotIndex {
     pub fn nearest_with_distance_sq(&self, q: Vec2) -> Option<(usize, f64)> {
         if self.is_empty() {
             return None;
+        }
+        if self.positions.len() <= BRUTE_FORCE_MAX {
+            // A few robots: a plain scan beats the ring search.
+            let mut best = (f64::INFINITY, usize::MAX);
+            for (j, &pos) in self.positions.iter().enumerate() {
+                let d2 = distance_sq(q, pos);
+                if d2 < best.0 {
+                    best = (d2, j);
+                }
+            }
+            return (best.1 != usize::MAX).then_some((best.1, best.0));
         }
         let (bx, by) = self.bucket_xy(q);
         let mut best = (f64::INFINITY, usize::MAX);

@@ -750,6 +750,50 @@ impl PySimulation {
         self.result(py)
     }
 
+    /// Marks as explored every cell within `radius` metres (default: the vision radius) of
+    /// each of `points` (n, 2): prior knowledge of the map. Returns the number of cells
+    /// newly explored.
+    #[pyo3(signature = (points, radius=None))]
+    fn reveal(
+        &mut self,
+        py: Python<'_>,
+        points: Bound<'_, PyAny>,
+        radius: Option<f64>,
+    ) -> PyResult<usize> {
+        let pts = self::points(&points, "points")?;
+        let sim = &mut self.inner;
+        guarded(py, move || sim.reveal(&pts, radius))?.or_raise(py)
+    }
+
+    /// Runs up to `steps` iterations with each phase timed; returns a dict of arrays of
+    /// seconds per iteration: partition, ownership, heading, motion, sensing, total.
+    fn profile<'py>(&mut self, py: Python<'py>, steps: usize) -> PyResult<Bound<'py, PyDict>> {
+        let sim = &mut self.inner;
+        let rows = guarded(py, move || {
+            sim.set_profiling(true);
+            let mut rows = Vec::with_capacity(steps);
+            for _ in 0..steps {
+                if sim.end_reason().is_some() {
+                    break;
+                }
+                let start = Instant::now();
+                sim.step();
+                let total = start.elapsed().as_secs_f64();
+                if let Some(t) = sim.last_phase_times() {
+                    rows.push([t.partition, t.ownership, t.heading, t.motion, t.sensing, total]);
+                }
+            }
+            sim.set_profiling(false);
+            rows
+        })?;
+        let out = PyDict::new(py);
+        let names = ["partition", "ownership", "heading", "motion", "sensing", "total"];
+        for (k, name) in names.iter().enumerate() {
+            out.set_item(*name, PyArray1::from_vec(py, rows.iter().map(|r| r[k]).collect()))?;
+        }
+        Ok(out)
+    }
+
     /// The result so far (metrics per iteration, trajectories, summary).
     fn result(&self, py: Python<'_>) -> PyResult<PyRunResult> {
         PyRunResult::from_simulation(py, &self.inner)
@@ -1335,6 +1379,71 @@ fn run_batch(
         .collect()
 }
 
+/// The Voronoi cells of robots at `positions` (n, 2) within the convex `region`: a list of
+/// (k, 2) arrays, counter-clockwise.
+#[pyfunction]
+fn partition<'py>(
+    py: Python<'py>,
+    region: Bound<'py, PyAny>,
+    positions: Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyList>> {
+    let (region, pts) = partition_inputs(py, &region, &positions)?;
+    let cells = guarded(py, move || crate::partition::voronoi_cells(&region, &pts))?;
+    cells_to_py(py, &cells)
+}
+
+/// Seconds taken by each of `repeats` computations of the Voronoi partition (inside Rust,
+/// without converting the cells to Python): for benchmarks.
+#[pyfunction]
+#[pyo3(signature = (region, positions, repeats=5, threads=None))]
+fn time_partition(
+    py: Python<'_>,
+    region: Bound<'_, PyAny>,
+    positions: Bound<'_, PyAny>,
+    repeats: usize,
+    threads: Option<usize>,
+) -> PyResult<Vec<f64>> {
+    let (region, pts) = partition_inputs(py, &region, &positions)?;
+    let pool = match threads {
+        Some(0) => return Err(param_error(py, "threads", "must be at least 1")),
+        Some(t) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| param_error(py, "threads", e.to_string()))?,
+        ),
+        None => None,
+    };
+    guarded(py, move || {
+        let once = || {
+            let start = Instant::now();
+            let cells = crate::partition::voronoi_cells(&region, &pts);
+            let dt = start.elapsed().as_secs_f64();
+            drop(cells);
+            dt
+        };
+        (0..repeats)
+            .map(|_| match &pool {
+                Some(p) => p.install(once),
+                None => once(),
+            })
+            .collect()
+    })
+}
+
+fn partition_inputs(
+    py: Python<'_>,
+    region: &Bound<'_, PyAny>,
+    positions: &Bound<'_, PyAny>,
+) -> PyResult<(ConvexRegion, Vec<Vec2>)> {
+    let corners: Vec<[f64; 2]> = points(region, "region")?.iter().map(|p| [p.x, p.y]).collect();
+    let region = ConvexRegion::new(&corners).or_raise(py)?;
+    let pts = points(positions, "positions")?;
+    let headings = vec![0.0; pts.len()];
+    crate::controller::validate_robots(&region, &pts, &headings).or_raise(py)?;
+    Ok((region, pts))
+}
+
 /// The presets: a list of (name, description).
 #[pyfunction]
 fn presets() -> Vec<(&'static str, &'static str)> {
@@ -1354,5 +1463,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(best_heading, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(partition, m)?)?;
+    m.add_function(wrap_pyfunction!(time_partition, m)?)?;
     Ok(())
 }

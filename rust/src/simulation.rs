@@ -1,6 +1,6 @@
 //! The exploration loop of Algorithm 1: decide -> move -> sense, with metrics per iteration.
 
-use crate::controller::{Controller, Decision};
+use crate::controller::{Controller, Decision, PhaseTimes};
 use crate::error::Result;
 use crate::frontier::Frontier;
 use crate::geometry::Vec2;
@@ -112,6 +112,8 @@ pub struct Simulation {
     history: History,
     last_decision: Option<Decision>,
     revealed: Vec<u32>,
+    profiling: bool,
+    last_times: Option<PhaseTimes>,
 }
 
 impl Simulation {
@@ -157,6 +159,8 @@ impl Simulation {
             history: History::default(),
             last_decision: None,
             revealed,
+            profiling: false,
+            last_times: None,
         };
         let initial = sim.free_cells;
         sim.record(initial, 0);
@@ -170,12 +174,15 @@ impl Simulation {
         if self.end.is_some() {
             return self.end;
         }
+        let mut times = self.profiling.then(PhaseTimes::default);
         let decision = self.controller.decide_unchecked(
             &self.grid,
             self.frontier.cells(),
             &self.positions,
             &self.headings,
+            times.as_mut(),
         );
+        let sensing_start = self.profiling.then(std::time::Instant::now);
         self.positions.clone_from(&decision.next_positions);
         self.headings.clone_from(&decision.headings);
         self.revealed.clear();
@@ -183,6 +190,10 @@ impl Simulation {
             self.sensor.sense(&mut self.grid, p, &mut self.revealed);
         }
         self.frontier.update(&mut self.grid, &self.revealed);
+        if let (Some(t), Some(start)) = (times.as_mut(), sensing_start) {
+            t.sensing = start.elapsed().as_secs_f64();
+        }
+        self.last_times = times;
         let newly = self.revealed.len();
         self.free_cells += newly;
         self.unknown_cells -= newly;
@@ -210,6 +221,58 @@ impl Simulation {
             self.step()?;
         }
         self.end
+    }
+
+    /// Turns the timing of each phase of an iteration on or off (off by default: it costs a
+    /// few clock reads per iteration). [`Simulation::last_phase_times`] has the result.
+    pub fn set_profiling(&mut self, on: bool) {
+        self.profiling = on;
+    }
+
+    /// Seconds per phase of the last iteration, if it ran with profiling on.
+    pub fn last_phase_times(&self) -> Option<PhaseTimes> {
+        self.last_times
+    }
+
+    /// Marks as explored every cell within `radius` metres (the vision radius when `None`)
+    /// of each of `points`: prior knowledge of the map, e.g. a benchmark's explored fraction
+    /// or a map handed over from an earlier run. The explored cells are added to the current
+    /// iteration's record; no iteration is run. Returns the number of cells newly explored.
+    pub fn reveal(&mut self, points: &[Vec2], radius: Option<f64>) -> Result<usize> {
+        if let Some(p) = points.iter().find(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            return Err(crate::Error::param(
+                "points",
+                format!("({}, {}) is not finite", p.x, p.y),
+            ));
+        }
+        let sensor = match radius {
+            Some(r) if !(r.is_finite() && r >= 0.0) => {
+                return Err(crate::Error::param(
+                    "radius",
+                    format!("must be finite and >= 0, got {r}"),
+                ))
+            }
+            Some(r) => DiscSensor { radius: r },
+            None => self.sensor,
+        };
+        self.revealed.clear();
+        for &p in points {
+            sensor.sense(&mut self.grid, p, &mut self.revealed);
+        }
+        self.frontier.update(&mut self.grid, &self.revealed);
+        let newly = self.revealed.len();
+        self.free_cells += newly;
+        self.unknown_cells -= newly;
+        if let Some(m) = self.history.metrics.last_mut() {
+            m.explored_cells = self.free_cells;
+            m.explored_fraction = self.free_cells as f64 / self.region_cells.max(1) as f64;
+            m.frontier_cells = self.frontier.len();
+            m.newly_explored += newly;
+        }
+        if self.end.is_none() || self.end == Some(EndReason::Complete) {
+            self.end = self.check_end();
+        }
+        Ok(newly)
     }
 
     fn check_end(&self) -> Option<EndReason> {
