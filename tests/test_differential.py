@@ -47,11 +47,31 @@ def test_paper_fig7_variants_match_reference(fig7: dc.Scenario, changes: dict) -
     assert_same_run(result, reference.run(scenario.to_dict()))
 
 
-@pytest.mark.parametrize("name", ["paper-fig3", "paper-fig6", "paper-fig7f"])
+@pytest.mark.parametrize("name", ["paper-fig6", "paper-fig7f"])
 def test_other_presets_match_reference(name: str) -> None:
     scenario = dc.Scenario.preset(name)
     result = dc.Simulation(scenario).run()
     assert_same_run(result, reference.run(scenario.to_dict()))
+
+
+def test_symmetric_fig3_scene_matches_reference_up_to_its_mirror() -> None:
+    """paper-fig3 is symmetric under the reflection (x, y) -> (4 - y, 4 - x). When the robot
+    reaches the axis of symmetry the two mirror branches tie exactly, and differences of
+    1e-9 rad decide which one a run takes: the engine and the reference then follow mirror
+    images of each other, exploring exactly the same number of cells."""
+    scenario = dc.Scenario.preset("paper-fig3")
+    result = dc.Simulation(scenario).run()
+    ref = reference.run(scenario.to_dict())
+    assert result.end_reason == ref.end_reason == "complete"
+    assert result.iterations == ref.iterations
+    np.testing.assert_array_equal(result.explored_cells, ref.explored_cells)
+    mirrored = 4.0 - ref.positions[..., ::-1]
+    same = np.abs(result.positions - ref.positions).max(axis=(1, 2)) <= 1e-6
+    mirror = np.abs(result.positions - mirrored).max(axis=(1, 2)) <= 1e-6
+    assert np.all(same | mirror)
+    if not same.all():  # one switch, from the same branch to the mirror image
+        k = int(np.argmin(same))
+        assert k > 0 and same[:k].all() and mirror[k:].all()
 
 
 def test_objective_matches_reference() -> None:

@@ -504,10 +504,19 @@ def heading_step_count(theta: float) -> int:
     return max(16, math.ceil(TAU / (theta / 4.0)))
 
 
-def refine_bracket(obj: FrontierObjective, lo: float, hi: float) -> float:
-    """Safeguarded Newton on H' inside ``[lo, hi]`` with ``H'(lo) > 0 >= H'(hi)`` (section 7).
-    Returns the unwrapped maximiser."""
-    x = (lo + hi) / 2.0
+def newton_point(obj: FrontierObjective, x: float) -> Optional[float]:
+    """``x - H'(x)/H''(x)`` where ``H''(x) < 0``, else None (section 7)."""
+    g, gg = obj.d_and_dd(x)
+    return x - g / gg if gg < 0 else None
+
+
+def refine_bracket(
+    obj: FrontierObjective, lo: float, hi: float, start: Optional[float] = None
+) -> float:
+    """Safeguarded Newton on H' inside ``[lo, hi]`` with ``H'(lo) > 0 >= H'(hi)`` (section 7),
+    from ``start`` (default: the midpoint). Stops when the bracket is narrower than 1e-12 or
+    the Newton step is below 1e-9. Returns the unwrapped maximiser."""
+    x = (lo + hi) / 2.0 if start is None else start
     for _ in range(100):
         g, gg = obj.d_and_dd(x)
         if g > 0:
@@ -519,7 +528,7 @@ def refine_bracket(obj: FrontierObjective, lo: float, hi: float) -> float:
         if gg < 0:
             xn = x - g / gg
             if lo < xn < hi:
-                if abs(xn - x) <= 1e-13:
+                if abs(xn - x) <= 1e-9:
                     return xn
                 x = xn
                 continue
@@ -527,10 +536,21 @@ def refine_bracket(obj: FrontierObjective, lo: float, hi: float) -> float:
     return (lo + hi) / 2.0
 
 
+def newton_start(obj: FrontierObjective, lo: float, hi: float, near: float, far: float) -> float:
+    """Where the local search starts refining ``[lo, hi]``: the Newton point of the bracket
+    end ``near`` the previous heading if it lies strictly inside, else that of ``far``, else
+    the midpoint (section 7)."""
+    for x in (near, far):
+        xn = newton_point(obj, x)
+        if xn is not None and lo < xn < hi:
+            return xn
+    return (lo + hi) / 2.0
+
+
 def heading_local(obj: FrontierObjective, d0: float, theta: float) -> float:
     """Local mode (section 7, the paper's direct method): walk from ``d0`` in steps of h
     (up if ``H'(d0) >= 0``, else down; at most M steps, angles unwrapped) to the first sign
-    change, refine, wrap to (-pi, pi]. No sign change: the heading stays ``d0``."""
+    change, refine, wrap to (-pi, pi]. No sign change: the heading stays ``d0`` (wrapped)."""
     M = heading_step_count(theta)
     h = TAU / M
     g0 = obj.dscaled(d0)
@@ -539,16 +559,18 @@ def heading_local(obj: FrontierObjective, d0: float, theta: float) -> float:
         for m in range(1, M + 1):
             xm = d0 + m * h
             if obj.dscaled(xm) <= 0:
-                return wrap_heading(refine_bracket(obj, prev, xm))
+                start = newton_start(obj, prev, xm, prev, xm)
+                return wrap_heading(refine_bracket(obj, prev, xm, start))
             prev = xm
     else:
         prev = d0
         for m in range(1, M + 1):
             xm = d0 - m * h
             if obj.dscaled(xm) > 0:
-                return wrap_heading(refine_bracket(obj, xm, prev))
+                start = newton_start(obj, xm, prev, prev, xm)
+                return wrap_heading(refine_bracket(obj, xm, prev, start))
             prev = xm
-    return d0
+    return wrap_heading(d0)
 
 
 def heading_global(obj: FrontierObjective, d0: float, theta: float) -> float:

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::density::{Density, DensityBlock};
 use crate::error::{Error, Result};
 use crate::geometry::{distance_sq, ConvexRegion, HalfPlane, Vec2};
-use crate::grid::GridMap;
+use crate::grid::{state, GridMap, GridSpec};
 use crate::objective::{wrap_heading, HeadingMode, RobotObjective};
 use crate::partition::{voronoi_cells_indexed, Cell, RobotIndex, PARALLEL_MIN_ROBOTS};
 
@@ -165,7 +165,14 @@ impl Controller {
     ) -> Result<Decision> {
         validate_robots(&self.region, positions, headings)?;
         self.density.validate_for(grid.spec())?;
-        Ok(self.decide_unchecked(grid, frontier, positions, headings, None))
+        Ok(self.decide_unchecked(grid, frontier, None, positions, headings, None))
+    }
+
+    /// `ln(phi(q) A)` of the cell with linear index `cell` (A the cell area; minus infinity
+    /// where phi is 0): the weight of a frontier cell in the objective, in log form.
+    pub fn log_weight(&self, spec: &GridSpec, cell: u32) -> f64 {
+        let q = spec.centre(cell as usize);
+        (self.density.at_cell(q, cell as usize) * spec.resolution * spec.resolution).ln()
     }
 
     /// [`Controller::decide`] without the input checks, for the simulation loop whose
@@ -174,9 +181,10 @@ impl Controller {
         &self,
         grid: &GridMap,
         frontier: &[u32],
+        log_weights: Option<&[f64]>,
         positions: &[Vec2],
         headings: &[f64],
-        mut times: Option<&mut PhaseTimes>,
+        times: Option<&mut PhaseTimes>,
     ) -> Decision {
         let mut clock = Clock::start(times.is_some());
         let index = RobotIndex::new(positions);
@@ -188,7 +196,11 @@ impl Controller {
         // Ownership: each frontier cell to its nearest robot (ties: lowest index).
         let nearest = |&c: &u32| index.nearest(spec.centre(c as usize)) as u32;
         let owners: Vec<u32> = if frontier.len() >= PARALLEL_MIN_CELLS {
-            frontier.par_iter().with_min_len(1024).map(nearest).collect()
+            frontier
+                .par_iter()
+                .with_min_len(1024)
+                .map(nearest)
+                .collect()
         } else {
             frontier.iter().map(nearest).collect()
         };
@@ -200,22 +212,25 @@ impl Controller {
         for i in 0..n {
             start[i + 1] += start[i];
         }
+        // Positions in the frontier list, grouped by owner.
         let mut owned = vec![0u32; frontier.len()];
         let mut fill = start.clone();
-        for (&c, &o) in frontier.iter().zip(&owners) {
-            owned[fill[o as usize]] = c;
+        for (k, &o) in owners.iter().enumerate() {
+            owned[fill[o as usize]] = k as u32;
             fill[o as usize] += 1;
         }
 
         let ownership = clock.lap();
-        let area = spec.resolution * spec.resolution;
         let decide_one = |objective: &mut RobotObjective, i: usize| -> Move {
             let p = positions[i];
             objective.reset(self.params.theta);
-            for &c in &owned[start[i]..start[i + 1]] {
-                let q = spec.centre(c as usize);
-                let w = self.density.at_cell(q, c as usize) * area;
-                objective.push(p, q, w, self.params.sigma);
+            for &k in &owned[start[i]..start[i + 1]] {
+                let c = frontier[k as usize];
+                let log_w = match log_weights {
+                    Some(lw) => lw[k as usize],
+                    None => self.log_weight(spec, c),
+                };
+                objective.push_log(p, spec.centre(c as usize), log_w, self.params.sigma);
             }
             if objective.is_empty() {
                 self.fallback_move(grid, &index, positions, &cells[i], i, headings[i])
@@ -250,7 +265,7 @@ impl Controller {
                 positions[i] + t * m.step
             })
             .collect();
-        if let Some(times) = times.as_deref_mut() {
+        if let Some(times) = times {
             *times = PhaseTimes {
                 partition,
                 ownership,
@@ -303,7 +318,9 @@ impl Controller {
         }
     }
 
-    /// `sum phi(q) q / sum phi(q)` over the cells of the region whose nearest robot is `i`.
+    /// `sum phi(q) q / sum phi(q)` over the cells of the region whose nearest robot is `i`
+    /// (obstacle cells left out: in a simulation they are the cells outside the region, on
+    /// a robot stack's map also the occupied ones).
     fn weighted_centroid(
         &self,
         grid: &GridMap,
@@ -338,7 +355,8 @@ impl Controller {
             };
             for ix in c0.max(x0)..=c1.min(x1) {
                 let q = spec.centre_of(ix, iy);
-                if self.region.contains(q) && owns(index, positions, cell, i, q) {
+                let in_region = grid.state(iy * spec.nx + ix) != state::OBSTACLE;
+                if in_region && owns(index, positions, cell, i, q) {
                     let w = phi.at(ix, iy);
                     sum += w * q;
                     weight += w;

@@ -166,7 +166,12 @@ pub struct DensityBlock<'a> {
 
 impl<'a> DensityBlock<'a> {
     /// The block of columns `x0..=x1` and rows `y0..=y1` of the grid `spec`.
-    pub fn new(density: &'a Density, spec: &GridSpec, (x0, x1): (usize, usize), (y0, y1): (usize, usize)) -> Self {
+    pub fn new(
+        density: &'a Density,
+        spec: &GridSpec,
+        (x0, x1): (usize, usize),
+        (y0, y1): (usize, usize),
+    ) -> Self {
         let (cols, rows) = (x1 + 1 - x0, y1 + 1 - y0);
         let (mut ex, mut ey) = (Vec::new(), Vec::new());
         if let Density::GaussianMixture { centres, sigma, .. } = density {
@@ -231,7 +236,11 @@ mod tests {
     #[test]
     fn density_block_equals_pointwise_density() {
         let d = Density::GaussianMixture {
-            centres: vec![Vec2::new(6.0, 11.0), Vec2::new(3.0, 3.0), Vec2::new(8.0, 1.0)],
+            centres: vec![
+                Vec2::new(6.0, 11.0),
+                Vec2::new(3.0, 3.0),
+                Vec2::new(8.0, 1.0),
+            ],
             sigma: 3.0,
             scale: 3.0,
         };
@@ -240,7 +249,10 @@ mod tests {
         for iy in 2..=17 {
             for ix in 3..=25 {
                 let exact = d.at_cell(spec.centre_of(ix, iy), iy * 40 + ix);
-                assert!((block.at(ix, iy) - exact).abs() <= 1e-14 * exact, "{ix} {iy}");
+                assert!(
+                    (block.at(ix, iy) - exact).abs() <= 1e-14 * exact,
+                    "{ix} {iy}"
+                );
             }
         }
     }

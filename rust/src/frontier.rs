@@ -57,6 +57,26 @@ impl Frontier {
     /// Brings the frontier up to date after the cells in `revealed` turned `FREE`.
     /// Work is proportional to the revealed cells plus the frontier, not to the grid.
     pub fn update(&mut self, grid: &mut GridMap, revealed: &[u32]) {
+        self.update_inner(grid, revealed, None);
+    }
+
+    /// [`Frontier::update`], keeping `payload` aligned with [`Frontier::cells`]: entries of
+    /// cells that left the frontier are dropped, and `make(cell)` gives the entry of each
+    /// cell that joined (computed once per cell, e.g. its weight).
+    ///
+    /// `payload` must be aligned on entry (`payload.len() == self.len()`).
+    pub fn update_with(
+        &mut self,
+        grid: &mut GridMap,
+        revealed: &[u32],
+        payload: &mut Vec<f64>,
+        make: &dyn Fn(u32) -> f64,
+    ) {
+        debug_assert_eq!(payload.len(), self.cells.len());
+        self.update_inner(grid, revealed, Some((payload, make)));
+    }
+
+    fn update_inner(&mut self, grid: &mut GridMap, revealed: &[u32], payload: Option<Payload<'_>>) {
         let spec = *grid.spec();
         let (nx, ny) = (spec.nx as i64, spec.ny as i64);
         let offsets = self.neighbourhood.offsets();
@@ -76,13 +96,47 @@ impl Frontier {
                 }
             }
         }
+        self.added.sort_unstable();
         // Revealed cells are FREE now: drop them, then merge the new ones in order.
-        self.cells
-            .retain(|&c| states[c as usize] == state::FRONTIER);
-        if !self.added.is_empty() {
-            self.added.sort_unstable();
-            let old = std::mem::take(&mut self.cells);
-            self.cells = merge_sorted(&old, &self.added);
+        match payload {
+            None => {
+                self.cells
+                    .retain(|&c| states[c as usize] == state::FRONTIER);
+                if !self.added.is_empty() {
+                    let old = std::mem::take(&mut self.cells);
+                    self.cells = merge_sorted(&old, &self.added);
+                }
+            }
+            Some((values, make)) => {
+                let mut kept = 0;
+                for k in 0..self.cells.len() {
+                    if states[self.cells[k] as usize] == state::FRONTIER {
+                        self.cells[kept] = self.cells[k];
+                        values[kept] = values[k];
+                        kept += 1;
+                    }
+                }
+                self.cells.truncate(kept);
+                values.truncate(kept);
+                if !self.added.is_empty() {
+                    let mut cells = Vec::with_capacity(kept + self.added.len());
+                    let mut merged = Vec::with_capacity(kept + self.added.len());
+                    let (mut i, mut j) = (0, 0);
+                    while i < kept || j < self.added.len() {
+                        if j == self.added.len() || (i < kept && self.cells[i] <= self.added[j]) {
+                            cells.push(self.cells[i]);
+                            merged.push(values[i]);
+                            i += 1;
+                        } else {
+                            cells.push(self.added[j]);
+                            merged.push(make(self.added[j]));
+                            j += 1;
+                        }
+                    }
+                    self.cells = cells;
+                    *values = merged;
+                }
+            }
         }
     }
 
@@ -106,6 +160,9 @@ impl Frontier {
         self.neighbourhood
     }
 }
+
+/// Values aligned with the frontier cells, and how to make the value of a new cell.
+type Payload<'a> = (&'a mut Vec<f64>, &'a dyn Fn(u32) -> f64);
 
 fn merge_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
     let mut out = Vec::with_capacity(a.len() + b.len());

@@ -173,7 +173,7 @@ impl GridSpec {
             .floor()
             .min(self.nx as f64 - 1.0);
         (first.is_finite() && last.is_finite() && first <= last)
-            .then(|| (first as usize, last as usize))
+            .then_some((first as usize, last as usize))
     }
 
     /// The inclusive range of columns and rows whose cells may have a centre within the box

@@ -54,7 +54,7 @@ pub fn wrap_angle(x: f64) -> f64 {
 /// instruction): through the truncating integer conversion where that is exact.
 #[inline(always)]
 fn floor(y: f64) -> f64 {
-    if !(y.abs() < 4.0e15) {
+    if y.is_nan() || y.abs() >= 4.0e15 {
         return y.floor(); // huge (already integral), infinite or NaN
     }
     let t = y as i64 as f64;
@@ -286,6 +286,18 @@ impl RobotObjective {
         }
     }
 
+    /// [`RobotObjective::push`] with the weight given as `ln w` (minus infinity: left out).
+    #[inline]
+    pub fn push_log(&mut self, p: Vec2, q: Vec2, log_w: f64, sigma: f64) {
+        if log_w > f64::NEG_INFINITY {
+            let (dx, dy) = (q.x - p.x, q.y - p.y);
+            let log_c = log_w - (dx * dx + dy * dy) / (2.0 * sigma * sigma);
+            self.gamma.push(dy.atan2(dx));
+            self.log_c.push(log_c);
+            self.log_c_max = self.log_c_max.max(log_c);
+        }
+    }
+
     /// Whether no point of positive weight was added.
     pub fn is_empty(&self) -> bool {
         self.gamma.is_empty()
@@ -305,7 +317,7 @@ impl RobotObjective {
         let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
         for (&g, &c) in self.gamma.iter().zip(&self.log_c) {
             let a = wrap_angle(g - delta);
-            let e = (c - a * a * ka - m).exp();
+            let e = ((c - m) - a * a * ka).exp();
             s0 += e;
             s1 += e * a;
             s2 += e * a * a;

@@ -780,16 +780,33 @@ impl PySimulation {
                 sim.step();
                 let total = start.elapsed().as_secs_f64();
                 if let Some(t) = sim.last_phase_times() {
-                    rows.push([t.partition, t.ownership, t.heading, t.motion, t.sensing, total]);
+                    rows.push([
+                        t.partition,
+                        t.ownership,
+                        t.heading,
+                        t.motion,
+                        t.sensing,
+                        total,
+                    ]);
                 }
             }
             sim.set_profiling(false);
             rows
         })?;
         let out = PyDict::new(py);
-        let names = ["partition", "ownership", "heading", "motion", "sensing", "total"];
+        let names = [
+            "partition",
+            "ownership",
+            "heading",
+            "motion",
+            "sensing",
+            "total",
+        ];
         for (k, name) in names.iter().enumerate() {
-            out.set_item(*name, PyArray1::from_vec(py, rows.iter().map(|r| r[k]).collect()))?;
+            out.set_item(
+                *name,
+                PyArray1::from_vec(py, rows.iter().map(|r| r[k]).collect()),
+            )?;
         }
         Ok(out)
     }
@@ -1436,7 +1453,10 @@ fn partition_inputs(
     region: &Bound<'_, PyAny>,
     positions: &Bound<'_, PyAny>,
 ) -> PyResult<(ConvexRegion, Vec<Vec2>)> {
-    let corners: Vec<[f64; 2]> = points(region, "region")?.iter().map(|p| [p.x, p.y]).collect();
+    let corners: Vec<[f64; 2]> = points(region, "region")?
+        .iter()
+        .map(|p| [p.x, p.y])
+        .collect();
     let region = ConvexRegion::new(&corners).or_raise(py)?;
     let pts = points(positions, "positions")?;
     let headings = vec![0.0; pts.len()];

@@ -101,6 +101,8 @@ pub struct Simulation {
     sensor: DiscSensor,
     grid: GridMap,
     frontier: Frontier,
+    /// `ln(phi A)` of each frontier cell, aligned with `frontier.cells()`.
+    log_weights: Vec<f64>,
     positions: Vec<Vec2>,
     headings: Vec<f64>,
     region_cells: usize,
@@ -141,13 +143,22 @@ impl Simulation {
         for &p in &positions {
             sensor.sense(&mut grid, p, &mut revealed);
         }
-        frontier.update(&mut grid, &revealed);
+        let spec = *grid.spec();
+        let mut log_weights: Vec<f64> = frontier
+            .cells()
+            .iter()
+            .map(|&c| controller.log_weight(&spec, c))
+            .collect();
+        frontier.update_with(&mut grid, &revealed, &mut log_weights, &|c| {
+            controller.log_weight(&spec, c)
+        });
         let mut sim = Simulation {
             scenario: scenario.clone(),
             controller,
             sensor,
             grid,
             frontier,
+            log_weights,
             positions,
             headings,
             region_cells,
@@ -178,6 +189,7 @@ impl Simulation {
         let decision = self.controller.decide_unchecked(
             &self.grid,
             self.frontier.cells(),
+            Some(&self.log_weights),
             &self.positions,
             &self.headings,
             times.as_mut(),
@@ -189,7 +201,7 @@ impl Simulation {
         for &p in &self.positions {
             self.sensor.sense(&mut self.grid, p, &mut self.revealed);
         }
-        self.frontier.update(&mut self.grid, &self.revealed);
+        self.update_frontier();
         if let (Some(t), Some(start)) = (times.as_mut(), sensing_start) {
             t.sensing = start.elapsed().as_secs_f64();
         }
@@ -239,7 +251,10 @@ impl Simulation {
     /// or a map handed over from an earlier run. The explored cells are added to the current
     /// iteration's record; no iteration is run. Returns the number of cells newly explored.
     pub fn reveal(&mut self, points: &[Vec2], radius: Option<f64>) -> Result<usize> {
-        if let Some(p) = points.iter().find(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        if let Some(p) = points
+            .iter()
+            .find(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
             return Err(crate::Error::param(
                 "points",
                 format!("({}, {}) is not finite", p.x, p.y),
@@ -259,7 +274,7 @@ impl Simulation {
         for &p in points {
             sensor.sense(&mut self.grid, p, &mut self.revealed);
         }
-        self.frontier.update(&mut self.grid, &self.revealed);
+        self.update_frontier();
         let newly = self.revealed.len();
         self.free_cells += newly;
         self.unknown_cells -= newly;
@@ -273,6 +288,18 @@ impl Simulation {
             self.end = self.check_end();
         }
         Ok(newly)
+    }
+
+    /// The frontier (and its weights) after the cells in `self.revealed` turned free.
+    fn update_frontier(&mut self) {
+        let spec = *self.grid.spec();
+        let controller = &self.controller;
+        self.frontier.update_with(
+            &mut self.grid,
+            &self.revealed,
+            &mut self.log_weights,
+            &|c| controller.log_weight(&spec, c),
+        );
     }
 
     fn check_end(&self) -> Option<EndReason> {
