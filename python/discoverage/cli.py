@@ -3,7 +3,9 @@
 ``discoverage run <preset|file.toml> --out DIR`` runs a scenario and writes ``summary.json``,
 ``iterations.csv``, ``trajectories.csv`` and ``scenario.toml`` into DIR;
 ``discoverage presets`` lists the presets; ``discoverage scenario NAME`` prints a preset as
-TOML, a starting point for a scenario file of one's own.
+TOML, a starting point for a scenario file of one's own. ``discoverage sweep`` runs a
+scenario over parameter values and random starts in parallel and writes a CSV table;
+``discoverage reproduce --out DIR`` reproduces the paper's figures and numbers.
 """
 
 from __future__ import annotations
@@ -16,12 +18,12 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from discoverage import _core
-from discoverage.errors import DiscoverageError, DiscoverageIOError
+from discoverage.errors import DiscoverageError, DiscoverageIOError, InputError
 
 OUTPUT_FILES = ("summary.json", "iterations.csv", "trajectories.csv", "scenario.toml")
 
@@ -33,31 +35,46 @@ def load_scenario(spec: str) -> _core.Scenario:
     return _core.Scenario.preset(spec)
 
 
-def write_outputs(out: Path, files: dict[str, str], force: bool) -> None:
-    """Writes every file or none: each goes to a temporary file in ``out`` first, and only
-    when all are written are they renamed into place (a rename is atomic)."""
-    clashes = [name for name in files if (out / name).exists()]
+def refuse_overwrite(out: Path, names: Iterable[str], force: bool) -> None:
+    """Raises unless ``force`` when any of ``names`` exists in ``out`` (checked before a
+    long run too, so that the run is not wasted)."""
+    clashes = [name for name in names if (out / name).exists()]
     if clashes and not force:
         raise DiscoverageIOError(
             f"{out}: would overwrite {', '.join(clashes)} from an earlier run; "
             "pass --force to replace them or choose another --out"
         )
+
+
+def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> None:
+    """Writes every file or none: each goes to a temporary file in ``out`` first, and only
+    when all are written are they renamed into place (a rename is atomic). Text is written
+    as UTF-8, bytes as they are."""
+    refuse_overwrite(out, files, force)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise DiscoverageIOError(f"{out}: cannot create the output folder: {e}") from e
+    umask = os.umask(0)
+    os.umask(umask)
+    mode = 0o666 & ~umask
     staged: list[tuple[str, Path]] = []
     try:
         for name, text in files.items():
             fd, tmp_name = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
             staged.append((name, Path(tmp_name)))  # before writing: cleaned up if interrupted
             try:
-                f = os.fdopen(fd, "w", encoding="utf-8", newline="")
+                f: IO[Any] = (
+                    os.fdopen(fd, "wb")
+                    if isinstance(text, bytes)
+                    else os.fdopen(fd, "w", encoding="utf-8", newline="")
+                )
             except BaseException:
                 os.close(fd)
                 raise
             with f:
                 f.write(text)
+            os.chmod(tmp_name, mode)  # mkstemp makes 0600; results are files like any other
         for name, tmp in staged:
             os.replace(tmp, out / name)
     except OSError as e:
@@ -153,18 +170,122 @@ def cmd_run(args: argparse.Namespace) -> int:
     if changes:
         scenario = scenario.replace(**changes)
     out = Path(args.out)
-    if not args.force:
-        clashes = [n for n in OUTPUT_FILES if (out / n).exists()]
-        if clashes:  # refuse before the run, not after it
-            raise DiscoverageIOError(
-                f"{out}: would overwrite {', '.join(clashes)} from an earlier run; "
-                "pass --force to replace them or choose another --out"
-            )
+    names = [*OUTPUT_FILES, *(["run.gif"] if args.gif else [])]
+    refuse_overwrite(out, names, args.force)  # before the run, not after it
+    if args.gif:
+        _plot_backend()
     result = _core.Simulation(scenario).run()
-    write_outputs(out, result_files(result), force=args.force)
+    files: dict[str, str | bytes] = dict(result_files(result))
+    if args.gif:
+        from discoverage import plot
+
+        files["run.gif"] = plot.gif_bytes(result, fps=args.fps)
+    write_outputs(out, files, force=args.force)
     print(format_summary(result.summary))
-    print(f"  wrote {', '.join(OUTPUT_FILES)} to {out}")
+    print(f"  wrote {', '.join(names)} to {out}")
     return 0
+
+
+def _plot_backend() -> None:
+    """matplotlib without a display (Agg), or the error that names the extra."""
+    try:
+        import matplotlib
+    except ImportError as e:
+        raise DiscoverageError(
+            "this needs matplotlib, the optional extra discoverage[plot]: "
+            "pip install 'discoverage[plot]'"
+        ) from e
+    matplotlib.use("Agg")
+
+
+def _progress(args: argparse.Namespace) -> bool:
+    return not args.no_progress
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from discoverage import reproduce
+
+    out = Path(args.out)
+    refuse_overwrite(out, reproduce.output_names(args.quick), args.force)
+    _plot_backend()
+    rep = reproduce.build(quick=args.quick, threads=args.threads, progress=_progress(args))
+    write_outputs(out, rep.files, force=args.force)
+    n = rep.numbers
+    f7, sw = n["fig7"], n["sweeps"]
+    print(
+        f"paper-fig7: 98 % at {f7['iterations_to']['98']} (paper 50), complete at "
+        f"{f7['iterations_to']['100']} (paper 70); mean newly explored 1-20 "
+        f"{f7['mean_newly_1_20']:.2f} (paper about 36)"
+    )
+    for name, paper in (("theta", "58.6 ± 6.68"), ("sigma", "57 ± 6.75")):
+        s = sw[f"{name}_local"]
+        print(f"{name} sweep: {s['mean']:.1f} ± {s['sd']:.2f} iterations (paper {paper})")
+    print(f"wrote {len(rep.files)} files to {out}; read {out / 'report.md'}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from discoverage import sweep
+
+    base = load_scenario(args.scenario)
+    if args.heading_mode is not None:
+        base = base.replace(heading_mode=args.heading_mode)
+    if args.max_iterations is not None:
+        base = base.replace(max_iterations=args.max_iterations)
+    params: dict[str, list[Any]] = {}
+    for spec in args.param or []:
+        name, sep, values = spec.partition("=")
+        if not sep or not name.strip():
+            raise InputError(f"--param: expected NAME=VALUES, got {spec!r}")
+        try:
+            params[name.strip()] = sweep.parse_values(values)
+        except ValueError as e:
+            raise InputError(f"--param {name.strip()}: {e}") from e
+    seeds = None
+    if args.seeds is not None:
+        try:
+            seeds = _seed_range(args.seeds)
+        except ValueError as e:
+            raise InputError(f"--seeds: {e}") from e
+    if args.robots is not None and seeds is None:
+        raise InputError("--robots: only with --seeds (random start configurations)")
+    out = Path(args.out)
+    refuse_overwrite(out.parent, [out.name], args.force)
+    table = sweep.run_sweep(
+        base,
+        params,
+        seeds=seeds,
+        robots=args.robots,
+        min_separation=args.min_separation,
+        threads=args.threads,
+        progress=_progress(args),
+    )
+    write_outputs(out.parent, {out.name: table.to_csv()}, force=args.force)
+    for column in ("iterations", "iterations_to_98", "iterations_to_100"):
+        print(f"{column}: {table.stats(column)}")
+    reasons: dict[str, int] = {}
+    for row in table.rows:
+        reasons[row["end_reason"]] = reasons.get(row["end_reason"], 0) + 1
+    ends = ", ".join(f"{v} {k}" for k, v in sorted(reasons.items()))
+    print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {out}")
+    return 0
+
+
+def _seed_range(spec: str) -> list[int]:
+    """``N`` (seeds 0..N-1), ``A:B`` (A..B-1) or a comma list."""
+    spec = spec.strip()
+    if ":" in spec:
+        a, _, b = spec.partition(":")
+        lo, hi = int(a), int(b)
+        if hi <= lo or lo < 0:
+            raise ValueError(f"{spec!r} is not an interval A:B of seeds with 0 <= A < B")
+        return list(range(lo, hi))
+    if "," in spec:
+        return [int(x) for x in spec.split(",") if x.strip()]
+    n = int(spec)
+    if n < 1:
+        raise ValueError(f"needs at least one seed, got {n}")
+    return list(range(n))
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -200,7 +321,63 @@ def build_parser() -> argparse.ArgumentParser:
         "--heading-mode", choices=["local", "global"], help="override the heading search"
     )
     run.add_argument("--force", action="store_true", help="overwrite results already in --out")
+    run.add_argument(
+        "--gif",
+        action="store_true",
+        help="also write run.gif, an animation of the run (needs discoverage[plot])",
+    )
+    run.add_argument("--fps", type=int, default=6, help="frames per second of the GIF")
     run.set_defaults(func=cmd_run)
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's figures and numbers",
+        description="Run the paper's experiments (Fig. 3, 5, 6, 7, the theta and sigma "
+        "sweeps, random starts) and write the figures as PNG, report.md (the paper's numbers "
+        "beside ours), numbers.json and the sweep tables as CSV into --out. Needs "
+        "discoverage[plot]. A few minutes at most; --quick in seconds.",
+    )
+    rep.add_argument("--out", required=True, help="output folder (created if missing)")
+    rep.add_argument(
+        "--quick", action="store_true", help="a reduced run (fewer sweep values, no GIF)"
+    )
+    rep.add_argument("--force", action="store_true", help="overwrite files already in --out")
+    rep.add_argument("--threads", type=int, help="threads for the batches (default: all cores)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    rep.set_defaults(func=cmd_reproduce)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="run a scenario over parameters, seeds or start positions; write a CSV",
+        description="Run every combination of the --param values (and of the --seeds "
+        "random start configurations) in parallel and write one CSV row per run: the "
+        "parameters, the end, iterations to 90/95/98/100 %% explored, the mean newly "
+        "explored cells. The same sweep gives the same table on any number of threads.",
+    )
+    sw.add_argument("scenario", help="a preset name or a .toml file")
+    sw.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=VALUES",
+        help="a scenario parameter and its values: start:stop:count (evenly spaced, ends "
+        "included) or a comma list, e.g. theta=0.5:1.0:11, heading_mode=local,global; "
+        "repeat for a grid",
+    )
+    sw.add_argument(
+        "--seeds",
+        help="random start configurations: N (seeds 0..N-1), A:B or a comma list",
+    )
+    sw.add_argument("--robots", type=int, help="robots per random start (default: the scenario's)")
+    sw.add_argument(
+        "--min-separation", type=float, help="metres between random starts (default: one cell)"
+    )
+    sw.add_argument("--heading-mode", choices=["local", "global"], help="override the search")
+    sw.add_argument("--max-iterations", type=int, help="override the scenario's limit")
+    sw.add_argument("--out", required=True, help="the CSV file to write")
+    sw.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    sw.add_argument("--threads", type=int, help="threads (default: all cores)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    sw.set_defaults(func=cmd_sweep)
 
     presets = sub.add_parser("presets", help="list the presets", description="List the presets.")
     presets.set_defaults(func=cmd_presets)
