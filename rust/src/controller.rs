@@ -193,16 +193,35 @@ impl Controller {
         let spec = grid.spec();
         let n = positions.len();
 
-        // Ownership: each frontier cell to its nearest robot (ties: lowest index).
-        let nearest = |&c: &u32| index.nearest(spec.centre(c as usize)) as u32;
-        let owners: Vec<u32> = if frontier.len() >= PARALLEL_MIN_CELLS {
-            frontier
-                .par_iter()
-                .with_min_len(1024)
-                .map(nearest)
+        // Ownership: each frontier cell to its nearest robot (ties: lowest index). Cells
+        // come in index order, so a run of them usually shares its owner: the previous
+        // owner is confirmed against its Voronoi neighbours alone, the full search is the
+        // fallback.
+        let owners_of = |chunk: &[u32]| -> Vec<u32> {
+            // The owners met most recently (a row crosses the frontiers of a few robots).
+            let mut recent = [usize::MAX; 4];
+            chunk
+                .iter()
+                .map(|&c| {
+                    let q = spec.centre(c as usize);
+                    let hit = recent
+                        .iter()
+                        .position(|&r| r != usize::MAX && owns(&index, positions, &cells[r], r, q));
+                    let owner = match hit {
+                        Some(k) => recent[k],
+                        None => index.nearest(q),
+                    };
+                    let k = hit.unwrap_or(recent.len() - 1);
+                    recent.copy_within(0..k, 1);
+                    recent[0] = owner;
+                    owner as u32
+                })
                 .collect()
+        };
+        let owners: Vec<u32> = if frontier.len() >= PARALLEL_MIN_CELLS {
+            frontier.par_chunks(4096).flat_map_iter(owners_of).collect()
         } else {
-            frontier.iter().map(nearest).collect()
+            owners_of(frontier)
         };
         // Group by owner (a counting sort, so each robot's cells keep increasing index).
         let mut start = vec![0usize; n + 1];
@@ -447,11 +466,14 @@ struct Move {
 #[inline]
 fn owns(index: &RobotIndex, positions: &[Vec2], cell: &Cell, i: usize, q: Vec2) -> bool {
     let di = distance_sq(q, positions[i]);
+    let tol = 1e-9 * (1.0 + di);
     let mut margin = f64::INFINITY;
     for &j in &cell.neighbours {
         margin = margin.min(distance_sq(q, positions[j]) - di);
+        if margin < -tol {
+            return false;
+        }
     }
-    let tol = 1e-9 * (1.0 + di);
     if margin > tol {
         true
     } else if margin < -tol {

@@ -371,10 +371,32 @@ impl RobotObjective {
         if self.is_empty() {
             return wrap_heading(previous);
         }
+        self.drop_negligible();
         match mode {
             HeadingMode::Local => self.local_maximum(previous),
             HeadingMode::Global => self.global_maximum(previous),
         }
+    }
+
+    /// Leaves out the points too far away to matter: at every heading the nearest-weighted
+    /// point contributes at least `exp(log_c_max - π²/(2 theta²))`, so a point with
+    /// `log_c < log_c_max - π²/(2 theta²) - 50` changes H by less than `e^-50` (2e-22) of it,
+    /// far below rounding. On large maps this keeps the search local to the robot.
+    fn drop_negligible(&mut self) {
+        let cutoff = self.log_c_max - PI * PI / (2.0 * self.theta * self.theta) - 50.0;
+        if !self.log_c.iter().any(|&c| c < cutoff) {
+            return;
+        }
+        let mut kept = 0;
+        for k in 0..self.log_c.len() {
+            if self.log_c[k] >= cutoff {
+                self.log_c[kept] = self.log_c[k];
+                self.gamma[kept] = self.gamma[k];
+                kept += 1;
+            }
+        }
+        self.log_c.truncate(kept);
+        self.gamma.truncate(kept);
     }
 
     fn local_maximum(&mut self, d0: f64) -> f64 {
@@ -558,6 +580,30 @@ mod tests {
             name(objective(p, &[0.0], &[nan], &[1.0], 0.5, 2.0)),
             "points"
         );
+    }
+
+    #[test]
+    fn far_points_that_cannot_matter_leave_the_heading_unchanged() {
+        let p = Vec2::new(0.0, 0.0);
+        let near = ring(Vec2::new(0.5, -0.3), 2.5, 17);
+        let far = ring(Vec2::new(40.0, 30.0), 3.0, 50); // 50 m away: weight e^-300
+        let (mut a, mut b) = (RobotObjective::default(), RobotObjective::default());
+        a.reset(0.5);
+        b.reset(0.5);
+        for (k, q) in near.iter().enumerate() {
+            let w = 1.0 + 0.1 * k as f64;
+            a.push(p, *q, w, 2.0);
+            b.push(p, *q, w, 2.0);
+        }
+        for q in &far {
+            b.push(p, *q, 1.0, 2.0);
+        }
+        assert_eq!(b.len(), 67);
+        for mode in [HeadingMode::Local, HeadingMode::Global] {
+            let (ha, hb) = (a.best_heading(mode, 0.3), b.best_heading(mode, 0.3));
+            assert!((ha - hb).abs() < 1e-15, "{mode:?}: {ha} {hb}");
+        }
+        assert_eq!(b.len(), 17);
     }
 
     #[test]
