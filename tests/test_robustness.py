@@ -461,3 +461,23 @@ def test_failed_rename_keeps_earlier_results_whole(
     assert (tmp_path / "a.txt").read_text() == "old a"
     assert (tmp_path / "b.txt").read_text() == "old b"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+
+
+def test_sharing_one_simulation_between_threads_is_refused_not_raced() -> None:
+    sim = dc.Simulation(long_scenario())
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            sim.run(max_steps=3000)
+        except RuntimeError as e:
+            errors.append(e)
+
+    threads = [threading.Thread(target=work) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(errors) <= 1
+    assert all("borrowed" in str(e) for e in errors)
+    assert sim.iteration in (3000, 6000)
