@@ -1,75 +1,1176 @@
-"""``discoverage-bench``: speed of the engine, measured side by side with the reference.
+"""``discoverage-bench``: speed and memory of the engine, measured side by side in one run.
 
-Every case is timed over repeated runs in one process and reported as a median, so the
-ratios compare like with like on the same machine at the same moment.
+Sections (each a function below, so they can be run and tested on their own):
+
+- ``fig7``: ``paper-fig7`` run to completion, the engine against :mod:`discoverage.reference`
+  (plain numpy), interleaved in one process; the speed ratio of the medians.
+- ``scaling``: one iteration split into phases (partition, ownership, heading search,
+  motion, sensing and frontier update), timed inside the engine
+  (:meth:`Simulation.profile`), for N robots on G x G grids at a fixed explored fraction.
+- ``fixed-frontier``: the same robots and the same explored map (so the same frontier) on
+  ever larger grids: the iteration time must not grow with the grid.
+- ``partition``: the Voronoi partition alone, for up to 100 000 robots, against
+  ``scipy.spatial.Voronoi`` (optional) with the cells bounded to the region.
+- ``batch``: a batch of independent runs on 1 thread against 2 (and all) threads.
+- ``memory``: peak resident memory per grid cell, from fresh subprocesses.
+
+Every time is a median over repeats; compared things are measured in the same run, close
+together in time (interleaved where cheap), because the machine may be busy. Each target of
+the performance issue is evaluated at the end (met / not met with the number). ``--quick``
+takes well under a minute; the full run a few minutes on a 2-core machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import datetime
+import functools
+import importlib
 import json
+import math
+import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+import numpy.typing as npt
+
 from discoverage import _core, reference
+
+__all__ = [
+    "PHASES",
+    "SECTIONS",
+    "Settings",
+    "bench_batch",
+    "bench_fixed_frontier",
+    "bench_memory",
+    "bench_paper_fig7",
+    "bench_partition",
+    "bench_scaling",
+    "evaluate_targets",
+    "machine_info",
+    "main",
+    "make_report",
+    "median_time",
+    "memory_probe",
+    "render",
+    "run_benchmarks",
+    "scaling_case",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Phases of one iteration as :meth:`Simulation.profile` reports them ("sensing" includes
+#: the frontier update), then the whole iteration.
+PHASES = ("partition", "ownership", "heading", "motion", "sensing")
+
+#: The sections, in the order they run.
+SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory")
+
+#: Cell side of every synthetic scenario, metres (the paper's).
+RESOLUTION = 0.4
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """Sizes and repeat counts of one bench run (see :meth:`quick` and :meth:`full`)."""
+
+    # paper-fig7: engine runs and reference runs (interleaved: one reference run, then
+    # engine_runs / reference_runs engine runs, and so on).
+    fig7_engine_runs: int = 300
+    fig7_reference_runs: int = 20
+    # scaling: every (grid, robots) combination that the explored fraction allows.
+    scaling_grids: tuple[int, ...] = (256, 512, 1024, 2048, 4096)
+    scaling_robots: tuple[int, ...] = (5, 100, 1000)
+    explored_fraction: float = 0.2
+    scaling_rounds: int = 5
+    scaling_chunk: int = 4
+    warmup_iterations: int = 2
+    # fixed frontier: the same robots and blobs on every grid, profiled round-robin.
+    fixed_grids: tuple[int, ...] = (512, 1024, 2048, 4096)
+    fixed_robots: int = 100
+    fixed_blob_cells: int = 12
+    fixed_rounds: int = 8
+    fixed_chunk: int = 4
+    # partition: robot counts; Rust repeats; scipy repeats and the largest N given to scipy.
+    partition_counts: tuple[int, ...] = (100, 1000, 10_000, 100_000)
+    partition_repeats: int = 15
+    scipy_repeats: int = 3
+    scipy_max: int = 100_000
+    # batch: seeded random-start paper-fig7 runs, timed `batch_repeats` times per thread count.
+    batch_runs: int = 128
+    batch_repeats: int = 9
+    # memory: grid sides, one fresh subprocess each.
+    memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
+    seed: int = 1
+
+    @staticmethod
+    def full() -> Settings:
+        """The full run (a few minutes on 2 cores)."""
+        return Settings()
+
+    @staticmethod
+    def quick() -> Settings:
+        """A reduced run, well under a minute."""
+        return Settings(
+            fig7_engine_runs=30,
+            fig7_reference_runs=3,
+            scaling_rounds=3,
+            scaling_chunk=2,
+            warmup_iterations=1,
+            fixed_rounds=3,
+            fixed_chunk=2,
+            partition_repeats=3,
+            scipy_repeats=1,
+            batch_runs=64,
+            batch_repeats=3,
+            memory_grids=(1024, 4096),
+        )
+
+
+# ----------------------------------------------------------------------------------------
+# Helpers
+# ----------------------------------------------------------------------------------------
+
+
+def _log(message: str) -> None:
+    print(f"[bench] {message}", file=sys.stderr, flush=True)
 
 
 def median_time(fn: Callable[[], object], repeats: int) -> tuple[float, list[float]]:
     """Median wall time of ``fn`` over ``repeats`` calls (after one warm-up call)."""
     fn()
     times = []
-    for _ in range(repeats):
+    for _ in range(max(1, repeats)):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), times
 
 
-def bench_paper_fig7(repeats: int, reference_repeats: int) -> dict[str, Any]:
-    """paper-fig7 run to completion: engine against the numpy reference."""
+def _square(side: float) -> list[list[float]]:
+    return [[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]]
+
+
+def _median(values: Sequence[float] | FloatArray) -> float:
+    return float(np.median(np.asarray(values, dtype=float))) if len(values) else math.nan
+
+
+def _loadavg() -> list[float] | None:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return None
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _cpu_seconds() -> tuple[float, float] | None:
+    """(CPU seconds all processes have used, CPU seconds this process and its waited-for
+    children have used), from ``/proc/stat`` and ``os.times``; None where there is no
+    ``/proc/stat``."""
+    try:
+        fields = Path("/proc/stat").read_text(encoding="utf-8").split("\n", 1)[0].split()
+        ticks = [int(x) for x in fields[1:]]
+        hz = os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, AttributeError):
+        return None
+    # user nice system idle iowait irq softirq steal ...: busy = all but idle and iowait
+    busy = (sum(ticks[:8]) - ticks[3] - ticks[4]) / hz
+    t = os.times()
+    return busy, t.user + t.system + t.children_user + t.children_system
+
+
+def _others_share(
+    before: tuple[float, float] | None, after: tuple[float, float] | None, wall: float
+) -> float | None:
+    """Share of the machine's CPU time that other processes used between two
+    :func:`_cpu_seconds` readings (0: the bench had the machine to itself)."""
+    if before is None or after is None or wall <= 0:
+        return None
+    others = (after[0] - before[0]) - (after[1] - before[1])
+    return max(0.0, others / (wall * (os.cpu_count() or 1)))
+
+
+def machine_info() -> dict[str, Any]:
+    """The machine and software the numbers were measured on."""
+    scipy = _scipy_spatial()
+    scipy_version: str | None = None
+    if scipy is not None:
+        scipy_version = str(importlib.import_module("scipy").__version__)
+    affinity = getattr(os, "sched_getaffinity", None)
+    return {
+        "nproc": os.cpu_count(),
+        "usable_cpus": len(affinity(0)) if affinity is not None else os.cpu_count(),
+        "cpu_model": _cpu_model(),
+        "platform": platform.platform(),
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "scipy": scipy_version,
+        "discoverage": _core.__version__,
+        "loadavg": _loadavg(),
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# paper-fig7: engine against the numpy reference
+# ----------------------------------------------------------------------------------------
+
+
+def bench_paper_fig7(engine_runs: int, reference_runs: int) -> dict[str, Any]:
+    """``paper-fig7`` to completion: the engine (``Simulation(s).run()`` from Python, result
+    arrays included) against ``reference.run`` in the same process, interleaved so that a
+    busy moment of the machine hits both. Returns the medians and their ratio."""
     scenario = _core.Scenario.preset("paper-fig7")
     as_dict = scenario.to_dict()
-    engine, engine_times = median_time(lambda: _core.Simulation(scenario).run(), repeats)
-    ref, ref_times = median_time(lambda: reference.run(as_dict), reference_repeats)
+    reference_runs = max(1, reference_runs)
+    per_round = max(1, round(engine_runs / reference_runs))
+    engine_result = _core.Simulation(scenario).run()  # warm-up, and the check below
+    reference_result = reference.run(as_dict)
+    engine_times: list[float] = []
+    reference_times: list[float] = []
+    for _ in range(reference_runs):
+        t0 = time.perf_counter()
+        reference.run(as_dict)
+        reference_times.append(time.perf_counter() - t0)
+        for _ in range(per_round):
+            t0 = time.perf_counter()
+            _core.Simulation(scenario).run()
+            engine_times.append(time.perf_counter() - t0)
+    engine = statistics.median(engine_times)
+    ref = statistics.median(reference_times)
+    breakdown = _fig7_breakdown(scenario, max(3, min(reference_runs, 20)))
     return {
         "case": "paper-fig7 to completion",
         "engine_median_s": engine,
         "reference_median_s": ref,
         "speedup": ref / engine,
+        "engine_iterations": engine_result.iterations,
+        "reference_iterations": reference_result.iterations,
+        "same_iterations": engine_result.iterations == reference_result.iterations,
         "engine_times_s": engine_times,
-        "reference_times_s": ref_times,
+        "reference_times_s": reference_times,
+        "breakdown": breakdown,
     }
+
+
+def _fig7_breakdown(scenario: _core.Scenario, runs: int) -> dict[str, Any]:
+    """Where an engine run of ``scenario`` spends its time (medians over ``runs`` runs of
+    the sum over the run's iterations, seconds): building the simulation, each phase of
+    the iterations (timed inside Rust), the rest of every step (bookkeeping), and turning
+    the result into Python arrays."""
+    sums: dict[str, list[float]] = {k: [] for k in ("build", *PHASES, "other", "result")}
+    steps: list[float] = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        sim = _core.Simulation(scenario)
+        sums["build"].append(time.perf_counter() - t0)
+        rows = sim.profile(scenario.max_iterations + 1)  # to the end
+        parts = 0.0
+        for p in PHASES:
+            sums[p].append(float(np.sum(rows[p])))
+            parts += sums[p][-1]
+        total = float(np.sum(rows["total"]))
+        sums["other"].append(total - parts)
+        steps.append(total)
+        t0 = time.perf_counter()
+        sim.result()
+        sums["result"].append(time.perf_counter() - t0)
+    out: dict[str, Any] = {f"{k}_s": statistics.median(v) for k, v in sums.items()}
+    out["steps_s"] = statistics.median(steps)
+    out["runs"] = runs
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# Scaling: one iteration in phases
+# ----------------------------------------------------------------------------------------
+
+
+def _scenario(grid: int, robots: int, seed: int, name: str) -> _core.Scenario:
+    """G x G cells of RESOLUTION (uniform density), ``robots`` seeded random starts 2 m
+    apart. No end by iteration count or stall within a bench."""
+    side = grid * RESOLUTION
+    base = _core.Scenario(
+        region=_square(side),
+        robots=[[side / 2, side / 2]],
+        resolution=RESOLUTION,
+        max_iterations=1_000_000,
+        stall_iterations=1_000_000,
+        name=name,
+    )
+    return base.random_starts(robots, seed, min_separation=2.0)
+
+
+def _blob_centres(
+    positions: FloatArray, headings: FloatArray, vision: float, radius: float
+) -> FloatArray:
+    """Centres of the explored discs ("blobs") of ``radius`` behind the robots: each disc
+    touches, from inside, the robot's own vision disc at the point ``vision`` metres ahead
+    of the robot. So the robot stands inside its blob facing its rim, the frontier starts
+    just beyond what it sees (as after a sensing step of a real exploration), and it
+    explores from the first iteration on. For a fixed tangent point the discs are nested
+    in ``radius``, so growing the radius only adds cells."""
+    ahead = np.column_stack([np.cos(headings), np.sin(headings)])
+    return np.asarray(positions + (vision - radius) * ahead, dtype=float)
+
+
+def _reveal_to_fraction(sim: _core.Simulation, fraction: float, area: float) -> float:
+    """Reveals a blob (:func:`_blob_centres`) for every robot, growing the common radius by
+    1 % until the explored fraction reaches ``fraction``; returns the radius (metres).
+    Starts at the radius of non-overlapping discs of the right total area, a lower bound
+    of the answer."""
+    positions, headings = sim.positions, sim.headings
+    vision = sim.scenario.vision_radius
+    radius = 0.99 * math.sqrt(fraction * area / (len(positions) * math.pi))
+    radius = max(radius, vision)
+    largest = 2.0 * math.sqrt(area)  # a disc this wide covers any square of this area
+    while sim.explored_fraction < fraction and radius < largest:
+        sim.reveal(_blob_centres(positions, headings, vision, radius), radius)
+        radius *= 1.01
+    return radius / 1.01
+
+
+def _phase_summary(rows: dict[str, list[float]]) -> dict[str, Any]:
+    totals = np.asarray(rows["total"], dtype=float)
+    parts = np.sum([np.asarray(rows[p], dtype=float) for p in PHASES], axis=0)
+    out: dict[str, Any] = {f"{p}_s": _median(rows[p]) for p in PHASES}
+    out["total_s"] = _median(totals)
+    out["other_s"] = _median(totals - parts)
+    out["iterations"] = len(totals)
+    out["raw_s"] = {k: [float(x) for x in v] for k, v in rows.items()}
+    return out
+
+
+def _prepare_scaling(
+    grid: int, robots: int, fraction: float, warmup: int, seed: int
+) -> tuple[dict[str, Any], _core.Simulation | None]:
+    """Builds a scaling case up to its first profiled iteration (None: skipped)."""
+    scenario = _scenario(grid, robots, seed, f"scaling-{grid}-{robots}")
+    t0 = time.perf_counter()
+    sim = _core.Simulation(scenario)
+    build = time.perf_counter() - t0
+    case: dict[str, Any] = {
+        "grid": grid,
+        "robots": robots,
+        "cells": grid * grid,
+        "target_fraction": fraction,
+        "build_s": build,
+    }
+    initial = sim.explored_fraction
+    if initial >= fraction:
+        case["skipped"] = (
+            f"the robots' first sensing already explores {100 * initial:.0f} % "
+            f"(> {100 * fraction:.0f} %)"
+        )
+        return case, None
+    side = grid * RESOLUTION
+    radius = _reveal_to_fraction(sim, fraction, side * side)
+    case["blob_radius_m"] = radius
+    case["explored_fraction"] = sim.explored_fraction
+    case["frontier_cells"] = len(sim.frontier_indices)
+    if warmup > 0:
+        sim.profile(warmup)
+    case["first_iteration"] = sim.iteration
+    return case, sim
+
+
+def _finish_case(case: dict[str, Any], sim: _core.Simulation, rows: dict[str, list[float]]) -> None:
+    """Adds the frontier and fallback counts of the profiled iterations and the phase
+    medians to ``case``."""
+    result = sim.result()
+    first = case.pop("first_iteration") + 1
+    frontier = result.frontier_cells[first:]
+    fallback = result.fallback_robots[first:]
+    case["frontier_cells_profiled"] = _median(frontier.astype(float))
+    case["frontier_cells_min"] = int(frontier.min()) if len(frontier) else 0
+    case["frontier_cells_max"] = int(frontier.max()) if len(frontier) else 0
+    case["fallback_robots_max"] = int(fallback.max()) if len(fallback) else 0
+    case["explored_fraction_end"] = sim.explored_fraction
+    case.update(_phase_summary(rows))
+
+
+def _round_robin(
+    sims: Sequence[_core.Simulation], rounds: int, chunk: int, label: str
+) -> list[dict[str, list[float]]]:
+    """Profiles every simulation ``chunk`` iterations at a time, ``rounds`` times, in an
+    order turned by one each round: a busy moment of the machine is spread over all the
+    cases instead of falling on one, and no case is always first. Each chunk starts with
+    one more iteration whose time is dropped: after another case ran, the first iteration
+    pays for cold caches and sleeping worker threads, which iterations that follow one
+    another in a run do not."""
+    rows: list[dict[str, list[float]]] = [{} for _ in sims]
+    for r in range(rounds):
+        _log(f"{label}: round {r + 1} of {rounds}")
+        for j in range(len(sims)):
+            k = (j + r) % len(sims)
+            for name, values in sims[k].profile(chunk + 1).items():
+                rows[k].setdefault(name, []).extend(float(x) for x in values[1:])
+    return rows
+
+
+def scaling_case(
+    grid: int,
+    robots: int,
+    fraction: float,
+    iterations: int,
+    warmup: int = 1,
+    seed: int = 1,
+) -> dict[str, Any]:
+    """One scaling case: ``robots`` robots on a ``grid`` x ``grid`` square at the explored
+    ``fraction`` (an explored disc behind every robot, the robot facing its rim:
+    :func:`_blob_centres`; so every robot owns frontier near it), then ``iterations``
+    profiled iterations after ``warmup`` unprofiled ones. Returns the median seconds per
+    phase, the frontier size and the fallback robots."""
+    case, sim = _prepare_scaling(grid, robots, fraction, warmup, seed)
+    if sim is not None:
+        rows = {k: [float(x) for x in v] for k, v in sim.profile(iterations).items()}
+        _finish_case(case, sim, rows)
+    return case
+
+
+def bench_scaling(
+    grids: Sequence[int],
+    robot_counts: Sequence[int],
+    fraction: float,
+    rounds: int,
+    chunk: int,
+    warmup: int = 1,
+    seed: int = 1,
+) -> list[dict[str, Any]]:
+    """Every (grid, robots) scaling case (see :func:`scaling_case`), all built first and
+    then profiled round-robin, ``rounds`` times ``chunk`` iterations each; cases the
+    fraction does not allow are marked ``skipped``."""
+    cases: list[dict[str, Any]] = []
+    live: list[tuple[dict[str, Any], _core.Simulation]] = []
+    for n in robot_counts:
+        for g in grids:
+            _log(f"scaling: building N={n} on {g} x {g}")
+            case, sim = _prepare_scaling(g, n, fraction, warmup, seed)
+            cases.append(case)
+            if sim is not None:
+                live.append((case, sim))
+    rows = _round_robin([sim for _, sim in live], rounds, chunk, "scaling")
+    for (case, sim), row in zip(live, rows):
+        _finish_case(case, sim, row)
+    return cases
+
+
+def bench_fixed_frontier(
+    grids: Sequence[int],
+    robots: int,
+    blob_cells: int,
+    rounds: int,
+    chunk: int,
+    warmup: int = 1,
+    seed: int = 1,
+) -> dict[str, Any]:
+    """The same robots and the same explored blobs (radius ``blob_cells`` cells) on every
+    grid: the robots are placed in the smallest grid's square (with a margin wider than a
+    blob, :func:`_blob_centres`, plus the distance they travel), so only the unknown space
+    around them grows.
+    Profiled round-robin (``rounds`` times ``chunk`` iterations per grid), so every grid
+    sees the same moments of the machine's load."""
+    iterations = warmup + rounds * (chunk + 1)
+    inner = min(grids) * RESOLUTION
+    blob = blob_cells * RESOLUTION
+    margin = 2 * blob + (iterations + 1) * 0.4 + 1.0  # blob behind, travel, slack
+    placement = _core.Scenario(
+        region=_square(inner - 2 * margin), robots=[[1.0, 1.0]], resolution=RESOLUTION
+    ).random_starts(robots, seed, min_separation=2.0)
+    starts = placement.robot_positions + margin
+    headings = placement.robot_headings
+    sims: list[_core.Simulation] = []
+    cases: list[dict[str, Any]] = []
+    for g in grids:
+        side = g * RESOLUTION
+        scenario = _core.Scenario(
+            region=_square(side),
+            robots=starts,
+            headings=headings,
+            resolution=RESOLUTION,
+            max_iterations=1_000_000,
+            stall_iterations=1_000_000,
+            name=f"fixed-frontier-{g}",
+        )
+        sim = _core.Simulation(scenario)
+        sim.reveal(_blob_centres(starts, headings, scenario.vision_radius, blob), blob)
+        if warmup > 0:
+            sim.profile(warmup)
+        sims.append(sim)
+        cases.append(
+            {
+                "grid": g,
+                "cells": g * g,
+                "robots": robots,
+                "frontier_cells_start": len(sim.frontier_indices),
+                "explored_fraction": sim.explored_fraction,
+                "first_iteration": sim.iteration,
+            }
+        )
+    rows = _round_robin(sims, rounds, chunk, "fixed frontier")
+    for case, sim, row in zip(cases, sims, rows):
+        _finish_case(case, sim, row)
+    base, top = cases[0], cases[-1]
+    return {
+        "robots": robots,
+        "blob_radius_cells": blob_cells,
+        "cases": cases,
+        "from_grid": base["grid"],
+        "to_grid": top["grid"],
+        "growth": top["total_s"] / base["total_s"],
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# Partition: Rust against scipy
+# ----------------------------------------------------------------------------------------
+
+
+def _scipy_spatial() -> Any:
+    """``scipy.spatial`` if scipy is installed (the optional ``bench`` extra), else None."""
+    try:
+        return importlib.import_module("scipy.spatial")
+    except ImportError:
+        return None
+
+
+def _scipy_bounded_cells(points: FloatArray, side: float) -> list[FloatArray]:
+    """Voronoi cells of ``points`` bounded to the square [0, side]², the way a careful
+    scipy user does it: one ``Voronoi`` to find the cells that reach past a side, then a
+    second one with those points mirrored across the sides they reach past. A mirror image
+    is never nearer than its original to a point of the square, so the mirrored points cut
+    exactly the square's sides (exact for a rectangle). Returns the (k, 2) cells."""
+    spatial = _scipy_spatial()
+    assert spatial is not None, "needs scipy"
+    voronoi = spatial.Voronoi
+    n = len(points)
+    first = voronoi(points)
+    regions = [first.regions[r] for r in first.point_region]
+    lengths = np.fromiter((len(r) for r in regions), dtype=np.intp, count=n)
+    flat = np.fromiter((v for r in regions for v in r), dtype=np.intp, count=int(lengths.sum()))
+    owner = np.repeat(np.arange(n), lengths)
+    infinite = np.zeros(n, dtype=bool)
+    infinite[owner[flat < 0]] = True
+    vx = np.where(flat >= 0, first.vertices[flat, 0], np.nan)
+    vy = np.where(flat >= 0, first.vertices[flat, 1], np.nan)
+    x, y = points[:, 0], points[:, 1]
+    mirrors = []
+    for beyond, image in (
+        (vx < 0, np.c_[-x, y]),
+        (vx > side, np.c_[2 * side - x, y]),
+        (vy < 0, np.c_[x, -y]),
+        (vy > side, np.c_[x, 2 * side - y]),
+    ):
+        crosses = infinite.copy()
+        crosses[owner[beyond]] = True
+        mirrors.append(image[crosses])
+    second = voronoi(np.concatenate([points, *mirrors]))
+    vertices = second.vertices
+    return [vertices[second.regions[r]] for r in second.point_region[:n]]
+
+
+def _areas(cells: Sequence[FloatArray]) -> FloatArray:
+    out = np.empty(len(cells))
+    for k, c in enumerate(cells):
+        x, y = c[:, 0], c[:, 1]
+        out[k] = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    return out
+
+
+def _brute_force_check(count: int, seed: int) -> dict[str, Any]:
+    """The engine's cells against the definition (the region clipped by all N - 1
+    bisectors, ``reference.voronoi_cell``), for a few robots: the largest vertex distance
+    between matching cells (a sanity check; the exactness property test is
+    ``rust/tests/partition.rs``)."""
+    rng = np.random.default_rng(seed)
+    side = 10.0 * math.sqrt(count)
+    points = rng.uniform(0.0, side, (count, 2))
+    region = np.array(_square(side))
+    cells = _core.partition(region, points)
+    worst = 0.0
+    for i, cell in enumerate(cells):
+        exact = reference.voronoi_cell(region, points, i)
+        if len(exact) != len(cell):
+            worst = math.inf
+            break
+        # Same cycle up to rotation: align the first vertex.
+        k = int(np.argmin(np.hypot(*(exact - cell[0]).T)))
+        worst = max(worst, float(np.abs(np.roll(exact, -k, axis=0) - cell).max()))
+    return {"robots": count, "max_vertex_difference_m": worst}
+
+
+def bench_partition(
+    counts: Sequence[int],
+    repeats: int,
+    scipy_repeats: int,
+    scipy_max: int,
+    seed: int = 1,
+) -> dict[str, Any]:
+    """The Voronoi partition alone, N robots uniform in a square of 100 m² per robot:
+    the engine timed inside Rust (``time_partition``: all threads and 1 thread), the
+    engine from Python with the cells converted to numpy (``partition``), and, where scipy
+    is installed, ``scipy.spatial.Voronoi`` alone (unbounded cells) and bounded to the
+    square (:func:`_scipy_bounded_cells`, cells as numpy arrays like ``partition``)."""
+    spatial = _scipy_spatial()
+    rng = np.random.default_rng(seed)
+    cases: list[dict[str, Any]] = []
+    for n in counts:
+        _log(f"partition: N={n}")
+        side = 10.0 * math.sqrt(n)
+        points = rng.uniform(0.0, side, (n, 2))
+        region = np.array(_square(side))
+        all_threads = _core.time_partition(region, points, repeats=repeats + 1)[1:]
+        one_thread = _core.time_partition(region, points, repeats=repeats + 1, threads=1)[1:]
+        py_repeats = max(1, min(repeats, 5))
+        python_median, python_times = median_time(
+            functools.partial(_core.partition, region, points), py_repeats
+        )
+        case: dict[str, Any] = {
+            "robots": n,
+            "rust_median_s": _median(all_threads),
+            "rust_1thread_median_s": _median(one_thread),
+            "python_median_s": python_median,
+            "rust_times_s": all_threads,
+            "rust_1thread_times_s": one_thread,
+            "python_times_s": python_times,
+        }
+        if spatial is not None and n <= scipy_max:
+            alone, alone_times = median_time(
+                functools.partial(spatial.Voronoi, points), scipy_repeats
+            )
+            bounded, bounded_times = median_time(
+                functools.partial(_scipy_bounded_cells, points, side), scipy_repeats
+            )
+            case.update(
+                scipy_voronoi_median_s=alone,
+                scipy_bounded_median_s=bounded,
+                scipy_voronoi_times_s=alone_times,
+                scipy_bounded_times_s=bounded_times,
+                speedup_vs_scipy_bounded=bounded / case["python_median_s"],
+            )
+            if n <= 10_000:  # the two partitions agree (cell areas)
+                ours = _areas(_core.partition(region, points))
+                theirs = _areas(_scipy_bounded_cells(points, side))
+                case["max_area_difference_vs_scipy_m2"] = float(np.abs(ours - theirs).max())
+        cases.append(case)
+    return {
+        "cases": cases,
+        "scipy": spatial is not None,
+        "brute_force": _brute_force_check(60, seed),
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# Batch: 1 thread against 2 and all
+# ----------------------------------------------------------------------------------------
+
+
+def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
+    """``run_batch`` of ``runs`` seeded random-start ``paper-fig7`` runs, 1 thread against 2
+    threads (and all threads, if more): thread counts alternate in every repeat, in turned
+    order, so a drift of the machine's load hits both. Also checks that the results do not
+    depend on the thread count."""
+    base = _core.Scenario.preset("paper-fig7")
+    scenarios = [base.random_starts(5, seed + k, min_separation=1.0) for k in range(runs)]
+    threads = sorted({1, 2, os.cpu_count() or 1})
+    for t in threads:  # warm-up: thread start, first touch of the memory
+        _core.run_batch(scenarios, threads=t)
+    times: dict[int, list[float]] = {t: [] for t in threads}
+    iterations: dict[int, list[int]] = {}
+    for rep in range(max(1, repeats)):
+        order = threads if rep % 2 == 0 else threads[::-1]
+        for t in order:
+            t0 = time.perf_counter()
+            results = _core.run_batch(scenarios, threads=t)
+            times[t].append(time.perf_counter() - t0)
+            iterations.setdefault(t, [r.iterations for r in results])
+    medians = {t: statistics.median(v) for t, v in times.items()}
+    same = all(v == iterations[1] for v in iterations.values())
+    two = 2 if 2 in medians else max(medians)
+    return {
+        "runs": runs,
+        "threads": threads,
+        "median_s": {str(t): m for t, m in medians.items()},
+        "times_s": {str(t): v for t, v in times.items()},
+        "speedup_2_threads": medians[1] / medians[two],
+        "speedup_all_threads": medians[1] / medians[max(threads)],
+        "same_results": same,
+        "mean_iterations": statistics.mean(iterations[1]),
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# Memory: peak RSS per grid cell
+# ----------------------------------------------------------------------------------------
+
+
+def _max_rss_bytes() -> int:
+    """Peak resident memory of this process, bytes: ``VmHWM`` of ``/proc/self/status``
+    (the peak of this program's memory only; ``ru_maxrss`` on Linux carries the parent's
+    peak over ``fork`` and ``exec``), else ``getrusage``."""
+    try:
+        for line in Path("/proc/self/status").read_text(encoding="utf-8").splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024  # kB
+    except (OSError, ValueError, IndexError):
+        pass
+    import resource
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return int(rss) if sys.platform == "darwin" else int(rss) * 1024  # KiB on Linux
+
+
+def memory_probe(grid: int, robots: int = 5, steps: int = 5) -> dict[str, Any]:
+    """Runs in a fresh process: builds a simulation on a ``grid`` x ``grid`` square and
+    steps it ``steps`` times; returns the peak resident memory before and after (bytes).
+    Nothing of the grid's size is copied to Python."""
+    before = _max_rss_bytes()
+    sim = _core.Simulation(_scenario(grid, robots, 1, f"memory-{grid}"))
+    for _ in range(steps):
+        sim.step()
+    after = _max_rss_bytes()
+    return {
+        "grid": grid,
+        "cells": grid * grid,
+        "robots": robots,
+        "frontier_cells": len(sim.frontier_indices),
+        "rss_before_bytes": before,
+        "peak_rss_bytes": after,
+    }
+
+
+def bench_memory(grids: Sequence[int]) -> dict[str, Any]:
+    """Peak RSS of a fresh subprocess per grid size (``--memory-probe``), and the bytes per
+    grid cell: the least-squares slope of peak RSS over cells (the fixed cost of Python,
+    numpy and the extension cancels)."""
+    if sys.platform == "win32":
+        return {"skipped": "needs the resource module (Unix)"}
+    probes = []
+    for g in grids:
+        _log(f"memory: {g} x {g} in a subprocess")
+        out = subprocess.run(
+            [sys.executable, "-m", "discoverage.bench", "--memory-probe", str(g)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        probes.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    cells = np.array([p["cells"] for p in probes], dtype=float)
+    peak = np.array([p["peak_rss_bytes"] for p in probes], dtype=float)
+    if len(probes) >= 2 and np.ptp(cells) > 0:
+        slope = float(np.polyfit(cells, peak, 1)[0])
+        pairwise = float((peak[-1] - peak[0]) / (cells[-1] - cells[0]))
+    else:
+        slope = pairwise = math.nan
+    return {"probes": probes, "bytes_per_cell": slope, "bytes_per_cell_end_points": pairwise}
+
+
+# ----------------------------------------------------------------------------------------
+# Targets, the run, the table
+# ----------------------------------------------------------------------------------------
+
+
+def _find_case(cases: Sequence[dict[str, Any]], grid: int, robots: int) -> dict[str, Any] | None:
+    for c in cases:
+        if c["grid"] == grid and c["robots"] == robots and "skipped" not in c:
+            return c
+    return None
+
+
+def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
+    """The targets of the performance issue against the measured numbers: one row each,
+    ``met`` True / False, or None where the section did not run (or could not)."""
+    rows: list[dict[str, Any]] = []
+
+    def add(name: str, target: str, value: float | None, unit: str, ok: bool | None) -> None:
+        rows.append({"target": name, "goal": target, "measured": value, "unit": unit, "met": ok})
+
+    fig7 = results.get("fig7")
+    s = fig7["speedup"] if fig7 else None
+    add("paper-fig7 vs numpy reference", ">= 300x", s, "x", None if s is None else s >= 300)
+    for grid, robots, limit in ((1024, 100, 2.0), (2048, 1000, 15.0)):
+        case = _find_case(results.get("scaling") or [], grid, robots)
+        ms = 1e3 * case["total_s"] if case else None
+        add(
+            f"iteration, N={robots} on {grid}x{grid}",
+            f"<= {limit:g} ms",
+            ms,
+            "ms",
+            None if ms is None else ms <= limit,
+        )
+    fixed = results.get("fixed-frontier")
+    g = fixed["growth"] if fixed else None
+    name = (
+        f"iteration growth {fixed['from_grid']} -> {fixed['to_grid']}, N, frontier fixed"
+        if fixed
+        else "iteration growth 512 -> 4096, N, frontier fixed"
+    )
+    add(name, "<= 2x", g, "x", None if g is None else g <= 2.0)
+    part = results.get("partition")
+    big = None
+    if part:
+        big = next((c for c in part["cases"] if c["robots"] == 100_000), None)
+    ms = 1e3 * big["rust_median_s"] if big else None
+    add("partition of 100 000 robots", "<= 100 ms", ms, "ms", None if ms is None else ms <= 100)
+    brute = part["brute_force"]["max_vertex_difference_m"] if part else None
+    add(
+        "partition = brute-force clipping (N=60; property test in rust/tests)",
+        "<= 1e-9 m",
+        brute,
+        "m",
+        None if brute is None else brute <= 1e-9,
+    )
+    batch = results.get("batch")
+    b = batch["speedup_2_threads"] if batch else None
+    add("batch, 1 -> 2 threads", ">= 1.8x", b, "x", None if b is None else b >= 1.8)
+    mem = results.get("memory")
+    m = mem.get("bytes_per_cell") if mem else None
+    if m is not None and math.isnan(m):
+        m = None
+    add("peak memory per grid cell", "<= 2 B", m, "B", None if m is None else m <= 2.0)
+    return rows
+
+
+def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
+    """Runs the chosen sections with ``settings``; returns every raw number, by section."""
+    results: dict[str, Any] = {}
+    timings: dict[str, float] = {}
+    others: dict[str, float | None] = {}
+    for section in SECTIONS:
+        if section not in sections:
+            continue
+        t0 = time.perf_counter()
+        cpu0 = _cpu_seconds()
+        if section == "fig7":
+            _log("paper-fig7: engine and reference, interleaved")
+            results[section] = bench_paper_fig7(
+                settings.fig7_engine_runs, settings.fig7_reference_runs
+            )
+        elif section == "scaling":
+            results[section] = bench_scaling(
+                settings.scaling_grids,
+                settings.scaling_robots,
+                settings.explored_fraction,
+                settings.scaling_rounds,
+                settings.scaling_chunk,
+                settings.warmup_iterations,
+                settings.seed,
+            )
+        elif section == "fixed-frontier":
+            results[section] = bench_fixed_frontier(
+                settings.fixed_grids,
+                settings.fixed_robots,
+                settings.fixed_blob_cells,
+                settings.fixed_rounds,
+                settings.fixed_chunk,
+                settings.warmup_iterations,
+                settings.seed,
+            )
+        elif section == "partition":
+            results[section] = bench_partition(
+                settings.partition_counts,
+                settings.partition_repeats,
+                settings.scipy_repeats,
+                settings.scipy_max,
+                settings.seed,
+            )
+        elif section == "batch":
+            _log(f"batch: {settings.batch_runs} runs")
+            results[section] = bench_batch(
+                settings.batch_runs, settings.batch_repeats, settings.seed
+            )
+        elif section == "memory":
+            results[section] = bench_memory(settings.memory_grids)
+        timings[section] = time.perf_counter() - t0
+        others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
+    results["section_seconds"] = timings
+    results["others_cpu_share"] = others
+    return results
+
+
+def _ms(seconds: float | None) -> str:
+    if seconds is None or (isinstance(seconds, float) and math.isnan(seconds)):
+        return "-"
+    return f"{1e3 * seconds:.3f}"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    widths = [
+        max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)
+    ]
+    line = "  ".join(
+        h.rjust(w) if k else h.ljust(w) for k, (h, w) in enumerate(zip(header, widths))
+    )
+    out = [line, "-" * len(line)]
+    for r in rows:
+        out.append(
+            "  ".join(c.rjust(w) if k else c.ljust(w) for k, (c, w) in enumerate(zip(r, widths)))
+        )
+    return out
+
+
+def _phase_rows(
+    cases: Sequence[dict[str, Any]], first: Callable[[dict[str, Any]], list[str]]
+) -> list[list[str]]:
+    rows = []
+    for c in cases:
+        if "skipped" in c:
+            continue
+        rows.append(
+            [
+                *first(c),
+                *(_ms(c[f"{p}_s"]) for p in PHASES),
+                _ms(c["other_s"]),
+                _ms(c["total_s"]),
+            ]
+        )
+    return rows
+
+
+_PHASE_HEADER = ("partition", "ownership", "heading", "motion", "sensing", "other", "total")
+
+
+def render(report: dict[str, Any]) -> str:
+    """The report as a readable table (milliseconds unless stated)."""
+    results = report["results"]
+    m = report["machine"]
+    lines = [
+        f"discoverage-bench  ({' '.join(report['command'])})",
+        f"machine: {m['nproc']} CPUs, {m['cpu_model']}; {m['platform']}; Python {m['python']}, "
+        f"numpy {m['numpy']}, scipy {m['scipy'] or 'not installed'}, "
+        f"discoverage {m['discoverage']}",
+        f"load average at start {m['loadavg']}, at end {report.get('loadavg_end')}; "
+        f"{report['elapsed_s']:.1f} s",
+        "share of the CPUs used by other processes during each section (noise): "
+        + ", ".join(
+            f"{k} {'-' if v is None else f'{100 * v:.0f} %'}"
+            for k, v in results.get("others_cpu_share", {}).items()
+        ),
+        "",
+    ]
+    if "fig7" in results:
+        r = results["fig7"]
+        lines += ["paper-fig7 to completion (median ms; engine from Python, result included)"]
+        lines += _table(
+            ("case", "engine", "reference", "speedup", "runs", "iterations"),
+            [
+                [
+                    "paper-fig7",
+                    _ms(r["engine_median_s"]),
+                    _ms(r["reference_median_s"]),
+                    f"{r['speedup']:.1f}x",
+                    f"{len(r['engine_times_s'])}/{len(r['reference_times_s'])}",
+                    f"{r['engine_iterations']}/{r['reference_iterations']}",
+                ]
+            ],
+        )
+        b = r["breakdown"]
+        lines.append(
+            "  engine run, where the time goes (median ms per run): build "
+            f"{_ms(b['build_s'])}, "
+            + ", ".join(f"{p} {_ms(b[p + '_s'])}" for p in (*PHASES, "other"))
+            + f", result to Python {_ms(b['result_s'])}"
+        )
+        lines.append("")
+    if "scaling" in results:
+        cases = results["scaling"]
+        frac = cases[0]["target_fraction"] if cases else 0.0
+        lines.append(
+            f"one iteration by phase, explored {100 * frac:.0f} % (median ms over "
+            f"{next((c['iterations'] for c in cases if 'iterations' in c), 0)} iterations, "
+            "round-robin; explored and frontier: first to last profiled iteration; sensing "
+            "includes the frontier update; other = bookkeeping)"
+        )
+        lines += _table(
+            ("N", "grid", "explored", "frontier", "fallback", *_PHASE_HEADER),
+            _phase_rows(
+                cases,
+                lambda c: [
+                    str(c["robots"]),
+                    f"{c['grid']}^2",
+                    f"{100 * c['explored_fraction']:.0f}-{100 * c['explored_fraction_end']:.0f}%",
+                    f"{c['frontier_cells_min']}-{c['frontier_cells_max']}",
+                    str(c["fallback_robots_max"]),
+                ],
+            ),
+        )
+        for c in cases:
+            if "skipped" in c:
+                lines.append(f"  skipped N={c['robots']} on {c['grid']}^2: {c['skipped']}")
+        lines.append("")
+    if "fixed-frontier" in results:
+        f = results["fixed-frontier"]
+        lines.append(
+            f"N = {f['robots']} and the frontier held fixed (blobs of {f['blob_radius_cells']} "
+            f"cells), grid growing (median ms, round-robin); growth {f['growth']:.2f}x"
+        )
+        lines += _table(
+            ("grid", "frontier", *_PHASE_HEADER),
+            _phase_rows(
+                f["cases"],
+                lambda c: [
+                    f"{c['grid']}^2",
+                    f"{c['frontier_cells_min']}-{c['frontier_cells_max']}",
+                ],
+            ),
+        )
+        lines.append("")
+    if "partition" in results:
+        p = results["partition"]
+        lines.append(
+            "Voronoi partition alone (median ms; rust = inside Rust, python = cells as numpy; "
+            "scipy bounded = mirrored points, exact cells)"
+        )
+        rows = []
+        for c in p["cases"]:
+            rows.append(
+                [
+                    str(c["robots"]),
+                    _ms(c["rust_median_s"]),
+                    _ms(c["rust_1thread_median_s"]),
+                    _ms(c["python_median_s"]),
+                    _ms(c.get("scipy_voronoi_median_s")),
+                    _ms(c.get("scipy_bounded_median_s")),
+                    f"{c['speedup_vs_scipy_bounded']:.1f}x"
+                    if "speedup_vs_scipy_bounded" in c
+                    else "-",
+                    f"{c['max_area_difference_vs_scipy_m2']:.1e}"
+                    if "max_area_difference_vs_scipy_m2" in c
+                    else "-",
+                ]
+            )
+        lines += _table(
+            (
+                "N",
+                "rust",
+                "rust 1 thr",
+                "python",
+                "scipy alone",
+                "scipy bounded",
+                "speedup",
+                "area diff",
+            ),
+            rows,
+        )
+        if not p["scipy"]:
+            lines.append(
+                "  scipy is not installed: the scipy comparison was skipped "
+                "(pip install 'discoverage[bench]')"
+            )
+        lines.append("")
+    if "batch" in results:
+        b = results["batch"]
+        lines.append(
+            f"batch of {b['runs']} random-start paper-fig7 runs (median ms; "
+            f"same results on every thread count: {b['same_results']})"
+        )
+        lines += _table(
+            ("threads", "median", "speedup"),
+            [[t, _ms(s), f"{b['median_s']['1'] / s:.2f}x"] for t, s in b["median_s"].items()],
+        )
+        lines.append("")
+    if "memory" in results:
+        mem = results["memory"]
+        if "skipped" in mem:
+            lines += [f"memory: skipped ({mem['skipped']})", ""]
+        else:
+            lines.append(
+                f"peak memory (fresh process per grid): {mem['bytes_per_cell']:.3f} bytes per "
+                "cell (slope)"
+            )
+            lines += _table(
+                ("grid", "cells", "peak RSS MiB"),
+                [
+                    [f"{p['grid']}^2", str(p["cells"]), f"{p['peak_rss_bytes'] / 2**20:.1f}"]
+                    for p in mem["probes"]
+                ],
+            )
+            lines.append("")
+    lines.append("targets")
+    target_rows = []
+    for t in report["targets"]:
+        value = t["measured"]
+        if value is None:
+            shown, verdict = "-", "not measured"
+        else:
+            shown = f"{value:.3g} {t['unit']}"
+            verdict = "met" if t["met"] else "NOT MET"
+        target_rows.append([t["target"], t["goal"], shown, verdict])
+    lines += _table(("target", "goal", "measured", "verdict"), target_rows)
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="discoverage-bench",
-        description="Measure discoverage against the numpy reference (medians, one run).",
+        description=(
+            "Measure the discoverage engine side by side in one run (medians over repeats): "
+            "paper-fig7 against the numpy reference, one iteration by phase at scale, the "
+            "partition against scipy, batch threads, memory per cell; then the targets."
+        ),
     )
-    parser.add_argument("--quick", action="store_true", help="fewer repeats (under a minute)")
-    parser.add_argument("--out", help="write the results as JSON to this file")
+    parser.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")
+    parser.add_argument("--out", metavar="FILE", help="write every raw number as JSON to FILE")
+    parser.add_argument(
+        "--only",
+        metavar="SECTION",
+        action="append",
+        choices=SECTIONS,
+        help=f"run only this section (repeatable): {', '.join(SECTIONS)}",
+    )
+    parser.add_argument("--memory-probe", type=int, metavar="GRID", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    repeats, ref_repeats = (5, 3) if args.quick else (30, 10)
-    results = [bench_paper_fig7(repeats, ref_repeats)]
-    report = {
-        "machine": {"python": sys.version.split()[0], "platform": platform.platform()},
-        "version": _core.__version__,
+    if args.memory_probe is not None:
+        print(json.dumps(memory_probe(args.memory_probe)))
+        return 0
+    settings = Settings.quick() if args.quick else Settings.full()
+    command = ["discoverage-bench", *(sys.argv[1:] if argv is None else argv)]
+    report = make_report(settings, args.only or list(SECTIONS), command)
+    sys.stdout.write(render(report))
+    if args.out:
+        path = Path(args.out)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    return 0
+
+
+def make_report(
+    settings: Settings, sections: Sequence[str], command: Sequence[str]
+) -> dict[str, Any]:
+    """Runs the ``sections`` and returns the whole report: the command, the machine, the
+    settings, every raw number by section, and the targets evaluated (JSON-ready)."""
+    machine = machine_info()
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    t0 = time.perf_counter()
+    results = run_benchmarks(settings, sections)
+    report: dict[str, Any] = {
+        "command": list(command),
+        "started": started,
+        "elapsed_s": time.perf_counter() - t0,
+        "machine": machine,
+        "loadavg_end": _loadavg(),
+        "settings": dataclasses.asdict(settings),
+        "sections": list(sections),
         "results": results,
     }
-    print(f"{'case':<28} {'engine':>12} {'reference':>12} {'speedup':>9}")
-    for r in results:
-        print(
-            f"{r['case']:<28} {1e3 * r['engine_median_s']:>10.3f}ms "
-            f"{1e3 * r['reference_median_s']:>10.3f}ms {r['speedup']:>8.1f}x"
-        )
-    if args.out:
-        Path(args.out).write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-    return 0
+    report["targets"] = evaluate_targets(results)
+    return report
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,186 @@
+"""`discoverage-bench`: every section runs on tiny cases and gives a well-formed report.
+
+Timings are never asserted (they are measurements, and the machine may be busy); what is
+checked is the shape of the report, the bookkeeping around the timings (fractions, frontier
+held fixed, identical batch results) and the verdicts computed from given numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import discoverage as dc
+from discoverage import bench
+
+TINY = bench.Settings(
+    fig7_engine_runs=2,
+    fig7_reference_runs=1,
+    scaling_grids=(40, 64),
+    scaling_robots=(3, 20),
+    explored_fraction=0.2,
+    scaling_rounds=2,
+    scaling_chunk=1,
+    warmup_iterations=1,
+    fixed_grids=(96, 128),
+    fixed_robots=3,
+    fixed_blob_cells=4,
+    fixed_rounds=2,
+    fixed_chunk=1,
+    partition_counts=(20, 200),
+    partition_repeats=1,
+    scipy_repeats=1,
+    scipy_max=200,
+    batch_runs=2,
+    batch_repeats=1,
+    memory_grids=(64, 96),
+)
+
+
+@pytest.fixture(scope="module")
+def tiny_report() -> dict[str, Any]:
+    return bench.make_report(TINY, bench.SECTIONS, ["discoverage-bench", "--test"])
+
+
+def test_median_time_calls_once_more_than_repeats() -> None:
+    calls = []
+    median, times = bench.median_time(lambda: calls.append(1), 3)
+    assert len(calls) == 4 and len(times) == 3
+    assert median == sorted(times)[1]
+
+
+def test_scaling_case_reaches_the_fraction_and_times_every_phase() -> None:
+    case = bench.scaling_case(64, 3, 0.2, iterations=3, warmup=1, seed=2)
+    assert "skipped" not in case
+    assert 0.2 <= case["explored_fraction"] < 0.25
+    assert case["frontier_cells"] > 0 and case["fallback_robots_max"] == 0
+    assert case["iterations"] == 3
+    for name in (*bench.PHASES, "total"):
+        assert len(case["raw_s"][name]) == 3
+        assert case[f"{name}_s"] >= 0.0
+    assert case["total_s"] >= case["heading_s"]
+
+
+def test_scaling_case_too_dense_for_the_fraction_is_skipped() -> None:
+    case = bench.scaling_case(40, 20, 0.2, iterations=2)
+    assert "first sensing already explores" in case["skipped"]
+    assert "total_s" not in case
+
+
+def test_fixed_frontier_has_the_same_frontier_on_every_grid() -> None:
+    fixed = bench.bench_fixed_frontier((96, 128, 160), 3, 4, rounds=2, chunk=2, seed=3)
+    cases = fixed["cases"]
+    assert [c["grid"] for c in cases] == [96, 128, 160]
+    assert len({c["frontier_cells_start"] for c in cases}) == 1
+    assert len({(c["frontier_cells_min"], c["frontier_cells_max"]) for c in cases}) == 1
+    assert all(c["iterations"] == 4 for c in cases)
+    assert fixed["growth"] == pytest.approx(cases[-1]["total_s"] / cases[0]["total_s"])
+
+
+def test_partition_bench_without_scipy_comparison() -> None:
+    part = bench.bench_partition((30,), repeats=2, scipy_repeats=1, scipy_max=0)
+    (case,) = part["cases"]
+    assert case["robots"] == 30 and len(case["rust_times_s"]) == 2
+    assert "scipy_bounded_median_s" not in case
+    assert part["brute_force"]["max_vertex_difference_m"] < 1e-9
+
+
+def test_scipy_bounded_cells_are_the_engines_cells() -> None:
+    pytest.importorskip("scipy")
+    rng = np.random.default_rng(4)
+    points = rng.uniform(0.0, 50.0, (150, 2))
+    ours = dc.partition([[0, 0], [50, 0], [50, 50], [0, 50]], points)
+    theirs = bench._scipy_bounded_cells(points, 50.0)
+    assert len(theirs) == 150
+    np.testing.assert_allclose(bench._areas(theirs), bench._areas(ours), atol=1e-8)
+    assert bench._areas(theirs).sum() == pytest.approx(2500.0)
+
+
+def test_batch_gives_the_same_runs_on_every_thread_count() -> None:
+    batch = bench.bench_batch(3, 1, seed=5)
+    assert batch["same_results"]
+    assert set(batch["median_s"]) >= {"1", "2"}
+    assert batch["speedup_2_threads"] > 0.0
+
+
+def test_memory_probe_reports_peak_rss() -> None:
+    probe = bench.memory_probe(48, robots=2, steps=1)
+    assert probe["cells"] == 48 * 48
+    assert probe["peak_rss_bytes"] >= probe["rss_before_bytes"] > 0
+
+
+def test_targets_verdicts_from_given_numbers() -> None:
+    results: dict[str, Any] = {
+        "fig7": {"speedup": 301.0},
+        "scaling": [
+            {"grid": 1024, "robots": 100, "total_s": 0.0021},
+            {"grid": 2048, "robots": 1000, "total_s": 0.014},
+        ],
+        "fixed-frontier": {"from_grid": 512, "to_grid": 4096, "growth": 1.5},
+        "partition": {
+            "cases": [{"robots": 100_000, "rust_median_s": 0.2}],
+            "brute_force": {"max_vertex_difference_m": 0.0},
+        },
+        "batch": {"speedup_2_threads": 1.9},
+        "memory": {"bytes_per_cell": 1.0},
+    }
+    verdicts = [t["met"] for t in bench.evaluate_targets(results)]
+    assert verdicts == [True, False, True, True, False, True, True, True]
+    assert all(t["met"] is None for t in bench.evaluate_targets({}))
+
+
+def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> None:
+    text = json.dumps(tiny_report)
+    again = json.loads(text)
+    assert again["command"] == ["discoverage-bench", "--test"]
+    assert again["machine"]["nproc"] >= 1
+    assert set(again["results"]) >= set(bench.SECTIONS)
+    assert len(again["targets"]) == 8
+    assert json.loads(json.dumps(dataclasses.asdict(TINY))) == again["settings"]
+    table = bench.render(tiny_report)
+    for heading in (
+        "paper-fig7",
+        "one iteration by phase",
+        "frontier held fixed",
+        "Voronoi partition",
+        "batch of",
+        "peak memory",
+        "targets",
+    ):
+        assert heading in table
+    assert "skipped N=20 on 40^2" in table
+    mem = again["results"]["memory"]
+    assert [p["grid"] for p in mem["probes"]] == [64, 96]
+    assert math.isfinite(mem["bytes_per_cell"])
+
+
+def test_main_writes_json_and_prints_the_table(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "sub" / "bench.json"
+    assert bench.main(["--quick", "--only", "fig7", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    report = json.loads(out.read_text(encoding="utf-8"))
+    assert report["command"] == [
+        "discoverage-bench",
+        "--quick",
+        "--only",
+        "fig7",
+        "--out",
+        str(out),
+    ]
+    fig7 = report["results"]["fig7"]
+    assert fig7["same_iterations"] and fig7["speedup"] > 0
+    assert "paper-fig7" in printed and "not measured" in printed
+
+
+def test_main_rejects_an_unknown_section() -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        bench.main(["--only", "nothing"])
+    assert exit_info.value.code == 2
