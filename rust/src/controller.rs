@@ -181,7 +181,7 @@ impl Controller {
         &self,
         grid: &GridMap,
         frontier: &[u32],
-        log_weights: Option<&[f64]>,
+        cache: Option<&[FrontierCache]>,
         positions: &[Vec2],
         headings: &[f64],
         times: Option<&mut PhaseTimes>,
@@ -197,13 +197,20 @@ impl Controller {
         // come in index order, so a run of them usually shares its owner: the previous
         // owner is confirmed against its Voronoi neighbours alone, the full search is the
         // fallback.
-        let owners_of = |chunk: &[u32]| -> Vec<u32> {
+        let owners_of = |base: usize, chunk: &[u32]| -> Vec<u32> {
             // The owners met most recently (a row crosses the frontiers of a few robots).
             let mut recent = [usize::MAX; 4];
             chunk
                 .iter()
-                .map(|&c| {
+                .enumerate()
+                .map(|(k, &c)| {
                     let q = spec.centre(c as usize);
+                    // Robots move little: last iteration's owner usually still holds.
+                    if let Some(hint) = cache.map(|c| c[base + k].owner as usize) {
+                        if hint < n && owns(&index, positions, &cells[hint], hint, q) {
+                            return hint as u32;
+                        }
+                    }
                     let hit = recent
                         .iter()
                         .position(|&r| r != usize::MAX && owns(&index, positions, &cells[r], r, q));
@@ -219,9 +226,13 @@ impl Controller {
                 .collect()
         };
         let owners: Vec<u32> = if frontier.len() >= PARALLEL_MIN_CELLS {
-            frontier.par_chunks(4096).flat_map_iter(owners_of).collect()
+            frontier
+                .par_chunks(4096)
+                .enumerate()
+                .flat_map_iter(|(ci, chunk)| owners_of(ci * 4096, chunk))
+                .collect()
         } else {
-            owners_of(frontier)
+            owners_of(0, frontier)
         };
         // Group by owner (a counting sort, so each robot's cells keep increasing index).
         let mut start = vec![0usize; n + 1];
@@ -245,8 +256,8 @@ impl Controller {
             objective.reset(self.params.theta);
             for &k in &owned[start[i]..start[i + 1]] {
                 let c = frontier[k as usize];
-                let log_w = match log_weights {
-                    Some(lw) => lw[k as usize],
+                let log_w = match cache {
+                    Some(cache) => cache[k as usize].log_weight,
                     None => self.log_weight(spec, c),
                 };
                 objective.push_log(p, spec.centre(c as usize), log_w, self.params.sigma);
@@ -415,6 +426,17 @@ impl Controller {
         }
         t.clamp(0.0, 1.0)
     }
+}
+
+/// What a caller that keeps a frontier across iterations (the simulation) remembers of each
+/// frontier cell: its weight, computed once, and its owner in the last decision, which the
+/// next decision checks first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontierCache {
+    /// `ln(phi(q) A)`.
+    pub log_weight: f64,
+    /// The robot that owned the cell in the last decision (`u32::MAX`: none yet).
+    pub owner: u32,
 }
 
 /// Seconds spent in each phase of one iteration, when profiling (see

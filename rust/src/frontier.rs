@@ -57,7 +57,7 @@ impl Frontier {
     /// Brings the frontier up to date after the cells in `revealed` turned `FREE`.
     /// Work is proportional to the revealed cells plus the frontier, not to the grid.
     pub fn update(&mut self, grid: &mut GridMap, revealed: &[u32]) {
-        self.update_inner(grid, revealed, None);
+        self.update_inner::<()>(grid, revealed, None);
     }
 
     /// [`Frontier::update`], keeping `payload` aligned with [`Frontier::cells`]: entries of
@@ -65,18 +65,23 @@ impl Frontier {
     /// cell that joined (computed once per cell, e.g. its weight).
     ///
     /// `payload` must be aligned on entry (`payload.len() == self.len()`).
-    pub fn update_with(
+    pub fn update_with<T: Copy>(
         &mut self,
         grid: &mut GridMap,
         revealed: &[u32],
-        payload: &mut Vec<f64>,
-        make: &dyn Fn(u32) -> f64,
+        payload: &mut Vec<T>,
+        make: &dyn Fn(u32) -> T,
     ) {
         debug_assert_eq!(payload.len(), self.cells.len());
         self.update_inner(grid, revealed, Some((payload, make)));
     }
 
-    fn update_inner(&mut self, grid: &mut GridMap, revealed: &[u32], payload: Option<Payload<'_>>) {
+    fn update_inner<T: Copy>(
+        &mut self,
+        grid: &mut GridMap,
+        revealed: &[u32],
+        payload: Option<Payload<'_, T>>,
+    ) {
         let spec = *grid.spec();
         let (nx, ny) = (spec.nx as i64, spec.ny as i64);
         let offsets = self.neighbourhood.offsets();
@@ -162,7 +167,7 @@ impl Frontier {
 }
 
 /// Values aligned with the frontier cells, and how to make the value of a new cell.
-type Payload<'a> = (&'a mut Vec<f64>, &'a dyn Fn(u32) -> f64);
+type Payload<'a, T> = (&'a mut Vec<T>, &'a dyn Fn(u32) -> T);
 
 fn merge_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
     let mut out = Vec::with_capacity(a.len() + b.len());

@@ -1,6 +1,6 @@
 //! The exploration loop of Algorithm 1: decide -> move -> sense, with metrics per iteration.
 
-use crate::controller::{Controller, Decision, PhaseTimes};
+use crate::controller::{Controller, Decision, FrontierCache, PhaseTimes};
 use crate::error::Result;
 use crate::frontier::Frontier;
 use crate::geometry::Vec2;
@@ -101,8 +101,8 @@ pub struct Simulation {
     sensor: DiscSensor,
     grid: GridMap,
     frontier: Frontier,
-    /// `ln(phi A)` of each frontier cell, aligned with `frontier.cells()`.
-    log_weights: Vec<f64>,
+    /// Weight and last owner of each frontier cell, aligned with `frontier.cells()`.
+    cache: Vec<FrontierCache>,
     positions: Vec<Vec2>,
     headings: Vec<f64>,
     region_cells: usize,
@@ -144,21 +144,20 @@ impl Simulation {
             sensor.sense(&mut grid, p, &mut revealed);
         }
         let spec = *grid.spec();
-        let mut log_weights: Vec<f64> = frontier
-            .cells()
-            .iter()
-            .map(|&c| controller.log_weight(&spec, c))
-            .collect();
-        frontier.update_with(&mut grid, &revealed, &mut log_weights, &|c| {
-            controller.log_weight(&spec, c)
-        });
+        let new_entry = |c: u32| FrontierCache {
+            log_weight: controller.log_weight(&spec, c),
+            owner: u32::MAX,
+        };
+        let mut cache: Vec<FrontierCache> =
+            frontier.cells().iter().map(|&c| new_entry(c)).collect();
+        frontier.update_with(&mut grid, &revealed, &mut cache, &new_entry);
         let mut sim = Simulation {
             scenario: scenario.clone(),
             controller,
             sensor,
             grid,
             frontier,
-            log_weights,
+            cache,
             positions,
             headings,
             region_cells,
@@ -189,12 +188,15 @@ impl Simulation {
         let decision = self.controller.decide_unchecked(
             &self.grid,
             self.frontier.cells(),
-            Some(&self.log_weights),
+            Some(&self.cache),
             &self.positions,
             &self.headings,
             times.as_mut(),
         );
         let sensing_start = self.profiling.then(std::time::Instant::now);
+        for (entry, &owner) in self.cache.iter_mut().zip(&decision.owners) {
+            entry.owner = owner;
+        }
         self.positions.clone_from(&decision.next_positions);
         self.headings.clone_from(&decision.headings);
         self.revealed.clear();
@@ -294,12 +296,13 @@ impl Simulation {
     fn update_frontier(&mut self) {
         let spec = *self.grid.spec();
         let controller = &self.controller;
-        self.frontier.update_with(
-            &mut self.grid,
-            &self.revealed,
-            &mut self.log_weights,
-            &|c| controller.log_weight(&spec, c),
-        );
+        self.frontier
+            .update_with(&mut self.grid, &self.revealed, &mut self.cache, &|c| {
+                FrontierCache {
+                    log_weight: controller.log_weight(&spec, c),
+                    owner: u32::MAX,
+                }
+            });
     }
 
     fn check_end(&self) -> Option<EndReason> {
