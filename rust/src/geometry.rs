@@ -542,14 +542,28 @@ fn clip_core<const TAGGED: bool>(
         };
         (d, c)
     };
+    // Each vertex is classified once (a cell has a few vertices; beyond 32 the second pass
+    // classifies again).
+    let mut classes = [(0.0f64, 0i8); 32];
     let (mut any_in, mut any_out) = (false, false);
-    for &v in src_v {
-        match classify(v).1 {
+    for (k, &v) in src_v.iter().enumerate() {
+        let c = classify(v);
+        if k < classes.len() {
+            classes[k] = c;
+        }
+        match c.1 {
             -1 => any_in = true,
             1 => any_out = true,
             _ => {}
         }
     }
+    let class_of = |k: usize| {
+        if k < classes.len() {
+            classes[k]
+        } else {
+            classify(src_v[k])
+        }
+    };
     if !any_out {
         return ClipOutcome::Unchanged;
     }
@@ -578,13 +592,13 @@ fn clip_core<const TAGGED: bool>(
         }
     };
 
-    let first = classify(src_v[0]);
+    let first = class_of(0);
     let (mut da, mut ca) = first;
     for k in 0..n {
         let kb = if k + 1 == n { 0 } else { k + 1 };
         let a = src_v[k];
         let b = src_v[kb];
-        let (db, cb) = if kb == 0 { first } else { classify(b) };
+        let (db, cb) = if kb == 0 { first } else { class_of(kb) };
         let tag = if TAGGED { src_t[k] } else { cut };
         if ca != 1 {
             if cb == 1 {

@@ -421,14 +421,11 @@ impl RobotIndex {
                 break;
             }
         }
-        let mut neighbours: Vec<usize> = polygon
-            .tags()
-            .iter()
-            .filter_map(|t| match t {
-                EdgeTag::Cut(j) => Some(*j),
-                EdgeTag::Region(_) => None,
-            })
-            .collect();
+        let mut neighbours: Vec<usize> = Vec::with_capacity(polygon.tags().len());
+        neighbours.extend(polygon.tags().iter().filter_map(|t| match t {
+            EdgeTag::Cut(j) => Some(*j),
+            EdgeTag::Region(_) => None,
+        }));
         neighbours.sort_unstable();
         neighbours.dedup();
         Cell {
