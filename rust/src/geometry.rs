@@ -572,8 +572,10 @@ fn clip_core<const TAGGED: bool>(
     }
 
     dst_v.clear();
+    dst_v.reserve(n + 1); // a clip adds at most one vertex: no reallocation while pushing
     if TAGGED {
         dst_t.clear();
+        dst_t.reserve(n + 1);
     }
     let push = |dst_v: &mut Vec<Vec2>, dst_t: &mut Vec<EdgeTag>, v: Vec2, t: EdgeTag| {
         if let Some(&last) = dst_v.last() {
