@@ -117,3 +117,24 @@ def test_console_scripts_are_installed(script: str) -> None:
     done = subprocess.run([path, "--help"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert f"usage: {script}" in done.stdout
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["sweep", "paper-fig7", "--param", "theta=0.5", "--threads", "-1", "--out", "x.csv"],
+        ["sweep", "paper-fig7", "--seeds", "1,-2", "--out", "x.csv"],
+        ["run", "paper-fig7", "--out", "x", "--max-iterations", "-3"],
+    ],
+)
+def test_negative_counts_exit_2_with_a_message(
+    args: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = [a if a not in ("x.csv", "x") else str(tmp_path / a) for a in args]
+    try:
+        code = cli.main(args)
+    except SystemExit as e:  # argparse rejects the value
+        code = int(e.code or 0)
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "error" in err and "Traceback" not in err

@@ -168,7 +168,11 @@ def test_random_convex_scenarios_run_and_keep_invariants(
         )
     except dc.InputError:
         return  # degenerate hull, robots on one point, grid too large ...
-    check_run(dc.Simulation(s), 30)
+    try:
+        sim = dc.Simulation(s)
+    except dc.InputError:
+        return  # no cell centre in the region at this resolution
+    check_run(sim, 30)
     r = dc.Simulation(s).run()
     assert r.end_reason in ("complete", "max_iterations", "stalled")
     assert r.iterations <= 30
@@ -481,3 +485,89 @@ def test_sharing_one_simulation_between_threads_is_refused_not_raced() -> None:
     assert len(errors) <= 1
     assert all("borrowed" in str(e) for e in errors)
     assert sim.iteration in (3000, 6000)
+
+
+# --- review fixes ------------------------------------------------------------------------
+
+
+def test_huge_counts_are_rejected_before_allocating(fig7: dc.Scenario) -> None:
+    with pytest.raises(dc.ParameterError) as e:
+        fig7.random_starts(10**12, 1)
+    assert e.value.parameter == "count"
+    with pytest.raises(dc.ParameterError) as e:
+        dc.time_partition(SQUARE, [[1, 1], [2, 2]], repeats=10**15)
+    assert e.value.parameter == "repeats"
+    sim = dc.Simulation(fig7.replace(max_iterations=3))
+    assert len(sim.profile(10**15)["total"]) == 3  # stops at the end, allocates as it goes
+
+
+def test_huge_density_values_are_rejected_and_large_ones_run_like_uniform() -> None:
+    base = dc.Scenario(SQUARE, [[2.1, 2.3], [7.3, 6.1]], resolution=0.5)
+    with pytest.raises(dc.ParameterError) as e:
+        base.replace(density=np.full(base.grid_shape, 1e308))
+    assert e.value.parameter == "density.values"
+    big = base.replace(density=np.full(base.grid_shape, 1e300))
+    a, b = dc.Simulation(base).run(), dc.Simulation(big).run()
+    assert np.all(np.isfinite(b.positions)) and b.end_reason == "complete"
+    # a constant density weighs every frontier cell alike, whatever its value; rounding
+    # differences (1e-13) may decide near-ties later on, so compare the first iterations
+    np.testing.assert_allclose(a.positions[:10], b.positions[:10], atol=1e-9)
+
+
+def test_motion_cut_with_robot_radius_matches_reference_for_close_robots() -> None:
+    from discoverage import reference
+
+    close = [
+        [5.1497, 5.0417],
+        [5.2826, 4.5154],
+        [5.1026, 4.8115],
+        [4.409, 4.9009],
+        [5.0778, 4.4874],
+        [5.0674, 4.7402],
+        [4.7804, 5.3795],
+    ]
+    s = dc.Scenario(SQUARE, close, robot_radius=0.164, max_iterations=6)
+    result = dc.Simulation(s).run()
+    ref = reference.run(s.to_dict())
+    np.testing.assert_allclose(result.positions, ref.positions, rtol=0, atol=1e-9)
+
+
+def test_replace_headings_and_robot_dict_keys(fig7: dc.Scenario) -> None:
+    s = fig7.replace(headings=[0.1, 0.2, 0.3, 0.4, 0.5])
+    np.testing.assert_array_equal(s.robot_headings, [0.1, 0.2, 0.3, 0.4, 0.5])
+    with pytest.raises(dc.ParameterError) as e:
+        fig7.replace(headings=[0.1])
+    assert e.value.parameter == "headings"
+    with pytest.raises(dc.ParameterError) as e:
+        dc.Scenario(SQUARE, [{"position": [1, 1], "headng": 1.5}])
+    assert e.value.parameter == "robots.headng"
+
+
+def test_toml_points_must_have_two_numbers_and_errors_name_their_key() -> None:
+    base = "region = [[0,0],[4,0],[0,4]]\n[[robots]]\n"
+    with pytest.raises(dc.ScenarioFileError) as e:
+        dc.Scenario.from_toml_str(base + "position = [1, 1, 99]\n")
+    assert e.value.key == "robots.position"
+    with pytest.raises(dc.ScenarioFileError) as e:
+        dc.Scenario.from_toml_str("max_iterations = -1\n" + base + "position = [1, 1]\n")
+    assert e.value.key == "max_iterations"
+
+
+def test_region_without_a_cell_centre_is_rejected() -> None:
+    s = dc.Scenario([[0, 0], [0.1, 0], [0, 0.1]], [[0.01, 0.01]], resolution=1.0)
+    with pytest.raises(dc.ParameterError) as e:
+        dc.Simulation(s)
+    assert e.value.parameter == "resolution"
+
+
+def test_sweep_csv_writes_numpy_parameter_values_as_plain_numbers(fig7: dc.Scenario) -> None:
+    from discoverage.sweep import run_sweep
+
+    table = run_sweep(
+        fig7.replace(max_iterations=3),
+        {"theta": list(np.linspace(0.5, 0.6, 2)), "stay_in_cell": [np.bool_(True)]},
+        progress=False,
+    )
+    text = table.to_csv()
+    assert "np." not in text
+    assert "0.5," in text and "true" in text

@@ -271,6 +271,22 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def nonnegative_int(text: str) -> int:
+    """An argparse type: a whole number >= 0."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
 def _seed_range(spec: str) -> list[int]:
     """``N`` (seeds 0..N-1), ``A:B`` (A..B-1) or a comma list."""
     spec = spec.strip()
@@ -281,7 +297,10 @@ def _seed_range(spec: str) -> list[int]:
             raise ValueError(f"{spec!r} is not an interval A:B of seeds with 0 <= A < B")
         return list(range(lo, hi))
     if "," in spec:
-        return [int(x) for x in spec.split(",") if x.strip()]
+        seeds = [int(x) for x in spec.split(",") if x.strip()]
+        if any(x < 0 or x >= 2**64 for x in seeds):
+            raise ValueError(f"{spec!r}: seeds are whole numbers from 0 to 2**64 - 1")
+        return seeds
     n = int(spec)
     if n < 1:
         raise ValueError(f"needs at least one seed, got {n}")
@@ -316,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("scenario", help="a preset name (see `discoverage presets`) or a .toml file")
     run.add_argument("--out", required=True, help="output folder (created if missing)")
-    run.add_argument("--max-iterations", type=int, help="override the scenario's limit")
+    run.add_argument("--max-iterations", type=nonnegative_int, help="override the scenario's limit")
     run.add_argument(
         "--heading-mode", choices=["local", "global"], help="override the heading search"
     )
@@ -326,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also write run.gif, an animation of the run (needs discoverage[plot])",
     )
-    run.add_argument("--fps", type=int, default=6, help="frames per second of the GIF")
+    run.add_argument("--fps", type=positive_int, default=6, help="frames per second of the GIF")
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser(
@@ -342,7 +361,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--quick", action="store_true", help="a reduced run (fewer sweep values, no GIF)"
     )
     rep.add_argument("--force", action="store_true", help="overwrite files already in --out")
-    rep.add_argument("--threads", type=int, help="threads for the batches (default: all cores)")
+    rep.add_argument(
+        "--threads", type=positive_int, help="threads for the batches (default: all cores)"
+    )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     rep.set_defaults(func=cmd_reproduce)
 
@@ -367,15 +388,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds",
         help="random start configurations: N (seeds 0..N-1), A:B or a comma list",
     )
-    sw.add_argument("--robots", type=int, help="robots per random start (default: the scenario's)")
+    sw.add_argument(
+        "--robots", type=positive_int, help="robots per random start (default: the scenario's)"
+    )
     sw.add_argument(
         "--min-separation", type=float, help="metres between random starts (default: one cell)"
     )
     sw.add_argument("--heading-mode", choices=["local", "global"], help="override the search")
-    sw.add_argument("--max-iterations", type=int, help="override the scenario's limit")
+    sw.add_argument("--max-iterations", type=nonnegative_int, help="override the scenario's limit")
     sw.add_argument("--out", required=True, help="the CSV file to write")
     sw.add_argument("--force", action="store_true", help="overwrite --out if it exists")
-    sw.add_argument("--threads", type=int, help="threads (default: all cores)")
+    sw.add_argument("--threads", type=positive_int, help="threads (default: all cores)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     sw.set_defaults(func=cmd_sweep)
 

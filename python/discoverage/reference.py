@@ -577,10 +577,11 @@ def heading_global(obj: FrontierObjective, d0: float, theta: float) -> float:
     """Global mode (section 7): samples ``s_j = -pi + j h``, j = 0..M-1; every j with
     ``H'(s_j) > 0`` and ``H'(s_{j+1}) <= 0`` (cyclic: ``s_M = s_0 + TAU``, sign taken from
     ``H'(s_0)``) is refined; largest log H wins; candidates within 1e-9 in log H are tied and
-    resolved by the smallest ``|wrap(x - d0)|``, then the smallest j. No bracket: ``d0``."""
+    resolved by the smallest ``|wrap(x - d0)|``, then the smallest j. No bracket: ``d0``
+    (wrapped)."""
     cands = global_candidates(obj, theta)
     if not cands:
-        return d0
+        return wrap_heading(d0)
     best = max(lh for _, _, lh in cands)
     tied = [(j, x, lh) for j, x, lh in cands if lh >= best - 1e-9]
     # min over (distance to d0, j): the first in j order among equal distances

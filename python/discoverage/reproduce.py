@@ -163,7 +163,9 @@ def build(
     random_starts(st, rep)
     choices(st, rep)
     rep.files["report.md"] = _report(st, rep)
-    rep.files["numbers.json"] = json.dumps(rep.numbers, indent=2, default=_json_default) + "\n"
+    rep.files["numbers.json"] = (
+        json.dumps(_finite(rep.numbers), indent=2, default=_json_default, allow_nan=False) + "\n"
+    )
     return rep
 
 
@@ -1404,6 +1406,21 @@ def _stats_dict(s: Stats) -> dict[str, Any]:
         "min": s.minimum,
         "max": s.maximum,
     }
+
+
+def _finite(o: Any) -> Any:
+    """The numbers with NaN and infinities as None (null): JSON has no NaN."""
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _finite(o.tolist())
+    if isinstance(o, np.generic):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
 
 
 def _json_default(o: Any) -> Any:

@@ -242,6 +242,8 @@ class SweepResult:
 
 
 def _cell(v: Any) -> str:
+    if isinstance(v, np.generic):
+        v = v.item()  # numpy scalars (np.float64, np.bool_) as plain Python values
     if v is None:
         return ""
     if isinstance(v, bool):

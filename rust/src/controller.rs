@@ -30,7 +30,8 @@ pub struct ControllerParams {
     pub heading_mode: HeadingMode,
     /// Keep each robot inside its own Voronoi cell (the paper's collision freedom).
     pub stay_in_cell: bool,
-    /// Robot radius, metres: the motion region is shrunk by it (0: point robots).
+    /// Robot radius, metres: the motion region is shrunk by it (0: point robots). With a
+    /// radius, every robot within `2 (radius + speed)` is checked, O(N) per robot.
     pub robot_radius: f64,
 }
 
@@ -172,7 +173,8 @@ impl Controller {
     /// where phi is 0): the weight of a frontier cell in the objective, in log form.
     pub fn log_weight(&self, spec: &GridSpec, cell: u32) -> f64 {
         let q = spec.centre(cell as usize);
-        (self.density.at_cell(q, cell as usize) * spec.resolution * spec.resolution).ln()
+        // ln phi + ln A: the product itself could overflow for a huge phi or cell.
+        self.density.at_cell(q, cell as usize).ln() + 2.0 * spec.resolution.ln()
     }
 
     /// [`Controller::decide`] without the input checks, for the simulation loop whose
@@ -373,6 +375,8 @@ impl Controller {
         let pad = Vec2::new(spec.resolution, spec.resolution);
         let ((x0, x1), (y0, y1)) = spec.cell_range(lo - pad, hi + pad)?;
         let phi = DensityBlock::new(&self.density, spec, (x0, x1), (y0, y1));
+        // Weights relative to the largest phi: the sums cannot overflow.
+        let unit = 1.0 / self.density.upper_bound().max(f64::MIN_POSITIVE);
         let (mut sum, mut weight) = (Vec2::zeros(), 0.0);
         for iy in y0..=y1 {
             let y = spec.centre_of(0, iy).y;
@@ -387,7 +391,7 @@ impl Controller {
                 let q = spec.centre_of(ix, iy);
                 let in_region = grid.state(iy * spec.nx + ix) != state::OBSTACLE;
                 if in_region && owns(index, positions, cell, i, q) {
-                    let w = phi.at(ix, iy);
+                    let w = phi.at(ix, iy) * unit;
                     sum += w * q;
                     weight += w;
                 }
@@ -417,10 +421,22 @@ impl Controller {
             limit(h.shrunk(rho));
         }
         if self.params.stay_in_cell {
-            // Only the neighbours' bisectors bound the cell; the others are redundant.
-            for &j in &cell.neighbours {
-                if positions[j] != p {
-                    limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
+            if rho > 0.0 {
+                // A robot may start outside its shrunk cell (robots closer than 2 rho), and
+                // then a non-neighbour's shrunk bisector can bind too: check every robot
+                // whose shrunk bisector the step can reach, |p_i - p_j| < 2 (rho + |step|).
+                let reach = 2.0 * (rho + step.norm());
+                for (j, &q) in positions.iter().enumerate() {
+                    if j != i && q != p && distance_sq(p, q) < reach * reach {
+                        limit(HalfPlane::bisector(p, q).shrunk(rho));
+                    }
+                }
+            } else {
+                // Point robots stay in their cell, which only the neighbours' bisectors bound.
+                for &j in &cell.neighbours {
+                    if positions[j] != p {
+                        limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
+                    }
                 }
             }
         }

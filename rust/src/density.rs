@@ -4,6 +4,9 @@ use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::grid::GridSpec;
 
+/// The largest density value or scale accepted (so that sums of weights cannot overflow).
+pub const MAX_DENSITY: f64 = 1e300;
+
 /// The density function phi over the region.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Density {
@@ -58,10 +61,10 @@ impl Density {
                         format!("must be positive and finite, got {sigma}"),
                     ));
                 }
-                if !(scale.is_finite() && *scale > 0.0) {
+                if !(scale.is_finite() && *scale > 0.0 && *scale <= MAX_DENSITY) {
                     return Err(Error::param(
                         "density.scale",
-                        format!("must be positive and finite, got {scale}"),
+                        format!("must be positive and at most {MAX_DENSITY:e}, got {scale}"),
                     ));
                 }
                 Ok(())
@@ -73,11 +76,14 @@ impl Density {
                         format!("has {} values for a {ny} x {nx} grid", values.len()),
                     ));
                 }
-                if let Some(i) = values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                if let Some(i) = values
+                    .iter()
+                    .position(|v| !(v.is_finite() && *v >= 0.0 && *v <= MAX_DENSITY))
+                {
                     return Err(Error::param(
                         "density.values",
                         format!(
-                            "value at row {}, column {} is {}: values must be finite and >= 0",
+                            "value at row {}, column {} is {}: values must be in [0, 1e300]",
                             i / nx.max(&1),
                             i % nx.max(&1),
                             values[i]
@@ -136,6 +142,17 @@ impl Density {
                 scale * sum
             }
             Density::Grid { .. } => f64::NAN,
+        }
+    }
+
+    /// An upper bound of phi (1 for uniform, the scale times the number of centres for a
+    /// mixture, the largest value of a grid): sums of weights divide by it, so they cannot
+    /// overflow.
+    pub fn upper_bound(&self) -> f64 {
+        match self {
+            Density::Uniform => 1.0,
+            Density::GaussianMixture { centres, scale, .. } => scale * centres.len() as f64,
+            Density::Grid { values, .. } => values.iter().fold(0.0, |m: f64, &v| m.max(v)),
         }
     }
 

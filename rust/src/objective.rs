@@ -150,6 +150,15 @@ pub fn best_heading(
     mode: HeadingMode,
 ) -> Result<f64> {
     check_objective_inputs(position, &[previous], points, weights, theta, sigma)?;
+    if sigma < crate::controller::MIN_SIGMA {
+        return Err(Error::param(
+            "sigma",
+            format!(
+                "must be at least {} m for the heading search, got {sigma}",
+                crate::controller::MIN_SIGMA
+            ),
+        ));
+    }
     if theta < crate::controller::MIN_THETA {
         return Err(Error::param(
             "theta",

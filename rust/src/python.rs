@@ -336,6 +336,16 @@ fn scenario_from_dict(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
             let r = r
                 .cast::<PyDict>()
                 .map_err(|_| param_error(py, "robots", format!("entry {i} is not a dict")))?;
+            for key in r.keys() {
+                let key: String = key.extract().unwrap_or_default();
+                if key != "position" && key != "heading" {
+                    return Err(param_error(
+                        py,
+                        &format!("robots.{key}"),
+                        format!("robot {i}: not a robot key (position, heading)"),
+                    ));
+                }
+            }
             let position = point(
                 &r.get_item("position")?.ok_or_else(|| {
                     param_error(py, "robots.position", format!("robot {i}: missing"))
@@ -349,6 +359,20 @@ fn scenario_from_dict(d: &Bound<'_, PyDict>) -> PyResult<Scenario> {
                 None => 0.0,
             };
             robots.push(RobotStart { position, heading });
+        }
+        // `replace(headings=...)` on the dict form: the new headings win.
+        if let Some(h) = item("headings")? {
+            let headings = values1(&h, "headings")?;
+            if headings.len() != robots.len() {
+                return Err(param_error(
+                    py,
+                    "headings",
+                    format!("has {} entries for {} robots", headings.len(), robots.len()),
+                ));
+            }
+            for (r, h) in robots.iter_mut().zip(headings) {
+                r.heading = h;
+            }
         }
     } else {
         let positions = points(&robots_obj, "robots")?;
@@ -570,12 +594,9 @@ impl PyScenario {
         min_separation: Option<f64>,
     ) -> PyResult<Self> {
         let sep = min_separation.unwrap_or(self.inner.resolution);
-        Ok(PyScenario {
-            inner: self
-                .inner
-                .with_random_starts(count, seed, sep)
-                .or_raise(py)?,
-        })
+        let base = &self.inner;
+        let inner = guarded(py, move || base.with_random_starts(count, seed, sep))?.or_raise(py)?;
+        Ok(PyScenario { inner })
     }
 
     /// A copy with some parameters changed, e.g. `s.replace(theta=0.8)`.
@@ -771,7 +792,7 @@ impl PySimulation {
         let sim = &mut self.inner;
         let rows = guarded(py, move || {
             sim.set_profiling(true);
-            let mut rows = Vec::with_capacity(steps);
+            let mut rows = Vec::new();
             for _ in 0..steps {
                 if sim.end_reason().is_some() {
                     break;
@@ -1421,6 +1442,13 @@ fn time_partition(
     threads: Option<usize>,
 ) -> PyResult<Vec<f64>> {
     let (region, pts) = partition_inputs(py, &region, &positions)?;
+    if repeats > 100_000 {
+        return Err(param_error(
+            py,
+            "repeats",
+            format!("at most 100000, got {repeats}"),
+        ));
+    }
     let pool = match threads {
         Some(0) => return Err(param_error(py, "threads", "must be at least 1")),
         Some(t) => Some(

@@ -90,6 +90,9 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("paper-fig7f", "Fig. 7(f): the five-robot run with phi = 1"),
 ];
 
+/// The most robots [`Scenario::with_random_starts`] places.
+pub const MAX_RANDOM_ROBOTS: usize = 1_000_000;
+
 /// The 7-corner region of the paper's Section IV.
 pub const PAPER_REGION: [[f64; 2]; 7] = [
     [0.0, 0.0],
@@ -239,10 +242,26 @@ impl Scenario {
                 format!("must be finite and >= 0, got {min_separation}"),
             ));
         }
+        if count > MAX_RANDOM_ROBOTS {
+            return Err(Error::param(
+                "count",
+                format!("at most {MAX_RANDOM_ROBOTS} random robots, got {count}"),
+            ));
+        }
         let region = ConvexRegion::new(&self.region)?;
         let (lo, hi) = region.bounding_box();
         let mut rng = SplitMix64::new(seed);
-        let mut robots: Vec<RobotStart> = Vec::with_capacity(count);
+        let sep = min_separation.max(1e-9);
+        // Placed robots by bucket of side `sep`: a new one need only be compared with the
+        // robots in the 3 x 3 buckets around it (the same test as against all of them).
+        let bucket = |p: Vec2| {
+            (
+                ((p.x - lo.x) / sep).floor() as i64,
+                ((p.y - lo.y) / sep).floor() as i64,
+            )
+        };
+        let mut buckets: std::collections::HashMap<(i64, i64), Vec<Vec2>> = Default::default();
+        let mut robots: Vec<RobotStart> = Vec::new();
         let attempts = 1000 * count + 1000;
         for _ in 0..attempts {
             if robots.len() == count {
@@ -253,10 +272,19 @@ impl Scenario {
                 lo.y + rng.next_f64() * (hi.y - lo.y),
             );
             let heading = std::f64::consts::PI * (1.0 - 2.0 * rng.next_f64());
-            let apart = robots
-                .iter()
-                .all(|r| (r.position - p).norm() >= min_separation.max(1e-9));
-            if region.contains(p) && apart {
+            if !region.contains(p) {
+                continue;
+            }
+            let (bx, by) = bucket(p);
+            let apart = (-1..=1).all(|dx| {
+                (-1..=1).all(|dy| {
+                    buckets
+                        .get(&(bx + dx, by + dy))
+                        .is_none_or(|near| near.iter().all(|q| (q - p).norm() >= sep))
+                })
+            });
+            if apart {
+                buckets.entry((bx, by)).or_default().push(p);
                 robots.push(RobotStart {
                     position: p,
                     heading,
@@ -280,7 +308,7 @@ impl Scenario {
 
     /// Reads a scenario from TOML text and validates it.
     pub fn from_toml_str(text: &str) -> Result<Scenario> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| scenario_error(&e))?;
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| scenario_error(&e, text))?;
         let scenario = file.into_scenario()?;
         scenario.validate()?;
         Ok(scenario)
@@ -303,19 +331,68 @@ impl Scenario {
     }
 }
 
-fn scenario_error(e: &toml::de::Error) -> Error {
+fn scenario_error(e: &toml::de::Error, text: &str) -> Error {
     let message = e.message().to_string();
-    // serde names the key in backticks ("missing field `region`", "unknown field `x`").
-    let key = message
-        .split('`')
-        .nth(1)
-        .map(str::to_string)
-        .unwrap_or_else(|| "<document>".to_string());
     let reason = match e.span() {
         Some(span) => format!("{message} (at byte {})", span.start),
-        None => message,
+        None => message.clone(),
     };
-    Error::InvalidScenario { key, reason }
+    Error::InvalidScenario {
+        key: error_key(&message, e.span().map(|s| s.start), text),
+        reason,
+    }
+}
+
+/// The key an error is about: the field serde names for a missing or unknown field, else
+/// the key of the line the error points at, prefixed with its table (`robots.position`).
+fn error_key(message: &str, at: Option<usize>, text: &str) -> String {
+    let key = error_key_raw(message, at, text);
+    if key.is_empty() {
+        "<document>".to_string()
+    } else {
+        key
+    }
+}
+
+fn error_key_raw(message: &str, at: Option<usize>, text: &str) -> String {
+    let table_and_line = at.filter(|&a| a <= text.len()).map(|a| {
+        let before = &text[..a];
+        let line_start = before.rfind('\n').map_or(0, |k| k + 1);
+        let line_end = text[a..].find('\n').map_or(text.len(), |k| a + k);
+        let line = text[line_start..line_end].trim();
+        let table = before[..line_start]
+            .lines()
+            .rev()
+            .map(str::trim)
+            .find(|l| l.starts_with('['))
+            .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        (table, line.to_string())
+    });
+    let prefixed = |key: &str| match table_and_line.as_ref().and_then(|t| t.0.as_ref()) {
+        Some(table) if !table.is_empty() => format!("{table}.{key}"),
+        _ => key.to_string(),
+    };
+    if message.starts_with("missing field") || message.starts_with("unknown field") {
+        if let Some(field) = message.split('`').nth(1) {
+            return prefixed(field);
+        }
+    }
+    match &table_and_line {
+        Some((_, line)) if line.contains('=') && !line.starts_with('=') => {
+            let key = line
+                .split('=')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .trim_matches('"');
+            prefixed(key)
+        }
+        Some((_, line)) if line.starts_with('[') => line
+            .trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_string(),
+        _ => "<document>".to_string(),
+    }
 }
 
 fn default_resolution() -> f64 {
@@ -354,12 +431,40 @@ fn default_scale() -> f64 {
 
 /// The file form of a scenario (serde), kept apart from [`Scenario`] so the file format
 /// can name things as users do.
+/// A point `[x, y]` of a scenario file: exactly two numbers (serde's `[f64; 2]` would accept
+/// and drop extra elements).
+#[derive(Clone, Copy)]
+struct Pair([f64; 2]);
+
+impl Serialize for Pair {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Pair {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        match v.as_slice() {
+            [x, y] => Ok(Pair([*x, *y])),
+            _ => Err(serde::de::Error::invalid_length(
+                v.len(),
+                &"a point [x, y] of two numbers",
+            )),
+        }
+    }
+}
+
+fn pairs(v: &[Pair]) -> Vec<[f64; 2]> {
+    v.iter().map(|p| p.0).collect()
+}
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
     #[serde(default)]
     name: String,
-    region: Vec<[f64; 2]>,
+    region: Vec<Pair>,
     #[serde(default = "default_resolution")]
     resolution: f64,
     #[serde(default = "default_vision_radius")]
@@ -393,7 +498,7 @@ enum DensityFile {
     #[default]
     Uniform,
     GaussianMixture {
-        centres: Vec<[f64; 2]>,
+        centres: Vec<Pair>,
         sigma: f64,
         #[serde(default = "default_scale")]
         scale: f64,
@@ -407,7 +512,7 @@ enum DensityFile {
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RobotFile {
-    position: [f64; 2],
+    position: Pair,
     #[serde(default)]
     heading: f64,
 }
@@ -421,7 +526,7 @@ impl ScenarioFile {
                 sigma,
                 scale,
             } => Density::GaussianMixture {
-                centres: centres.iter().map(|c| Vec2::new(c[0], c[1])).collect(),
+                centres: centres.iter().map(|c| Vec2::new(c.0[0], c.0[1])).collect(),
                 sigma,
                 scale,
             },
@@ -446,13 +551,13 @@ impl ScenarioFile {
         };
         Ok(Scenario {
             name: self.name,
-            region: self.region,
+            region: pairs(&self.region),
             density,
             robots: self
                 .robots
                 .iter()
                 .map(|r| RobotStart {
-                    position: Vec2::new(r.position[0], r.position[1]),
+                    position: Vec2::new(r.position.0[0], r.position.0[1]),
                     heading: r.heading,
                 })
                 .collect(),
@@ -480,7 +585,7 @@ impl ScenarioFile {
                 sigma,
                 scale,
             } => DensityFile::GaussianMixture {
-                centres: centres.iter().map(|c| [c.x, c.y]).collect(),
+                centres: centres.iter().map(|c| Pair([c.x, c.y])).collect(),
                 sigma: *sigma,
                 scale: *scale,
             },
@@ -491,7 +596,7 @@ impl ScenarioFile {
         let c = &s.controller;
         ScenarioFile {
             name: s.name.clone(),
-            region: s.region.clone(),
+            region: s.region.iter().map(|&c| Pair(c)).collect(),
             resolution: s.resolution,
             vision_radius: s.vision_radius,
             speed: c.speed,
@@ -508,7 +613,7 @@ impl ScenarioFile {
                 .robots
                 .iter()
                 .map(|r| RobotFile {
-                    position: [r.position.x, r.position.y],
+                    position: Pair([r.position.x, r.position.y]),
                     heading: r.heading,
                 })
                 .collect(),
@@ -569,6 +674,34 @@ mod tests {
             }
         }
         assert!(base.with_random_starts(1000, 1, 5.0).is_err());
+    }
+
+    #[test]
+    fn scenario_file_errors_name_the_key_they_are_about() {
+        let base = "region = [[0,0],[4,0],[0,4]]\n[[robots]]\nposition = [1, 1]\n";
+        let key = |text: &str| match Scenario::from_toml_str(text).unwrap_err() {
+            Error::InvalidScenario { key, .. } => key,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            key(&format!("max_iterations = -1\n{base}")),
+            "max_iterations"
+        );
+        assert_eq!(key(&format!("theta = \"a\"\n{base}")), "theta");
+        assert_eq!(key(&format!("thetaa = 1\n{base}")), "thetaa");
+        assert_eq!(
+            key("region = [[0,0],[4,0],[0,4]]\n[[robots]]\nposition = [1]\n"),
+            "robots.position"
+        );
+        assert_eq!(
+            key("region = [[0,0,7],[4,0],[0,4]]\n[[robots]]\nposition = [1, 1]\n"),
+            "region"
+        );
+        assert_eq!(
+            key(&format!("{base}[density]\nkind = \"cubic\"\n")),
+            "density.kind"
+        );
+        assert_eq!(key("region = [[0,0],[4,0],[0,4]]\n"), "robots");
     }
 
     #[test]

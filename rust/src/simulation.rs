@@ -129,6 +129,15 @@ impl Simulation {
             unknown, obstacle, ..
         } = grid.count_states();
         let region_cells = grid.states().len() - obstacle;
+        if region_cells == 0 {
+            return Err(crate::Error::param(
+                "resolution",
+                format!(
+                    "no cell centre lies in the region at {} m: use a finer resolution",
+                    scenario.resolution
+                ),
+            ));
+        }
         let controller = Controller::new(
             region,
             scenario.density.clone(),
