@@ -33,7 +33,8 @@ pub struct Cell {
     /// The cell, CCW, metres (empty only for a robot outside the region).
     pub polygon: ConvexPolygon,
     /// The robots whose bisector contributes an edge (of positive length) to this cell,
-    /// ascending.
+    /// ascending; robots at exactly this robot's position (which has no bisector) are
+    /// listed too, after them.
     pub neighbours: Vec<usize>,
 }
 
@@ -83,6 +84,8 @@ struct CellScratch {
     /// tuples is the `(d2, j)` order; the slot gives the position without a random access
     /// into the robot-ordered positions.
     pending: Vec<(u64, usize, usize)>,
+    /// Robots at exactly this robot's position (possible when robots may leave their cells).
+    coincident: Vec<usize>,
 }
 
 /// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
@@ -340,9 +343,11 @@ impl RobotIndex {
             polygon,
             clip,
             pending,
+            coincident,
         } = scratch;
         polygon.clone_from(start);
         pending.clear();
+        coincident.clear();
         let mut r2max = polygon.max_distance_sq(p);
         let (bx, by) = self.bucket_xy(p);
         'rings: for r in 0.. {
@@ -355,9 +360,12 @@ impl RobotIndex {
                         continue;
                     }
                     let d2 = distance_sq(pos, p);
-                    // d2 == 0: a coincident robot (caller error) has no bisector.
+                    // d2 == 0: a coincident robot has no bisector; it is listed as a
+                    // neighbour, so that ownership sees the tie and applies the index rule.
                     if d2 > 0.0 && d2 < cutoff {
                         pending.push((d2.to_bits(), j, t));
+                    } else if d2 == 0.0 {
+                        coincident.push(j);
                     }
                 }
             });
@@ -426,6 +434,7 @@ impl RobotIndex {
             EdgeTag::Cut(j) => Some(*j),
             EdgeTag::Region(_) => None,
         }));
+        neighbours.extend_from_slice(coincident);
         neighbours.sort_unstable();
         neighbours.dedup();
         Cell {

@@ -593,3 +593,28 @@ proptest! {
         check_partition(&region, &positions, &cells);
     }
 }
+
+#[test]
+fn coincident_robots_are_listed_as_each_others_neighbours() {
+    // Robots may meet when they are free to leave their cells: the tie must stay visible.
+    let region = ConvexRegion::new(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]).unwrap();
+    let p = [
+        Vec2::new(1.0, 1.0),
+        Vec2::new(3.0, 3.0),
+        Vec2::new(1.0, 1.0),
+    ];
+    let cells = voronoi_cells(&region, &p);
+    assert!(
+        cells[0].neighbours.contains(&2),
+        "{:?}",
+        cells[0].neighbours
+    );
+    assert!(
+        cells[2].neighbours.contains(&0),
+        "{:?}",
+        cells[2].neighbours
+    );
+    assert!(cells[0].neighbours.contains(&1));
+    let index = RobotIndex::new(&p);
+    assert_eq!(index.nearest(Vec2::new(0.5, 0.5)), 0);
+}
