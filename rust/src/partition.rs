@@ -33,8 +33,7 @@ pub struct Cell {
     /// The cell, CCW, metres (empty only for a robot outside the region).
     pub polygon: ConvexPolygon,
     /// The robots whose bisector contributes an edge (of positive length) to this cell,
-    /// ascending; robots at exactly this robot's position (which has no bisector) are
-    /// listed too, after them.
+    /// and the robots at exactly this robot's position (they have no bisector), ascending.
     pub neighbours: Vec<usize>,
 }
 

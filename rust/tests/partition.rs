@@ -411,12 +411,12 @@ fn partition_far_from_the_origin_and_at_small_scale_matches_brute_force() {
 fn caller_errors_do_not_panic() {
     let region = square(10.0);
     // Coincident robots: no bisector between them; both get the same cell, and each lists
-    // the other after the robots whose bisectors cut it.
+    // the other among its neighbours.
     let cells = voronoi_cells(&region, &[v(2.0, 2.0), v(2.0, 2.0), v(8.0, 8.0)]);
     assert_eq!(cells[0].polygon, cells[1].polygon);
     assert!((cells[0].polygon.area() - 50.0).abs() < 1e-12);
-    assert_eq!(cells[0].neighbours, vec![2, 1]);
-    assert_eq!(cells[1].neighbours, vec![2, 0]);
+    assert_eq!(cells[0].neighbours, vec![1, 2]);
+    assert_eq!(cells[1].neighbours, vec![0, 2]);
     // A robot outside the region: its cell is what is left of Q on its side (here nothing).
     let cells = voronoi_cells(&region, &[v(5.0, 5.0), v(-30.0, 5.0)]);
     assert!((cells[0].polygon.area() - 100.0).abs() < 1e-12);
