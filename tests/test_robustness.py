@@ -571,3 +571,23 @@ def test_sweep_csv_writes_numpy_parameter_values_as_plain_numbers(fig7: dc.Scena
     text = table.to_csv()
     assert "np." not in text
     assert "0.5," in text and "true" in text
+
+
+@pytest.mark.parametrize(
+    ("call", "parameter"),
+    [
+        (lambda s: s.random_starts(-1, 0), "count"),
+        (lambda s: s.random_starts(3, -5), "seed"),
+        (lambda s: s.random_starts(3, 2**64), "seed"),
+        (lambda s: dc.Simulation(s).run(max_steps=-1), "max_steps"),
+        (lambda s: dc.Simulation(s).profile(-2), "steps"),
+        (lambda s: dc.run_batch([s], threads=-1), "threads"),
+        (lambda s: dc.time_partition(SQUARE, [[1, 1]], repeats=-1), "repeats"),
+    ],
+)
+def test_negative_counts_raise_parameter_errors(
+    fig7: dc.Scenario, call: Any, parameter: str
+) -> None:
+    with pytest.raises(dc.ParameterError) as e:
+        call(fig7)
+    assert e.value.parameter == parameter

@@ -85,6 +85,11 @@ fn param_error(py: Python<'_>, name: &str, reason: impl Into<String>) -> PyErr {
     to_pyerr(py, Error::param(name, reason))
 }
 
+/// A count given as a Python int: negative is an error naming the parameter.
+fn non_negative(py: Python<'_>, value: i64, name: &str) -> PyResult<u64> {
+    u64::try_from(value).map_err(|_| param_error(py, name, format!("must be >= 0, got {value}")))
+}
+
 // ---------------------------------------------------------------------------------------
 // Array conversions.
 
@@ -589,10 +594,14 @@ impl PyScenario {
     fn random_starts(
         &self,
         py: Python<'_>,
-        count: usize,
-        seed: u64,
+        count: i64,
+        seed: Bound<'_, PyAny>,
         min_separation: Option<f64>,
     ) -> PyResult<Self> {
+        let count = non_negative(py, count, "count")? as usize;
+        let seed: u64 = seed
+            .extract()
+            .map_err(|_| param_error(py, "seed", "must be a whole number from 0 to 2**64 - 1"))?;
         let sep = min_separation.unwrap_or(self.inner.resolution);
         let base = &self.inner;
         let inner = guarded(py, move || base.with_random_starts(count, seed, sep))?.or_raise(py)?;
@@ -749,8 +758,11 @@ impl PySimulation {
     /// Ctrl-C raises KeyboardInterrupt within a fraction of a second; the simulation stays
     /// usable.
     #[pyo3(signature = (max_steps=None))]
-    fn run(&mut self, py: Python<'_>, max_steps: Option<u64>) -> PyResult<PyRunResult> {
-        let mut left = max_steps.unwrap_or(u64::MAX);
+    fn run(&mut self, py: Python<'_>, max_steps: Option<i64>) -> PyResult<PyRunResult> {
+        let mut left = match max_steps {
+            Some(k) => non_negative(py, k, "max_steps")?,
+            None => u64::MAX,
+        };
         while left > 0 && self.inner.end_reason().is_none() {
             let sim = &mut self.inner;
             let done = guarded(py, || {
@@ -788,7 +800,8 @@ impl PySimulation {
 
     /// Runs up to `steps` iterations with each phase timed; returns a dict of arrays of
     /// seconds per iteration: partition, ownership, heading, motion, sensing, total.
-    fn profile<'py>(&mut self, py: Python<'py>, steps: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn profile<'py>(&mut self, py: Python<'py>, steps: i64) -> PyResult<Bound<'py, PyDict>> {
+        let steps = non_negative(py, steps, "steps")?;
         let sim = &mut self.inner;
         let rows = guarded(py, move || {
             sim.set_profiling(true);
@@ -1367,9 +1380,13 @@ fn best_heading(
 fn run_batch(
     py: Python<'_>,
     scenarios: Vec<PyRef<'_, PyScenario>>,
-    threads: Option<usize>,
+    threads: Option<i64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<PyRunResult>> {
+    let threads = threads
+        .map(|t| non_negative(py, t, "threads"))
+        .transpose()?
+        .map(|t| t as usize);
     let list: Vec<Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
     let total = list.len();
     let control = std::sync::Arc::new(BatchControl::default());
@@ -1438,9 +1455,14 @@ fn time_partition(
     py: Python<'_>,
     region: Bound<'_, PyAny>,
     positions: Bound<'_, PyAny>,
-    repeats: usize,
-    threads: Option<usize>,
+    repeats: i64,
+    threads: Option<i64>,
 ) -> PyResult<Vec<f64>> {
+    let repeats = non_negative(py, repeats, "repeats")? as usize;
+    let threads = threads
+        .map(|t| non_negative(py, t, "threads"))
+        .transpose()?
+        .map(|t| t as usize);
     let (region, pts) = partition_inputs(py, &region, &positions)?;
     if repeats > 100_000 {
         return Err(param_error(
