@@ -287,11 +287,7 @@ impl RobotObjective {
     #[inline]
     pub fn push(&mut self, p: Vec2, q: Vec2, w: f64, sigma: f64) {
         if w > 0.0 {
-            let (dx, dy) = (q.x - p.x, q.y - p.y);
-            let log_c = w.ln() - (dx * dx + dy * dy) / (2.0 * sigma * sigma);
-            self.gamma.push(dy.atan2(dx));
-            self.log_c.push(log_c);
-            self.log_c_max = self.log_c_max.max(log_c);
+            self.push_log(p, q, w.ln(), sigma);
         }
     }
 
