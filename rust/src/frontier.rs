@@ -57,7 +57,9 @@ impl Frontier {
     /// Brings the frontier up to date after the cells in `revealed` turned `FREE`.
     /// Work is proportional to the revealed cells plus the frontier, not to the grid.
     pub fn update(&mut self, grid: &mut GridMap, revealed: &[u32]) {
-        self.update_inner::<()>(grid, revealed, None);
+        // A payload of `()` is zero-sized: the vector never allocates.
+        let mut none = vec![(); self.cells.len()];
+        self.update_with(grid, revealed, &mut none, &|_| ());
     }
 
     /// [`Frontier::update`], keeping `payload` aligned with [`Frontier::cells`]: entries of
@@ -73,15 +75,6 @@ impl Frontier {
         make: &dyn Fn(u32) -> T,
     ) {
         debug_assert_eq!(payload.len(), self.cells.len());
-        self.update_inner(grid, revealed, Some((payload, make)));
-    }
-
-    fn update_inner<T: Copy>(
-        &mut self,
-        grid: &mut GridMap,
-        revealed: &[u32],
-        payload: Option<Payload<'_, T>>,
-    ) {
         let spec = *grid.spec();
         let (nx, ny) = (spec.nx as i64, spec.ny as i64);
         let offsets = self.neighbourhood.offsets();
@@ -103,45 +96,34 @@ impl Frontier {
         }
         self.added.sort_unstable();
         // Revealed cells are FREE now: drop them, then merge the new ones in order.
-        match payload {
-            None => {
-                self.cells
-                    .retain(|&c| states[c as usize] == state::FRONTIER);
-                if !self.added.is_empty() {
-                    let old = std::mem::take(&mut self.cells);
-                    self.cells = merge_sorted(&old, &self.added);
+        let values = payload;
+        let mut kept = 0;
+        for k in 0..self.cells.len() {
+            if states[self.cells[k] as usize] == state::FRONTIER {
+                self.cells[kept] = self.cells[k];
+                values[kept] = values[k];
+                kept += 1;
+            }
+        }
+        self.cells.truncate(kept);
+        values.truncate(kept);
+        if !self.added.is_empty() {
+            let mut cells = Vec::with_capacity(kept + self.added.len());
+            let mut merged = Vec::with_capacity(kept + self.added.len());
+            let (mut i, mut j) = (0, 0);
+            while i < kept || j < self.added.len() {
+                if j == self.added.len() || (i < kept && self.cells[i] <= self.added[j]) {
+                    cells.push(self.cells[i]);
+                    merged.push(values[i]);
+                    i += 1;
+                } else {
+                    cells.push(self.added[j]);
+                    merged.push(make(self.added[j]));
+                    j += 1;
                 }
             }
-            Some((values, make)) => {
-                let mut kept = 0;
-                for k in 0..self.cells.len() {
-                    if states[self.cells[k] as usize] == state::FRONTIER {
-                        self.cells[kept] = self.cells[k];
-                        values[kept] = values[k];
-                        kept += 1;
-                    }
-                }
-                self.cells.truncate(kept);
-                values.truncate(kept);
-                if !self.added.is_empty() {
-                    let mut cells = Vec::with_capacity(kept + self.added.len());
-                    let mut merged = Vec::with_capacity(kept + self.added.len());
-                    let (mut i, mut j) = (0, 0);
-                    while i < kept || j < self.added.len() {
-                        if j == self.added.len() || (i < kept && self.cells[i] <= self.added[j]) {
-                            cells.push(self.cells[i]);
-                            merged.push(values[i]);
-                            i += 1;
-                        } else {
-                            cells.push(self.added[j]);
-                            merged.push(make(self.added[j]));
-                            j += 1;
-                        }
-                    }
-                    self.cells = cells;
-                    *values = merged;
-                }
-            }
+            self.cells = cells;
+            *values = merged;
         }
     }
 
@@ -164,26 +146,6 @@ impl Frontier {
     pub fn neighbourhood(&self) -> Neighbourhood {
         self.neighbourhood
     }
-}
-
-/// Values aligned with the frontier cells, and how to make the value of a new cell.
-type Payload<'a, T> = (&'a mut Vec<T>, &'a dyn Fn(u32) -> T);
-
-fn merge_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
-    let mut out = Vec::with_capacity(a.len() + b.len());
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
-        if a[i] <= b[j] {
-            out.push(a[i]);
-            i += 1;
-        } else {
-            out.push(b[j]);
-            j += 1;
-        }
-    }
-    out.extend_from_slice(&a[i..]);
-    out.extend_from_slice(&b[j..]);
-    out
 }
 
 #[cfg(test)]
