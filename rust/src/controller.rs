@@ -169,6 +169,14 @@ impl Controller {
         Ok(self.decide_unchecked(grid, frontier, None, positions, headings, None))
     }
 
+    /// The cache entry of a cell that just joined the frontier: its weight, no owner yet.
+    pub fn cache_entry(&self, spec: &GridSpec, cell: u32) -> FrontierCache {
+        FrontierCache {
+            log_weight: self.log_weight(spec, cell),
+            owner: u32::MAX,
+        }
+    }
+
     /// `ln(phi(q) A)` of the cell with linear index `cell` (A the cell area; minus infinity
     /// where phi is 0): the weight of a frontier cell in the objective, in log form.
     pub fn log_weight(&self, spec: &GridSpec, cell: u32) -> f64 {

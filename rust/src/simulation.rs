@@ -153,10 +153,7 @@ impl Simulation {
             sensor.sense(&mut grid, p, &mut revealed);
         }
         let spec = *grid.spec();
-        let new_entry = |c: u32| FrontierCache {
-            log_weight: controller.log_weight(&spec, c),
-            owner: u32::MAX,
-        };
+        let new_entry = |c: u32| controller.cache_entry(&spec, c);
         let mut cache: Vec<FrontierCache> =
             frontier.cells().iter().map(|&c| new_entry(c)).collect();
         frontier.update_with(&mut grid, &revealed, &mut cache, &new_entry);
@@ -307,10 +304,7 @@ impl Simulation {
         let controller = &self.controller;
         self.frontier
             .update_with(&mut self.grid, &self.revealed, &mut self.cache, &|c| {
-                FrontierCache {
-                    log_weight: controller.log_weight(&spec, c),
-                    owner: u32::MAX,
-                }
+                controller.cache_entry(&spec, c)
             });
     }
 
