@@ -22,6 +22,7 @@ pub mod error;
 pub mod frontier;
 pub mod geometry;
 pub mod grid;
+mod math;
 pub mod objective;
 pub mod partition;
 pub mod random;

@@ -10,6 +10,7 @@ use std::f64::consts::{PI, TAU};
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
+use crate::math::{exp_nonpositive, ROUND_SHIFT};
 
 /// How the heading is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -74,6 +75,22 @@ pub fn wrap_heading(x: f64) -> f64 {
     } else {
         y
     }
+}
+
+/// Partial sums kept by the one-pass objective (see `RobotObjective::sums`).
+const LANES: usize = 4;
+
+/// `|delta|` up to which [`wrap_near`] is exact for every frontier direction in [-π, π].
+const WRAP_NEAR_LIMIT: f64 = 1.0e9;
+
+/// [`wrap_angle`], bit for bit, for `|x| < 2^51` (so `|x| <= WRAP_NEAR_LIMIT + π` is
+/// well inside), without branches: the floor is a round-to-nearest corrected by one.
+#[inline(always)]
+fn wrap_near(x: f64) -> f64 {
+    let y = (x + PI) / TAU;
+    let t = (y + ROUND_SHIFT) - ROUND_SHIFT;
+    let floor = if t > y { t - 1.0 } else { t };
+    x - TAU * floor
 }
 
 /// The number M of heading samples, `max(16, ceil(2π / (theta / 4)))`, at most
@@ -316,17 +333,41 @@ impl RobotObjective {
     /// The scaled sums at `delta`. One pass, scaled by `max_q log_c_q` (no term exceeds 1);
     /// when that scale underflows every term (no frontier within a few theta of `delta`,
     /// far apart in distance), a second pass scales by the exact `max_q t_q` instead.
+    ///
+    /// The pass is the hot loop of the controller. It keeps [`LANES`] partial sums and uses
+    /// the branch-free [`exp_nonpositive`] and [`wrap_near`], so that it compiles to SIMD
+    /// code; the lanes make the order of the additions fixed, whatever the vector width.
     fn sums(&mut self, delta: f64) -> Sums {
+        if delta.abs() > WRAP_NEAR_LIMIT {
+            return self.exact_sums(delta);
+        }
         let ka = 1.0 / (2.0 * self.theta * self.theta);
         let m = self.log_c_max;
-        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-        for (&g, &c) in self.gamma.iter().zip(&self.log_c) {
-            let a = wrap_angle(g - delta);
-            let e = ((c - m) - a * a * ka).exp();
-            s0 += e;
-            s1 += e * a;
-            s2 += e * a * a;
+        let term = |g: f64, c: f64| {
+            let a = wrap_near(g - delta);
+            let e = exp_nonpositive((c - m) - a * a * ka);
+            (e, e * a, e * a * a)
+        };
+        let mut lanes = [[0.0; LANES]; 3];
+        let gamma = self.gamma.chunks_exact(LANES);
+        let log_c = self.log_c.chunks_exact(LANES);
+        let (gamma_tail, log_c_tail) = (gamma.remainder(), log_c.remainder());
+        for (g, c) in gamma.zip(log_c) {
+            for l in 0..LANES {
+                let (e0, e1, e2) = term(g[l], c[l]);
+                lanes[0][l] += e0;
+                lanes[1][l] += e1;
+                lanes[2][l] += e2;
+            }
         }
+        for (l, (&g, &c)) in gamma_tail.iter().zip(log_c_tail).enumerate() {
+            let (e0, e1, e2) = term(g, c);
+            lanes[0][l] += e0;
+            lanes[1][l] += e1;
+            lanes[2][l] += e2;
+        }
+        let total = |s: &[f64; LANES]| (s[0] + s[1]) + (s[2] + s[3]);
+        let (s0, s1, s2) = (total(&lanes[0]), total(&lanes[1]), total(&lanes[2]));
         if s0 >= 1e-250 {
             return Sums { m, s0, s1, s2 };
         }
@@ -523,6 +564,27 @@ mod tests {
                 centre + radius * Vec2::new(a.cos(), a.sin())
             })
             .collect()
+    }
+
+    #[test]
+    fn wrap_near_is_wrap_angle_bit_for_bit() {
+        let mut rng = crate::random::SplitMix64::new(11);
+        let edges = [PI, -PI, TAU, -TAU, 3.0 * PI, -3.0 * PI];
+        let nudged = edges
+            .iter()
+            .flat_map(|&e| {
+                [
+                    e,
+                    f64::from_bits(e.to_bits() + 1),
+                    f64::from_bits(e.to_bits() - 1),
+                ]
+            })
+            .chain([0.0, -0.0, 1e-300, -1e-300]);
+        let random = (0..100_000).map(|_| (rng.next_f64() - 0.5) * 40.0);
+        let large = (0..1000).map(|k| (k as f64 - 500.0) * 2.0e6 + 0.25);
+        for x in nudged.chain(random).chain(large) {
+            assert_eq!(wrap_near(x).to_bits(), wrap_angle(x).to_bits(), "x = {x:e}");
+        }
     }
 
     #[test]

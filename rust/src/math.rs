@@ -1,0 +1,83 @@
+//! Branch-free numerical kernels for the hot loops: written so that a loop over them
+//! compiles to SIMD code on baseline x86-64, and giving the same bits whatever the vector
+//! width (no fused multiply-adds, no reassociation).
+
+/// `1.5 · 2^52`: adding and subtracting it rounds an `f64` below 2^51 in magnitude to the
+/// nearest integer, and leaves that integer in the low bits of the sum.
+pub const ROUND_SHIFT: f64 = 6_755_399_441_055_744.0;
+
+/// `exp(x)` for `x <= 0` (NaN excepted), within 2 ulp of the correctly rounded value for
+/// `x >= -708` and 0 below (where `exp(x)` is under `3.3e-308`, subnormal or zero).
+///
+/// Branch-free, so that loops over it vectorise (baseline x86-64 has no vector `exp`):
+/// `x = n ln2 + r` with `|r| <= ln2 / 2` (Cody–Waite, `ln 2` in two parts), `exp(r)` by
+/// its Taylor polynomial to degree 13 (truncation below 1e-17), and `2^n` built from the
+/// exponent bits.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    // ln 2 = LN2_HI + LN2_LO (fdlibm's split); LN2_HI has 32 significant bits, so
+    // n · LN2_HI is exact.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    let xc = x.max(-708.0);
+    let k = xc * std::f64::consts::LOG2_E + ROUND_SHIFT;
+    let n = k - ROUND_SHIFT;
+    let r = (xc - n * LN2_HI) - n * LN2_LO;
+    // Taylor coefficients 1/j!, j = 13 down to 2, in Horner form.
+    let mut p = 1.0 / 6_227_020_800.0;
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+    ] {
+        p = p * r + c;
+    }
+    let er = 1.0 + r + r * r * p;
+    // 2^n for n in [-1022, 0]: the low bits of k hold n.
+    let bits = (k.to_bits().wrapping_sub(ROUND_SHIFT.to_bits()) as i64 + 1023) as u64;
+    let y = er * f64::from_bits(bits << 52);
+    if x < -708.0 {
+        0.0
+    } else {
+        y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place (both finite and of one sign).
+    fn ulps(a: f64, b: f64) -> u64 {
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    #[test]
+    fn exp_nonpositive_is_within_two_ulp_of_libm() {
+        let mut worst = 0;
+        let mut rng = crate::random::SplitMix64::new(7);
+        let samples = (0..200_000).map(|k| -(k as f64) * 708.0 / 200_000.0);
+        let random = (0..200_000).map(|_| -rng.next_f64() * 20.0);
+        for x in samples
+            .chain(random)
+            .chain([0.0, -0.0, -1e-300, -5e-324, -708.0])
+        {
+            let (fast, libm) = (exp_nonpositive(x), x.exp());
+            worst = worst.max(ulps(fast, libm));
+        }
+        assert!(worst <= 2, "worst error {worst} ulp");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        // Below -708 the result is flushed to zero (exp is subnormal there).
+        assert_eq!(exp_nonpositive(-708.5), 0.0);
+        assert_eq!(exp_nonpositive(-1e6), 0.0);
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+    }
+}
