@@ -385,6 +385,9 @@ impl Controller {
         let phi = DensityBlock::new(&self.density, spec, (x0, x1), (y0, y1));
         // Weights relative to the largest phi: the sums cannot overflow.
         let unit = 1.0 / self.density.upper_bound().max(f64::MIN_POSITIVE);
+        let p = positions[i];
+        let offsets: Vec<Vec2> = cell.neighbours.iter().map(|&j| positions[j] - p).collect();
+        let states = grid.states();
         let (mut sum, mut weight) = (Vec2::zeros(), 0.0);
         for iy in y0..=y1 {
             let y = spec.centre_of(0, iy).y;
@@ -395,15 +398,41 @@ impl Controller {
             else {
                 continue;
             };
-            for ix in c0.max(x0)..=c1.min(x1) {
-                let q = spec.centre_of(ix, iy);
-                let in_region = grid.state(iy * spec.nx + ix) != state::OBSTACLE;
-                if in_region && owns(index, positions, cell, i, q) {
-                    let w = phi.at(ix, iy) * unit;
-                    sum += w * q;
-                    weight += w;
-                }
+            let (a, b) = (c0.max(x0), c1.min(x1));
+            if a > b {
+                continue;
             }
+            let row = &states[iy * spec.nx..(iy + 1) * spec.nx];
+            let (mut w, mut wx) = (0.0, 0.0);
+            let mut run = (0.0, 0.0);
+            let mut one = |ix: usize, decided: bool| {
+                let q = spec.centre_of(ix, iy);
+                if row[ix] != state::OBSTACLE && (decided || owns(index, positions, cell, i, q)) {
+                    let wq = phi.at(ix, iy) * unit;
+                    w += wq;
+                    wx += wq * q.x;
+                }
+            };
+            // Inside the run every cell is owned; only the cells around it need `owns`.
+            let (ra, rb) = owned_run(spec, p, y - p.y, &offsets, (a, b));
+            if ra > rb {
+                (a..=b).for_each(|ix| one(ix, false));
+            } else {
+                (a..ra).for_each(|ix| one(ix, false));
+                // The run's cells, less the obstacle cells, in obstacle-free pieces.
+                let mut start = ra;
+                for piece in row[ra..=rb].split(|&s| s == state::OBSTACLE) {
+                    if !piece.is_empty() {
+                        let (s, sx) = phi.row_sums(iy, start, start + piece.len() - 1, unit);
+                        run = (run.0 + s, run.1 + sx);
+                    }
+                    start += piece.len() + 1;
+                }
+                (rb + 1..=b).for_each(|ix| one(ix, false));
+            }
+            let (w, wx) = (w + run.0, wx + run.1);
+            sum += Vec2::new(wx, w * y);
+            weight += w;
         }
         (weight > 0.0).then(|| sum / weight)
     }
@@ -506,6 +535,53 @@ struct Move {
     step: Vec2,
 }
 
+/// The columns `ra..=rb` (within `a..=b`; empty when `ra > rb`) of the grid row at height
+/// `p.y + uy` whose cell centres [`owns`] certainly gives to the robot at `p`, whose
+/// Voronoi neighbours sit at `p + offsets[j]`.
+///
+/// Along a row the margin `|q - p_j|² - |q - p|² = |r_j|² - 2 (q - p)·r_j` (with
+/// `r_j = p_j - p`) is linear in x, so the centres where every margin exceeds the
+/// tolerance of `owns` (at its largest over the row), plus a bound on the rounding of this
+/// computation, form one interval; one column more is left out at each end.
+fn owned_run(
+    spec: &GridSpec,
+    p: Vec2,
+    uy: f64,
+    offsets: &[Vec2],
+    (a, b): (usize, usize),
+) -> (usize, usize) {
+    let (ua, ub) = (spec.centre_of(a, 0).x - p.x, spec.centre_of(b, 0).x - p.x);
+    let umax = ua.abs().max(ub.abs());
+    let tol = 1e-9 * (1.0 + uy * uy + umax * umax);
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for r in offsets {
+        let slope = 2.0 * r.x;
+        let intercept = r.norm_squared() - 2.0 * uy * r.y;
+        let rounding = 1e-12 * (r.norm_squared() + (2.0 * uy * r.y).abs() + slope.abs() * umax);
+        let bound = intercept - (tol + rounding); // the margin is intercept - slope · u
+        if slope > 0.0 {
+            hi = hi.min(bound / slope);
+        } else if slope < 0.0 {
+            lo = lo.max(bound / slope);
+        } else if bound <= 0.0 {
+            return (1, 0);
+        }
+    }
+    if lo >= hi {
+        return (1, 0);
+    }
+    // Columns strictly inside (lo, hi), less one at each end; in f64 so that infinite
+    // bounds clamp instead of overflowing.
+    let column = |u: f64| ((p.x + u) - spec.origin.x) / spec.resolution - 0.5;
+    let ra = (column(lo).floor() + 2.0).max(a as f64);
+    let rb = (column(hi).ceil() - 2.0).min(b as f64);
+    // (Neither is NaN: `max` and `min` return the other operand.)
+    if ra > rb {
+        return (1, 0);
+    }
+    (ra as usize, rb as usize)
+}
+
 /// Whether robot `i` owns point `q` (nearest robot, ties to the lowest index): decided from
 /// the cell's neighbours alone when `q` is clearly nearer to or farther from `i`, and by the
 /// exact nearest-robot search on near-ties (a point of V_i's border).
@@ -583,4 +659,130 @@ pub fn validate_robots(region: &ConvexRegion, positions: &[Vec2], headings: &[f6
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::SplitMix64;
+    use crate::scenario::{PAPER_CENTRES, PAPER_REGION};
+
+    /// The centroid as first written: every cell of the padded row spans decided by
+    /// [`owns`] and weighted by [`DensityBlock::at`], one cell at a time.
+    fn centroid_cell_by_cell(
+        controller: &Controller,
+        grid: &GridMap,
+        index: &RobotIndex,
+        positions: &[Vec2],
+        cell: &Cell,
+        i: usize,
+    ) -> Option<Vec2> {
+        let spec = grid.spec();
+        let vertices = cell.polygon.vertices();
+        let (mut lo, mut hi) = (*vertices.first()?, vertices[0]);
+        for v in vertices {
+            lo = lo.inf(v);
+            hi = hi.sup(v);
+        }
+        let pad = Vec2::new(spec.resolution, spec.resolution);
+        let ((x0, x1), (y0, y1)) = spec.cell_range(lo - pad, hi + pad)?;
+        let phi = DensityBlock::new(&controller.density, spec, (x0, x1), (y0, y1));
+        let unit = 1.0 / controller.density.upper_bound();
+        let (mut sum, mut weight) = (Vec2::zeros(), 0.0);
+        for iy in y0..=y1 {
+            let y = spec.centre_of(0, iy).y;
+            let Some((xl, xr)) = cell.polygon.span_at(y.clamp(lo.y, hi.y)) else {
+                continue;
+            };
+            let Some((c0, c1)) = spec.column_range(xl - spec.resolution, xr + spec.resolution)
+            else {
+                continue;
+            };
+            for ix in c0.max(x0)..=c1.min(x1) {
+                let q = spec.centre_of(ix, iy);
+                let in_region = grid.state(iy * spec.nx + ix) != state::OBSTACLE;
+                if in_region && owns(index, positions, cell, i, q) {
+                    let w = phi.at(ix, iy) * unit;
+                    sum += w * q;
+                    weight += w;
+                }
+            }
+        }
+        (weight > 0.0).then(|| sum / weight)
+    }
+
+    #[test]
+    fn weighted_centroid_equals_the_cell_by_cell_sum() {
+        let region = ConvexRegion::new(&PAPER_REGION).unwrap();
+        let mut rng = SplitMix64::new(5);
+        let values: Vec<f64> = (0..50 * 38).map(|_| rng.next_f64() * 2.0).collect();
+        let densities = [
+            Density::Uniform,
+            Density::GaussianMixture {
+                centres: PAPER_CENTRES
+                    .iter()
+                    .map(|c| Vec2::new(c[0], c[1]))
+                    .collect(),
+                sigma: 3.0,
+                scale: 3.0,
+            },
+            Density::Grid {
+                values,
+                ny: 38,
+                nx: 50,
+            },
+        ];
+        let mut compared = 0;
+        for density in densities {
+            let controller =
+                Controller::new(region.clone(), density, ControllerParams::default()).unwrap();
+            for trial in 0..30 {
+                let n = 1 + trial % 9;
+                let mut positions = Vec::new();
+                while positions.len() < n {
+                    let p = Vec2::new(rng.next_f64() * 20.0, rng.next_f64() * 15.0);
+                    if region.contains(p) {
+                        positions.push(p);
+                    }
+                }
+                if n > 2 && trial % 3 == 0 {
+                    positions[1] = positions[0]; // coincident robots: ties everywhere
+                }
+                if n > 3 && trial % 4 == 1 {
+                    // On a bisector's line through cell centres: margins of exactly 0.
+                    positions[2] = Vec2::new(8.2, 6.2);
+                    positions[3] = Vec2::new(9.0, 6.2);
+                }
+                // Occupied cells scattered over the map, as on a robot's own map.
+                let base = GridMap::for_region(&region, 0.4).unwrap();
+                let states: Vec<u8> = base
+                    .states()
+                    .iter()
+                    .map(|&s| {
+                        if rng.next_f64() < 0.05 {
+                            state::OBSTACLE
+                        } else {
+                            s
+                        }
+                    })
+                    .collect();
+                let grid = GridMap::from_states(*base.spec(), states).unwrap();
+                let index = RobotIndex::new(&positions);
+                let cells = voronoi_cells_indexed(&region, &index);
+                for (i, cell) in cells.iter().enumerate() {
+                    let fast = controller.weighted_centroid(&grid, &index, &positions, cell, i);
+                    let slow =
+                        centroid_cell_by_cell(&controller, &grid, &index, &positions, cell, i);
+                    match (fast, slow) {
+                        (Some(a), Some(b)) => {
+                            assert!((a - b).norm() <= 1e-10, "trial {trial} robot {i}: {a} {b}");
+                            compared += 1;
+                        }
+                        (a, b) => assert_eq!(a, b, "trial {trial} robot {i}"),
+                    }
+                }
+            }
+        }
+        assert!(compared > 300, "only {compared} centroids compared");
+    }
 }

@@ -3,6 +3,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::grid::GridSpec;
+use crate::math::exp_nonpositive;
 
 /// The largest density value or scale accepted (so that sums of weights cannot overflow).
 pub const MAX_DENSITY: f64 = 1e300;
@@ -168,10 +169,12 @@ impl Density {
 
 /// phi on a rectangular block of map cells, for sums over many cells: a Gaussian mixture
 /// is separable, `exp(-(dx² + dy²)/(2s²)) = exp(-dx²/(2s²)) exp(-dy²/(2s²))`, so the block
-/// needs one exponential per column and row and centre instead of one per cell and centre.
+/// needs one exponential per column and row and centre instead of one per cell and centre,
+/// and (with prefix sums of the column factors) a sum over a run of cells of one row costs
+/// one term per centre instead of one per cell.
 pub struct DensityBlock<'a> {
     density: &'a Density,
-    nx: usize,
+    spec: GridSpec,
     x0: usize,
     y0: usize,
     cols: usize,
@@ -179,6 +182,10 @@ pub struct DensityBlock<'a> {
     /// Per centre j: the column factors, then (in `ey`) the row factors.
     ex: Vec<f64>,
     ey: Vec<f64>,
+    /// Per centre j, `cols + 1` prefix sums of the column factors (`px`) and of the column
+    /// factors times the column's centre x (`pxx`): entry `c` sums columns `x0..x0 + c`.
+    px: Vec<f64>,
+    pxx: Vec<f64>,
 }
 
 impl<'a> DensityBlock<'a> {
@@ -191,28 +198,47 @@ impl<'a> DensityBlock<'a> {
     ) -> Self {
         let (cols, rows) = (x1 + 1 - x0, y1 + 1 - y0);
         let (mut ex, mut ey) = (Vec::new(), Vec::new());
+        let (mut px, mut pxx) = (Vec::new(), Vec::new());
         if let Density::GaussianMixture { centres, sigma, .. } = density {
             let k = 1.0 / (2.0 * sigma * sigma);
+            // Plain indexed loops over f64 counters, so that the exponentials vectorise.
+            let factors = |out: &mut Vec<f64>, first: f64, n: usize, c: f64| {
+                let start = out.len();
+                out.resize(start + n, 0.0);
+                for (m, e) in out[start..].iter_mut().enumerate() {
+                    let d = (first + m as f64 * spec.resolution) - c;
+                    *e = exp_nonpositive(-d * d * k);
+                }
+            };
+            let (cx0, cy0) = (spec.centre_of(x0, 0).x, spec.centre_of(0, y0).y);
             for c in centres {
-                ex.extend((x0..=x1).map(|ix| {
-                    let dx = spec.centre_of(ix, 0).x - c.x;
-                    (-dx * dx * k).exp()
-                }));
-                ey.extend((y0..=y1).map(|iy| {
-                    let dy = spec.centre_of(0, iy).y - c.y;
-                    (-dy * dy * k).exp()
-                }));
+                factors(&mut ex, cx0, cols, c.x);
+                factors(&mut ey, cy0, rows, c.y);
+            }
+            px.resize(centres.len() * (cols + 1), 0.0);
+            pxx.resize(centres.len() * (cols + 1), 0.0);
+            for (j, factors) in ex.chunks_exact(cols).enumerate() {
+                let (p, pq) = (&mut px[j * (cols + 1)..], &mut pxx[j * (cols + 1)..]);
+                let (mut s, mut sx) = (0.0, 0.0);
+                for (c, &f) in factors.iter().enumerate() {
+                    s += f;
+                    sx += f * (cx0 + c as f64 * spec.resolution);
+                    p[c + 1] = s;
+                    pq[c + 1] = sx;
+                }
             }
         }
         DensityBlock {
             density,
-            nx: spec.nx,
+            spec: *spec,
             x0,
             y0,
             cols,
             rows,
             ex,
             ey,
+            px,
+            pxx,
         }
     }
 
@@ -230,7 +256,45 @@ impl<'a> DensityBlock<'a> {
                 }
                 scale * sum
             }
-            Density::Grid { values, .. } => values[iy * self.nx + ix],
+            Density::Grid { values, .. } => values[iy * self.spec.nx + ix],
+        }
+    }
+
+    /// `(factor · Σ phi(q), factor · Σ phi(q) q.x)` over the cells `a..=b` of row `iy`
+    /// (inside the block), with `factor` applied before the sums so that they stay finite
+    /// when `factor` is `1 / upper_bound`. For a Gaussian mixture this takes one difference
+    /// of prefix sums per centre; it agrees with summing [`DensityBlock::at`] to rounding
+    /// of the sum over the whole row of the block (which bounds the centroid's error).
+    pub fn row_sums(&self, iy: usize, a: usize, b: usize, factor: f64) -> (f64, f64) {
+        debug_assert!(self.x0 <= a && a <= b && b < self.x0 + self.cols);
+        match self.density {
+            Density::Uniform => {
+                // Summed in order, not in closed form: a grid density of ones gives the
+                // same bits.
+                let n = (b + 1 - a) as f64;
+                let sx = (a..=b).fold(0.0, |sx, ix| sx + self.spec.centre_of(ix, 0).x);
+                (factor * n, factor * sx)
+            }
+            Density::GaussianMixture { scale, .. } => {
+                let (ca, cb, cy) = (a - self.x0, b + 1 - self.x0, iy - self.y0);
+                let stride = self.cols + 1;
+                let (mut s, mut sx) = (0.0, 0.0);
+                for (j, row) in self.ey.chunks_exact(self.rows).enumerate() {
+                    let f = row[cy];
+                    let base = j * stride;
+                    s += f * (self.px[base + cb] - self.px[base + ca]);
+                    sx += f * (self.pxx[base + cb] - self.pxx[base + ca]);
+                }
+                let k = scale * factor;
+                (k * s, k * sx)
+            }
+            Density::Grid { values, .. } => {
+                let row = &values[iy * self.spec.nx..];
+                (a..=b).fold((0.0, 0.0), |(s, sx), ix| {
+                    let w = factor * row[ix];
+                    (s + w, sx + w * self.spec.centre_of(ix, 0).x)
+                })
+            }
         }
     }
 }
@@ -270,6 +334,45 @@ mod tests {
                     (block.at(ix, iy) - exact).abs() <= 1e-14 * exact,
                     "{ix} {iy}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn density_block_row_sums_equal_sums_of_pointwise_values() {
+        let spec = GridSpec::new(Vec2::new(-1.0, 0.5), 0.4, 40, 30).unwrap();
+        let mixture = Density::GaussianMixture {
+            centres: vec![Vec2::new(6.0, 11.0), Vec2::new(3.0, 3.0)],
+            sigma: 1.5,
+            scale: 3.0,
+        };
+        let values: Vec<f64> = (0..1200).map(|k| (k % 7) as f64 * 0.25).collect();
+        let grid = Density::Grid {
+            values,
+            ny: 30,
+            nx: 40,
+        };
+        for d in [Density::Uniform, mixture, grid] {
+            let block = DensityBlock::new(&d, &spec, (3, 25), (2, 17));
+            for iy in [2, 9, 17] {
+                for (a, b) in [(3, 3), (3, 25), (10, 20), (25, 25)] {
+                    let factor = 0.125;
+                    let (s, sx) = block.row_sums(iy, a, b, factor);
+                    let (mut es, mut esx) = (0.0, 0.0);
+                    for ix in a..=b {
+                        let w = factor * d.at_cell(spec.centre_of(ix, iy), iy * 40 + ix);
+                        es += w;
+                        esx += w * spec.centre_of(ix, iy).x;
+                    }
+                    // Differences of prefix sums: exact to rounding of the block row's sum.
+                    let (whole, whole_x) = block.row_sums(iy, 3, 25, factor);
+                    let kind = d.kind();
+                    assert!((s - es).abs() <= 1e-14 * whole, "{kind} {iy} {a} {b}");
+                    assert!(
+                        (sx - esx).abs() <= 1e-14 * whole_x.abs(),
+                        "{kind} {iy} {a} {b}"
+                    );
+                }
             }
         }
     }
