@@ -138,7 +138,7 @@ impl Density {
                 let mut sum = 0.0;
                 for c in centres {
                     let (dx, dy) = (q.x - c.x, q.y - c.y);
-                    sum += (-(dx * dx + dy * dy) * k).exp();
+                    sum += exp_nonpositive(-(dx * dx + dy * dy) * k);
                 }
                 scale * sum
             }

@@ -6,20 +6,22 @@
 /// nearest integer, and leaves that integer in the low bits of the sum.
 pub const ROUND_SHIFT: f64 = 6_755_399_441_055_744.0;
 
-/// `exp(x)` for `x <= 0` (NaN excepted), within 2 ulp of the correctly rounded value for
-/// `x >= -708` and 0 below (where `exp(x)` is under `3.3e-308`, subnormal or zero).
+/// `exp(x)` for `x <= 0` (NaN excepted), within 2 ulp of libm's: for normal results
+/// within 2 ulp of the correctly rounded value, subnormal results included (scaled in two
+/// steps), 0 below about -745.1 where the exact value rounds to 0.
 ///
 /// Branch-free, so that loops over it vectorise (baseline x86-64 has no vector `exp`):
 /// `x = n ln2 + r` with `|r| <= ln2 / 2` (Cody–Waite, `ln 2` in two parts), `exp(r)` by
-/// its Taylor polynomial to degree 13 (truncation below 1e-17), and `2^n` built from the
-/// exponent bits.
+/// its Taylor polynomial to degree 13 (truncation below 1e-17), and `2^n` as the product
+/// of two powers of two built from exponent bits (each normal down to `n = -1080`).
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
     // ln 2 = LN2_HI + LN2_LO (fdlibm's split); LN2_HI has 32 significant bits, so
     // n · LN2_HI is exact.
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    let xc = x.max(-708.0);
+    // Below this, exp rounds to 0; the clamp keeps n within reach of the two scalings.
+    let xc = x.max(-746.0);
     let k = xc * std::f64::consts::LOG2_E + ROUND_SHIFT;
     let n = k - ROUND_SHIFT;
     let r = (xc - n * LN2_HI) - n * LN2_LO;
@@ -41,14 +43,21 @@ pub fn exp_nonpositive(x: f64) -> f64 {
         p = p * r + c;
     }
     let er = 1.0 + r + r * r * p;
-    // 2^n for n in [-1022, 0]: the low bits of k hold n.
-    let bits = (k.to_bits().wrapping_sub(ROUND_SHIFT.to_bits()) as i64 + 1023) as u64;
-    let y = er * f64::from_bits(bits << 52);
-    if x < -708.0 {
-        0.0
-    } else {
-        y
-    }
+    // 2^n = 2^n1 · 2^n2 with n1 about n / 2, both at least -541, so both are normal and
+    // the first product exact; a subnormal result is rounded once, by the second. The
+    // integers are read from the low bits of `n + ROUND_SHIFT` (no float-to-int
+    // conversion, which baseline x86-64 cannot vectorise).
+    let k1 = n * 0.5 + ROUND_SHIFT;
+    let n1 = k1 - ROUND_SHIFT;
+    let k2 = (n - n1) + ROUND_SHIFT;
+    (er * power_of_two(k1)) * power_of_two(k2)
+}
+
+/// `2^m` for the integer `m` in [-1022, 1023] held as `k = m + ROUND_SHIFT`.
+#[inline(always)]
+fn power_of_two(k: f64) -> f64 {
+    let m = k.to_bits().wrapping_sub(ROUND_SHIFT.to_bits());
+    f64::from_bits(m.wrapping_add(1023) << 52)
 }
 
 #[cfg(test)]
@@ -73,10 +82,14 @@ mod tests {
             let (fast, libm) = (exp_nonpositive(x), x.exp());
             worst = worst.max(ulps(fast, libm));
         }
+        // Subnormal results, down to where exp rounds to 0.
+        for k in 0..=40_000 {
+            let x = -708.0 - k as f64 * 38.0 / 40_000.0;
+            worst = worst.max(ulps(exp_nonpositive(x), x.exp()));
+        }
         assert!(worst <= 2, "worst error {worst} ulp");
         assert_eq!(exp_nonpositive(0.0), 1.0);
-        // Below -708 the result is flushed to zero (exp is subnormal there).
-        assert_eq!(exp_nonpositive(-708.5), 0.0);
+        assert_eq!(exp_nonpositive(-745.2), 0.0);
         assert_eq!(exp_nonpositive(-1e6), 0.0);
         assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
     }
