@@ -60,6 +60,54 @@ fn power_of_two(k: f64) -> f64 {
     f64::from_bits(m.wrapping_add(1023) << 52)
 }
 
+/// `y.atan2(x)` for finite `y`, `x`, within 2 ulp of libm's (signed zeros as libm:
+/// `atan2(±0, -0) = ±π`).
+///
+/// Branch-free, so that loops over it vectorise: `t = min(|x|, |y|) / max(|x|, |y|)` in
+/// [0, 1], above 0.66 reduced by `atan t = π/4 + atan((t - 1)/(t + 1))`, Cephes' rational
+/// approximation `atan u = u + u³ P(u²)/Q(u²)` (peak relative error 2.6e-18 on
+/// |u| <= 0.66), then the octant and quadrant restored with π/2 and π in two parts.
+#[inline(always)]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    /// `π/2 - FRAC_PI_2`: the part of π/2 below the last bit of the `f64`.
+    const MOREBITS: f64 = 6.123_233_995_736_766e-17;
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    let t = if den > 0.0 { num / den } else { 0.0 };
+    let reduce = t > 0.66;
+    let u = if reduce { (t - 1.0) / (t + 1.0) } else { t };
+    let z = u * u;
+    let p = (((-8.750_608_600_031_904e-1 * z - 1.615_753_718_733_365e1) * z
+        - 7.500_855_792_314_705e1)
+        * z
+        - 1.228_866_684_490_136e2)
+        * z
+        - 6.485_021_904_942_025e1;
+    let q = ((((z + 2.485_846_490_142_306e1) * z + 1.650_270_098_316_988_6e2) * z
+        + 4.328_810_604_912_903e2)
+        * z
+        + 4.853_903_996_359_137e2)
+        * z
+        + 1.945_506_571_482_614e2;
+    let atan_u = u + u * (z * p / q);
+    // atan t in [0, π/4].
+    let a = if reduce {
+        FRAC_PI_4 + (atan_u + 0.5 * MOREBITS)
+    } else {
+        atan_u
+    };
+    // The angle of (|x|, |y|) in [0, π/2], then of (x, |y|) in [0, π].
+    let b = if swap { FRAC_PI_2 + (MOREBITS - a) } else { a };
+    let c = if x.is_sign_negative() {
+        PI + (2.0 * MOREBITS - b)
+    } else {
+        b
+    };
+    c.copysign(y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +140,38 @@ mod tests {
         assert_eq!(exp_nonpositive(-745.2), 0.0);
         assert_eq!(exp_nonpositive(-1e6), 0.0);
         assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+    }
+
+    #[test]
+    fn atan2_is_within_two_ulp_of_libm() {
+        let mut rng = crate::random::SplitMix64::new(3);
+        let mut worst = 0;
+        let mut check = |y: f64, x: f64| {
+            let (fast, libm) = (atan2(y, x), y.atan2(x));
+            assert_eq!(fast.is_sign_negative(), libm.is_sign_negative(), "{y} {x}");
+            worst = worst.max(ulps(fast.abs(), libm.abs()));
+        };
+        for _ in 0..400_000 {
+            let scale = 10f64.powi((rng.next_f64() * 12.0) as i32 - 6);
+            check(
+                (rng.next_f64() - 0.5) * scale,
+                (rng.next_f64() - 0.5) * scale,
+            );
+        }
+        // Axes, diagonals, the reduction's edge, signed zeros, grid offsets.
+        let specials = [
+            0.0, -0.0, 1.0, -1.0, 0.66, -0.66, 0.4, -0.4, 1e-300, -3.0, 7.2,
+        ];
+        for &y in &specials {
+            for &x in &specials {
+                check(y, x);
+            }
+        }
+        for iy in -20..=20 {
+            for ix in -20..=20 {
+                check(iy as f64 * 0.4, ix as f64 * 0.4);
+            }
+        }
+        assert!(worst <= 2, "worst error {worst} ulp");
     }
 }

@@ -10,7 +10,7 @@ use std::f64::consts::{PI, TAU};
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::math::{exp_nonpositive, ROUND_SHIFT};
+use crate::math::{atan2, exp_nonpositive, ROUND_SHIFT};
 
 /// How the heading is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -280,8 +280,12 @@ struct Sums {
 #[derive(Clone, Debug, Default)]
 pub struct RobotObjective {
     theta: f64,
-    /// Direction of each frontier point from the robot, radians.
+    /// Direction of each frontier point from the robot, radians; entries from
+    /// `offsets_from` on still hold the point's y offset (x offset in `dx`) until
+    /// [`RobotObjective::directions`] turns them into angles, all at once.
     gamma: Vec<f64>,
+    dx: Vec<f64>,
+    offsets_from: usize,
     /// `ln w_q - d_q² / (2 sigma²)`.
     log_c: Vec<f64>,
     /// `max_q log_c_q`: an upper bound of every `t_q`, the scale of the one-pass sums.
@@ -295,6 +299,8 @@ impl RobotObjective {
     pub fn reset(&mut self, theta: f64) {
         self.theta = theta;
         self.gamma.clear();
+        self.dx.clear();
+        self.offsets_from = 0;
         self.log_c.clear();
         self.log_c_max = f64::NEG_INFINITY;
     }
@@ -314,7 +320,8 @@ impl RobotObjective {
         if log_w > f64::NEG_INFINITY {
             let (dx, dy) = (q.x - p.x, q.y - p.y);
             let log_c = log_w - (dx * dx + dy * dy) / (2.0 * sigma * sigma);
-            self.gamma.push(dy.atan2(dx));
+            self.gamma.push(dy);
+            self.dx.push(dx);
             self.log_c.push(log_c);
             self.log_c_max = self.log_c_max.max(log_c);
         }
@@ -330,6 +337,16 @@ impl RobotObjective {
         self.gamma.len()
     }
 
+    /// Turns the offsets pushed since the last call into directions, in one vectorisable
+    /// pass ([`atan2`] within 2 ulp of libm's).
+    fn directions(&mut self) {
+        let start = self.offsets_from;
+        for (g, &dx) in self.gamma[start..].iter_mut().zip(&self.dx[start..]) {
+            *g = atan2(*g, dx);
+        }
+        self.offsets_from = self.gamma.len();
+    }
+
     /// The scaled sums at `delta`. One pass, scaled by `max_q log_c_q` (no term exceeds 1);
     /// when that scale underflows every term (no frontier within a few theta of `delta`,
     /// far apart in distance), a second pass scales by the exact `max_q t_q` instead.
@@ -338,6 +355,7 @@ impl RobotObjective {
     /// the branch-free [`exp_nonpositive`] and [`wrap_near`], so that it compiles to SIMD
     /// code; the lanes make the order of the additions fixed, whatever the vector width.
     fn sums(&mut self, delta: f64) -> Sums {
+        self.directions();
         if delta.abs() > WRAP_NEAR_LIMIT {
             return self.exact_sums(delta);
         }
@@ -376,6 +394,7 @@ impl RobotObjective {
 
     /// The sums scaled by the exact maximum `m = max_q t_q` (two passes).
     fn exact_sums(&mut self, delta: f64) -> Sums {
+        self.directions();
         let ka = 1.0 / (2.0 * self.theta * self.theta);
         let n = self.gamma.len();
         self.alpha.resize(n, 0.0);
@@ -429,6 +448,7 @@ impl RobotObjective {
     /// `log_c < log_c_max - π²/(2 theta²) - 50` changes H by less than `e^-50` (2e-22) of it,
     /// far below rounding. On large maps this keeps the search local to the robot.
     fn drop_negligible(&mut self) {
+        self.directions();
         let cutoff = self.log_c_max - PI * PI / (2.0 * self.theta * self.theta) - 50.0;
         if !self.log_c.iter().any(|&c| c < cutoff) {
             return;
@@ -443,6 +463,8 @@ impl RobotObjective {
         }
         self.log_c.truncate(kept);
         self.gamma.truncate(kept);
+        self.dx.truncate(kept);
+        self.offsets_from = kept;
     }
 
     fn local_maximum(&mut self, d0: f64) -> f64 {
