@@ -527,9 +527,10 @@ def refine_bracket(
             return (lo + hi) / 2.0
         if gg < 0:
             xn = x - g / gg
+            # Converged, possibly on a bracket end (a step that rounds to 0 lands on x).
+            if lo <= xn <= hi and abs(xn - x) <= 1e-9:
+                return xn
             if lo < xn < hi:
-                if abs(xn - x) <= 1e-9:
-                    return xn
                 x = xn
                 continue
         x = (lo + hi) / 2.0

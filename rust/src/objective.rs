@@ -286,6 +286,8 @@ pub struct RobotObjective {
     gamma: Vec<f64>,
     dx: Vec<f64>,
     offsets_from: usize,
+    /// Evaluations of the sums since the last reset.
+    evaluations: usize,
     /// `ln w_q - d_q² / (2 sigma²)`.
     log_c: Vec<f64>,
     /// `max_q log_c_q`: an upper bound of every `t_q`, the scale of the one-pass sums.
@@ -301,6 +303,7 @@ impl RobotObjective {
         self.gamma.clear();
         self.dx.clear();
         self.offsets_from = 0;
+        self.evaluations = 0;
         self.log_c.clear();
         self.log_c_max = f64::NEG_INFINITY;
     }
@@ -325,6 +328,12 @@ impl RobotObjective {
             self.log_c.push(log_c);
             self.log_c_max = self.log_c_max.max(log_c);
         }
+    }
+
+    /// How many times H (with H' and H'') was evaluated since the last reset: the cost of
+    /// the heading search, in passes over the points.
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
     }
 
     /// Whether no point of positive weight was added.
@@ -355,6 +364,7 @@ impl RobotObjective {
     /// the branch-free [`exp_nonpositive`] and [`wrap_near`], so that it compiles to SIMD
     /// code; the lanes make the order of the additions fixed, whatever the vector width.
     fn sums(&mut self, delta: f64) -> Sums {
+        self.evaluations += 1;
         self.directions();
         if delta.abs() > WRAP_NEAR_LIMIT {
             return self.exact_sums(delta);
@@ -549,7 +559,8 @@ impl RobotObjective {
     /// Safeguarded Newton on H' inside `[lo, hi]`, where `H'(lo) > 0 >= H'(hi)`, from `x`:
     /// a Newton step that stays strictly inside the bracket is taken, else the bracket is
     /// bisected. Stops when the bracket is 1e-12 wide, or when the Newton step is below
-    /// 1e-9 (quadratic convergence then leaves an error far below 1e-12).
+    /// 1e-9 and stays in the bracket, ends included (quadratic convergence then leaves an
+    /// error far below 1e-12).
     fn refine(&mut self, mut lo: f64, mut hi: f64, mut x: f64) -> f64 {
         for _ in 0..100 {
             let s = self.sums(x);
@@ -562,12 +573,12 @@ impl RobotObjective {
                 break;
             }
             match self.newton_point(x, &s) {
-                Some(xn) if lo < xn && xn < hi => {
-                    if (xn - x).abs() <= 1e-9 {
-                        return wrap_heading(xn);
-                    }
-                    x = xn;
+                // Converged. The point may be a bracket end: a step that rounds to 0 (or
+                // H' exactly 0) lands on x, which has just become lo or hi.
+                Some(xn) if lo <= xn && xn <= hi && (xn - x).abs() <= 1e-9 => {
+                    return wrap_heading(xn);
                 }
+                Some(xn) if lo < xn && xn < hi => x = xn,
                 _ => x = 0.5 * (lo + hi),
             }
         }
@@ -615,6 +626,25 @@ mod tests {
         assert!((wrap_angle(3.0 * PI + 0.5) - (-PI + 0.5)).abs() < 1e-12);
         assert_eq!(wrap_heading(-PI), PI);
         assert!((wrap_heading(-0.25) + 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn refinement_that_lands_on_a_bracket_end_stops_there() {
+        // One point in direction 1: H' is exactly 0 at 1, so x = 1 becomes hi and its Newton
+        // step is 0. That is convergence, not a reason to bisect down to 1e-12.
+        let mut objective = RobotObjective::default();
+        objective.reset(0.5);
+        objective.push(Vec2::zeros(), Vec2::new(1f64.cos(), 1f64.sin()), 1.0, 2.0);
+        let gamma = 1f64.sin().atan2(1f64.cos());
+        let x = objective.refine(gamma - 0.1, gamma + 0.1, gamma);
+        assert_eq!(x, gamma);
+        assert_eq!(objective.evaluations(), 1);
+        // From inside the bracket Newton converges in a few rounds.
+        objective.reset(0.5);
+        objective.push(Vec2::zeros(), Vec2::new(1f64.cos(), 1f64.sin()), 1.0, 2.0);
+        let x = objective.refine(gamma - 0.1, gamma + 0.02, gamma - 0.05);
+        assert!((x - gamma).abs() < 1e-12, "{x}");
+        assert!(objective.evaluations() <= 5, "{}", objective.evaluations());
     }
 
     #[test]
