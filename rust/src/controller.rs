@@ -264,6 +264,7 @@ impl Controller {
         let decide_one = |objective: &mut RobotObjective, i: usize| -> Move {
             let p = positions[i];
             objective.reset(self.params.theta);
+            objective.reserve(start[i + 1] - start[i]);
             for &k in &owned[start[i]..start[i + 1]] {
                 let c = frontier[k as usize];
                 let log_w = match cache {

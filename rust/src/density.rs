@@ -206,11 +206,14 @@ impl<'a> DensityBlock<'a> {
                 let start = out.len();
                 out.resize(start + n, 0.0);
                 for (m, e) in out[start..].iter_mut().enumerate() {
-                    let d = (first + m as f64 * spec.resolution) - c;
+                    // (Through i32, which converts to f64 in vector registers; m < 2^31.)
+                    let d = (first + m as i32 as f64 * spec.resolution) - c;
                     *e = exp_nonpositive(-d * d * k);
                 }
             };
             let (cx0, cy0) = (spec.centre_of(x0, 0).x, spec.centre_of(0, y0).y);
+            ex.reserve_exact(centres.len() * cols);
+            ey.reserve_exact(centres.len() * rows);
             for c in centres {
                 factors(&mut ex, cx0, cols, c.x);
                 factors(&mut ey, cy0, rows, c.y);

@@ -330,6 +330,13 @@ impl RobotObjective {
         }
     }
 
+    /// Makes room for `additional` more points, so that pushing them does not reallocate.
+    pub fn reserve(&mut self, additional: usize) {
+        self.gamma.reserve(additional);
+        self.dx.reserve(additional);
+        self.log_c.reserve(additional);
+    }
+
     /// How many times H (with H' and H'') was evaluated since the last reset: the cost of
     /// the heading search, in passes over the points.
     pub fn evaluations(&self) -> usize {
