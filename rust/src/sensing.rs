@@ -33,18 +33,24 @@ impl Sensor for DiscSensor {
         let Some(((x0, x1), (y0, y1))) = spec.cell_range(position - reach, position + reach) else {
             return;
         };
+        // Squared offsets per column and per row (the same products as per cell, so the
+        // same bits), then one add and compare per cell.
+        let dx2: Vec<f64> = (x0..=x1)
+            .map(|ix| {
+                let dx = spec.centre_of(ix, 0).x - position.x;
+                dx * dx
+            })
+            .collect();
         let states = grid.states_mut();
         for iy in y0..=y1 {
+            let dy = spec.centre_of(0, iy).y - position.y;
+            let dy2 = dy * dy;
             let row = iy * spec.nx;
-            for ix in x0..=x1 {
-                let c = spec.centre_of(ix, iy);
-                let (dx, dy) = (c.x - position.x, c.y - position.y);
-                if dx * dx + dy * dy <= r2 {
-                    let s = &mut states[row + ix];
-                    if *s == state::UNKNOWN || *s == state::FRONTIER {
-                        *s = state::FREE;
-                        revealed.push((row + ix) as u32);
-                    }
+            let cells = &mut states[row + x0..=row + x1];
+            for (k, (s, &dx2)) in cells.iter_mut().zip(&dx2).enumerate() {
+                if dx2 + dy2 <= r2 && (*s == state::UNKNOWN || *s == state::FRONTIER) {
+                    *s = state::FREE;
+                    revealed.push((row + x0 + k) as u32);
                 }
             }
         }
