@@ -1,0 +1,63 @@
+//! Wall-clock timing of the Voronoi partition, for before/after comparisons.
+//!
+//! `cargo run --release --example partition_timing -- [robots] [runs]` (defaults 100000, 15):
+//! `robots` seeded uniform positions in a square of 100 m² per robot (as in
+//! `discoverage-bench`), `runs` timed calls of `voronoi_cells` after one warm-up (freeing the
+//! cells is not timed, as in `time_partition`); prints the median and the spread in
+//! milliseconds.
+//! Thread count: rayon's default, or `RAYON_NUM_THREADS`.
+//!
+//! `... -- fig7 [repetitions]` instead partitions the five start positions of the paper's
+//! Fig. 7 in its 7-corner region `repetitions` times (default 10000) without timing, for
+//! instruction counts under `valgrind --tool=callgrind`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use discoverage::geometry::{ConvexRegion, Vec2};
+use discoverage::partition::voronoi_cells;
+use discoverage::random::SplitMix64;
+use discoverage::scenario::{PAPER_REGION, PAPER_STARTS};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("fig7") {
+        let reps: usize = args.get(1).map_or(10_000, |s| s.parse().expect("repetitions"));
+        let region = ConvexRegion::new(&PAPER_REGION).expect("the paper region");
+        let positions: Vec<Vec2> = PAPER_STARTS.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        let mut vertices = 0;
+        for _ in 0..reps {
+            let cells = voronoi_cells(black_box(&region), black_box(&positions));
+            vertices += cells.iter().map(|c| c.polygon.vertices().len()).sum::<usize>();
+        }
+        println!("fig7: {reps} partitions of 5 robots, {vertices} vertices in all");
+        return;
+    }
+    let n: usize = args.first().map_or(100_000, |s| s.parse().expect("robots"));
+    let runs: usize = args.get(1).map_or(15, |s| s.parse().expect("runs"));
+    let side = 10.0 * (n as f64).sqrt();
+    let region = ConvexRegion::new(&[[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]])
+        .expect("a square is a convex region");
+    let mut rng = SplitMix64::new(42);
+    let positions: Vec<Vec2> = (0..n)
+        .map(|_| Vec2::new(side * rng.next_f64(), side * rng.next_f64()))
+        .collect();
+    black_box(voronoi_cells(&region, &positions));
+    let mut ms: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            let cells = voronoi_cells(black_box(&region), black_box(&positions));
+            let dt = t.elapsed().as_secs_f64() * 1e3;
+            drop(black_box(cells));
+            dt
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    println!(
+        "{n} robots, {} threads: median {:.1} ms (min {:.1}, max {:.1}, {runs} runs)",
+        rayon::current_num_threads(),
+        ms[ms.len() / 2],
+        ms[0],
+        ms[ms.len() - 1]
+    );
+}
