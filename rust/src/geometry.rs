@@ -792,10 +792,28 @@ fn max_distance_sq(vertices: &[Vec2], p: Vec2) -> f64 {
 /// A convex polygon that remembers which constraint produced each edge: `tags()[k]` is the
 /// tag of edge `vertices()[k] -> vertices()[k + 1]`. Built from a region with
 /// [`ConvexRegion::as_labelled_polygon`]; the Voronoi partition uses it to find neighbours.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct LabelledPolygon {
     vertices: Vec<Vec2>,
     tags: Vec<EdgeTag>,
+}
+
+impl Clone for LabelledPolygon {
+    fn clone(&self) -> LabelledPolygon {
+        LabelledPolygon {
+            vertices: self.vertices.clone(),
+            tags: self.tags.clone(),
+        }
+    }
+
+    /// Copies into the existing buffers. (`#[derive(Clone)]` would make this
+    /// `*self = source.clone()`, a fresh allocation: the partition resets its working polygon
+    /// to the region for every cell, and the clip scratch it swaps with would then start
+    /// small again and grow on every cell.)
+    fn clone_from(&mut self, source: &LabelledPolygon) {
+        self.vertices.clone_from(&source.vertices);
+        self.tags.clone_from(&source.tags);
+    }
 }
 
 /// Reusable buffers for [`LabelledPolygon::clip_in_place`].
