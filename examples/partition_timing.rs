@@ -4,7 +4,8 @@
 //! `robots` seeded uniform positions in a square of 100 m² per robot (as in
 //! `discoverage-bench`), `runs` timed calls of `voronoi_cells` after one warm-up (freeing the
 //! cells is not timed, as in `time_partition`); prints the median and the spread in
-//! milliseconds.
+//! milliseconds, and a checksum of the cells (vertex bits and neighbour lists) so that two
+//! builds can be compared bit for bit.
 //! Thread count: rayon's default, or `RAYON_NUM_THREADS`.
 //!
 //! `... -- fig7 [repetitions]` instead partitions the five start positions of the paper's
@@ -22,13 +23,18 @@ use discoverage::scenario::{PAPER_REGION, PAPER_STARTS};
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("fig7") {
-        let reps: usize = args.get(1).map_or(10_000, |s| s.parse().expect("repetitions"));
+        let reps: usize = args
+            .get(1)
+            .map_or(10_000, |s| s.parse().expect("repetitions"));
         let region = ConvexRegion::new(&PAPER_REGION).expect("the paper region");
         let positions: Vec<Vec2> = PAPER_STARTS.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let mut vertices = 0;
         for _ in 0..reps {
             let cells = voronoi_cells(black_box(&region), black_box(&positions));
-            vertices += cells.iter().map(|c| c.polygon.vertices().len()).sum::<usize>();
+            vertices += cells
+                .iter()
+                .map(|c| c.polygon.vertices().len())
+                .sum::<usize>();
         }
         println!("fig7: {reps} partitions of 5 robots, {vertices} vertices in all");
         return;
@@ -42,7 +48,19 @@ fn main() {
     let positions: Vec<Vec2> = (0..n)
         .map(|_| Vec2::new(side * rng.next_f64(), side * rng.next_f64()))
         .collect();
-    black_box(voronoi_cells(&region, &positions));
+    let cells = voronoi_cells(&region, &positions);
+    let checksum = cells.iter().fold(0u64, |h, c| {
+        let words = c
+            .polygon
+            .vertices()
+            .iter()
+            .flat_map(|v| [v.x.to_bits(), v.y.to_bits()]);
+        let words = words.chain(c.neighbours.iter().map(|&j| j as u64));
+        words
+            .chain([u64::MAX])
+            .fold(h, |h, w| (h ^ w).wrapping_mul(0x100_0000_01b3))
+    });
+    drop(cells);
     let mut ms: Vec<f64> = (0..runs)
         .map(|_| {
             let t = Instant::now();
@@ -54,7 +72,8 @@ fn main() {
         .collect();
     ms.sort_by(f64::total_cmp);
     println!(
-        "{n} robots, {} threads: median {:.1} ms (min {:.1}, max {:.1}, {runs} runs)",
+        "{n} robots, {} threads: median {:.1} ms (min {:.1}, max {:.1}, {runs} runs), \
+         checksum {checksum:016x}",
         rayon::current_num_threads(),
         ms[ms.len() / 2],
         ms[0],
