@@ -895,6 +895,234 @@ impl LabelledPolygon {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// LabelledClipper
+// ---------------------------------------------------------------------------------------------
+
+/// Vertices a [`LabelledClipper`] holds inline (a Voronoi cell has about 6; regions and cells
+/// with more spill to heap buffers).
+pub const INLINE_VERTICES: usize = 32;
+
+/// A labelled polygon of at most [`INLINE_VERTICES`] vertices in fixed arrays.
+#[derive(Clone, Copy, Debug)]
+struct InlineLabelled {
+    len: usize,
+    vertices: [Vec2; INLINE_VERTICES],
+    tags: [EdgeTag; INLINE_VERTICES],
+}
+
+impl Default for InlineLabelled {
+    fn default() -> InlineLabelled {
+        InlineLabelled {
+            len: 0,
+            vertices: [Vec2::zeros(); INLINE_VERTICES],
+            tags: [EdgeTag::Region(0); INLINE_VERTICES],
+        }
+    }
+}
+
+impl InlineLabelled {
+    /// Appends with the duplicate merge of [`clip_core`]: a vertex within [`EPS_CLIP`] of the
+    /// last one is dropped and the last one takes its outgoing tag. False (and nothing
+    /// changed) when the arrays are full.
+    #[inline(always)]
+    fn push(&mut self, v: Vec2, t: EdgeTag) -> bool {
+        let m = self.len;
+        if m > 0 && near_duplicate(self.vertices[m - 1], v) {
+            self.tags[m - 1] = t;
+            return true;
+        }
+        if m == INLINE_VERTICES {
+            return false;
+        }
+        self.vertices[m] = v;
+        self.tags[m] = t;
+        self.len = m + 1;
+        true
+    }
+}
+
+/// [`clip_core`]`::<true>` from `src` into `dst`, bit for bit the same vertices, tags and
+/// outcome, on fixed arrays: no allocation, no capacity checks, and the classification kept
+/// in stack arrays. `None` when the output would not fit (`dst` is then
+/// garbage and `src` untouched, so the caller can redo the clip on heap buffers).
+fn clip_inline(
+    src: &InlineLabelled,
+    h: &HalfPlane,
+    cut: EdgeTag,
+    dst: &mut InlineLabelled,
+) -> Option<ClipOutcome> {
+    let n = src.len;
+    if n < 3 {
+        return Some(ClipOutcome::Empty);
+    }
+    let vs = &src.vertices[..n];
+    let mut dist = [0.0f64; INLINE_VERTICES];
+    let mut class = [0i8; INLINE_VERTICES];
+    let (mut any_in, mut any_out) = (false, false);
+    for (k, &v) in vs.iter().enumerate() {
+        let d = h.signed_distance(v);
+        let tol = clip_tolerance(h.offset, v);
+        let inside = d < -tol;
+        let outside = d > tol;
+        any_in |= inside;
+        any_out |= outside;
+        dist[k] = d;
+        class[k] = outside as i8 - inside as i8;
+    }
+    if !any_out {
+        return Some(ClipOutcome::Unchanged);
+    }
+    if !any_in {
+        return Some(ClipOutcome::Empty);
+    }
+    dst.len = 0;
+    let (mut da, mut ca) = (dist[0], class[0]);
+    for k in 0..n {
+        let kb = if k + 1 == n { 0 } else { k + 1 };
+        let (a, b) = (vs[k], vs[kb]);
+        let (db, cb) = (dist[kb], class[kb]);
+        let tag = src.tags[k];
+        let fits = if ca != 1 {
+            if cb == 1 {
+                if ca == -1 {
+                    dst.push(a, tag) && dst.push(crossing(a, b, da, db), cut)
+                } else {
+                    dst.push(a, cut)
+                }
+            } else {
+                dst.push(a, tag)
+            }
+        } else if cb == -1 {
+            dst.push(crossing(a, b, da, db), tag)
+        } else {
+            true
+        };
+        if !fits {
+            return None;
+        }
+        da = db;
+        ca = cb;
+    }
+    while dst.len >= 2 && near_duplicate(dst.vertices[dst.len - 1], dst.vertices[0]) {
+        dst.len -= 1;
+    }
+    if dst.len < 3 {
+        dst.len = 0;
+        return Some(ClipOutcome::Empty);
+    }
+    Some(ClipOutcome::Clipped)
+}
+
+/// One [`LabelledPolygon`] clipped by many half-planes in turn (the Voronoi partition's
+/// working cell), with exactly the results of [`LabelledPolygon::clip_in_place`].
+///
+/// Polygons of up to [`INLINE_VERTICES`] vertices live in two fixed arrays, each clip reading
+/// one and writing the other (no allocation, no buffer swap, no capacity checks); a larger
+/// start polygon, or a clip whose result would not fit, moves the polygon to heap buffers
+/// for the rest of the sequence. Reuse one clipper (it holds about 2 KiB) for many polygons.
+#[derive(Clone, Debug, Default)]
+pub struct LabelledClipper {
+    inline: [InlineLabelled; 2],
+    /// Which of `inline` holds the polygon.
+    current: usize,
+    /// The polygon is in `heap`, not in `inline`.
+    spilled: bool,
+    heap: LabelledPolygon,
+    heap_scratch: LabelledScratch,
+}
+
+impl LabelledClipper {
+    /// Starts over from `start` (copied; no allocation while it fits inline).
+    pub fn reset(&mut self, start: &LabelledPolygon) {
+        let n = start.vertices.len();
+        if n <= INLINE_VERTICES {
+            let buf = &mut self.inline[0];
+            buf.vertices[..n].copy_from_slice(&start.vertices);
+            buf.tags[..n].copy_from_slice(&start.tags);
+            buf.len = n;
+            self.current = 0;
+            self.spilled = false;
+        } else {
+            self.heap.clone_from(start);
+            self.spilled = true;
+        }
+    }
+
+    /// The vertices, counter-clockwise, metres.
+    #[inline]
+    pub fn vertices(&self) -> &[Vec2] {
+        if self.spilled {
+            &self.heap.vertices
+        } else {
+            let buf = &self.inline[self.current];
+            &buf.vertices[..buf.len]
+        }
+    }
+
+    /// The tag of each edge (`k -> k + 1`).
+    #[inline]
+    pub fn tags(&self) -> &[EdgeTag] {
+        if self.spilled {
+            &self.heap.tags
+        } else {
+            let buf = &self.inline[self.current];
+            &buf.tags[..buf.len]
+        }
+    }
+
+    /// True when there are fewer than 3 vertices or the signed area is not positive.
+    pub fn is_empty(&self) -> bool {
+        let vs = self.vertices();
+        vs.len() < 3 || !has_positive_area(vs)
+    }
+
+    /// Largest squared distance from `p` to a vertex, square metres (0 when empty).
+    #[inline]
+    pub fn max_distance_sq(&self, p: Vec2) -> f64 {
+        max_distance_sq(self.vertices(), p)
+    }
+
+    /// [`LabelledPolygon::clip_in_place`] (same rules, same result): keeps the part inside
+    /// `h`, edges along the clip line tagged `EdgeTag::Cut(id)`. Returns whether the polygon
+    /// changed.
+    pub fn clip(&mut self, h: &HalfPlane, id: usize) -> bool {
+        if !self.spilled {
+            let [a, b] = &mut self.inline;
+            let (src, dst) = if self.current == 0 { (a, b) } else { (b, a) };
+            match clip_inline(src, h, EdgeTag::Cut(id), dst) {
+                Some(ClipOutcome::Unchanged) => return false,
+                Some(ClipOutcome::Empty) => {
+                    src.len = 0;
+                    return true;
+                }
+                Some(ClipOutcome::Clipped) => {
+                    self.current = 1 - self.current;
+                    return true;
+                }
+                None => {
+                    // Too many vertices for the arrays: continue on the heap.
+                    self.heap.vertices.clear();
+                    self.heap
+                        .vertices
+                        .extend_from_slice(&src.vertices[..src.len]);
+                    self.heap.tags.clear();
+                    self.heap.tags.extend_from_slice(&src.tags[..src.len]);
+                    self.spilled = true;
+                }
+            }
+        }
+        self.heap.clip_in_place(h, id, &mut self.heap_scratch)
+    }
+
+    /// The polygon without tags (copies the vertices).
+    pub fn to_polygon(&self) -> ConvexPolygon {
+        ConvexPolygon {
+            vertices: self.vertices().to_vec(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,7 +20,7 @@
 use rayon::prelude::*;
 
 use crate::geometry::{
-    distance_sq, ConvexPolygon, ConvexRegion, EdgeTag, HalfPlane, LabelledPolygon, LabelledScratch,
+    distance_sq, ConvexPolygon, ConvexRegion, EdgeTag, HalfPlane, LabelledClipper, LabelledPolygon,
     Vec2,
 };
 
@@ -76,8 +76,8 @@ pub fn voronoi_cells_indexed(region: &ConvexRegion, index: &RobotIndex) -> Vec<C
 /// Reusable buffers of one cell computation.
 #[derive(Default)]
 struct CellScratch {
-    polygon: LabelledPolygon,
-    clip: LabelledScratch,
+    /// The cell being clipped.
+    polygon: LabelledClipper,
     /// Candidates found but not yet clipped: `(d2.to_bits(), j, entry slot)`. For the
     /// positive finite `d2` kept here the bit pattern orders like the number, so sorting the
     /// tuples is the `(d2, j)` order; the slot gives the position without a random access
@@ -340,11 +340,10 @@ impl RobotIndex {
         let (p, i) = self.entries[slot];
         let CellScratch {
             polygon,
-            clip,
             pending,
             coincident,
         } = scratch;
-        polygon.clone_from(start);
+        polygon.reset(start);
         pending.clear();
         coincident.clear();
         let mut r2max = polygon.max_distance_sq(p);
@@ -416,7 +415,7 @@ impl RobotIndex {
                     continue;
                 }
                 let h = HalfPlane::bisector(p, q);
-                if polygon.clip_in_place(&h, j, clip) {
+                if polygon.clip(&h, j) {
                     r2max = polygon.max_distance_sq(p);
                     if polygon.is_empty() {
                         break 'rings;

@@ -2,7 +2,10 @@
 //! the inside test, half-planes (sections 4, 8) and half-plane clipping.
 
 use discoverage::error::Error;
-use discoverage::geometry::{ConvexPolygon, ConvexRegion, HalfPlane, Vec2, EPS_INSIDE};
+use discoverage::geometry::{
+    ConvexPolygon, ConvexRegion, HalfPlane, LabelledClipper, LabelledScratch, Vec2, EPS_INSIDE,
+    INLINE_VERTICES,
+};
 use proptest::prelude::*;
 
 const PAPER: [[f64; 2]; 7] = [
@@ -423,6 +426,93 @@ fn polygon_contains_and_max_distance() {
 // ------------------------------------------------------------------------------------------
 
 /// A regular polygon with `k` corners, radius `r`, centre `c`, rotated by `phase`.
+/// The kinds of cut [`clipper_sequence`] applies: a line at a random offset, a line through
+/// one current vertex, a chord through two current vertices (the degenerate cases of the
+/// clip: vertices on the line, no crossing points), or a line cutting off a sliver at one
+/// vertex (one vertex more).
+fn cut_for(vs: &[Vec2], kind: u8, a: f64, b: f64, i: usize, j: usize, scale: f64) -> HalfPlane {
+    let n = Vec2::new(a.cos(), a.sin());
+    let centre = vs.iter().fold(Vec2::zeros(), |s, v| s + v) / vs.len().max(1) as f64;
+    match kind % 4 {
+        0 => HalfPlane {
+            normal: n,
+            offset: n.dot(&centre) + b * 0.5 * scale,
+        },
+        3 if !vs.is_empty() => {
+            let p = vs[i % vs.len()];
+            let normal = (p - centre).normalize();
+            HalfPlane {
+                normal,
+                offset: normal.dot(&p) - b.abs() * 1e-3 * scale,
+            }
+        }
+        1 if !vs.is_empty() => HalfPlane {
+            normal: n,
+            offset: n.dot(&vs[i % vs.len()]),
+        },
+        _ if vs.len() >= 2 => {
+            let (p, q) = (
+                vs[i % vs.len()],
+                vs[(i + 1 + j % (vs.len() - 1)) % vs.len()],
+            );
+            let d = q - p;
+            let len = d.norm();
+            let normal = if b < 0.0 { 1.0 } else { -1.0 } * Vec2::new(d.y / len, -d.x / len);
+            HalfPlane {
+                normal,
+                offset: normal.dot(&p),
+            }
+        }
+        _ => HalfPlane {
+            normal: n,
+            offset: b,
+        },
+    }
+}
+
+/// Clips `corners` by a sequence of cuts with [`LabelledClipper::clip`] and with
+/// [`discoverage::geometry::LabelledPolygon::clip_in_place`], asserting the same return
+/// value, vertices and tags (bit for bit) after every cut.
+fn clipper_sequence(corners: &[[f64; 2]], cuts: &[(u8, f64, f64, usize, usize)]) {
+    let region = ConvexRegion::new(corners).unwrap();
+    let scale = region.scale();
+    let start = region.as_labelled_polygon();
+    let mut reference = start.clone();
+    let mut scratch = LabelledScratch::default();
+    let mut clipper = LabelledClipper::default();
+    // A clipper reused from an unrelated polygon must start over cleanly.
+    clipper.reset(&square(3.0).as_labelled_polygon());
+    clipper.clip(&HalfPlane::bisector(v(1.0, 1.0), v(2.0, 2.0)), 99);
+    clipper.reset(&start);
+    assert_eq!(clipper.vertices(), reference.vertices());
+    for (id, &(kind, a, b, i, j)) in cuts.iter().enumerate() {
+        let h = cut_for(reference.vertices(), kind, a, b, i, j, scale);
+        let changed = reference.clip_in_place(&h, id, &mut scratch);
+        assert_eq!(clipper.clip(&h, id), changed, "cut {id}: {h:?}");
+        assert_eq!(clipper.vertices(), reference.vertices(), "cut {id}: {h:?}");
+        assert_eq!(clipper.tags(), reference.tags(), "cut {id}: {h:?}");
+        assert_eq!(clipper.is_empty(), reference.is_empty());
+        let p = v(a, b);
+        assert_eq!(clipper.max_distance_sq(p), reference.max_distance_sq(p));
+    }
+    assert_eq!(clipper.to_polygon(), reference.to_polygon());
+}
+
+#[test]
+fn clipper_spills_to_the_heap_when_a_clip_outgrows_the_inline_arrays() {
+    // A regular polygon with exactly INLINE_VERTICES corners: cutting one corner off makes
+    // INLINE_VERTICES + 1 vertices, so the second clip continues on heap buffers.
+    let corners = regular(INLINE_VERTICES, 10.0, (1.0, 2.0), 0.1);
+    let cuts = [
+        (3, 0.0, 0.5, 0, 0),
+        (3, 0.0, 0.5, 5, 0),
+        (0, 4.0, 0.2, 0, 0),
+    ];
+    clipper_sequence(&corners, &cuts);
+    // More corners than fit: the clipper works on the heap from the start.
+    clipper_sequence(&regular(INLINE_VERTICES + 5, 3.0, (0.0, 0.0), 0.0), &cuts);
+}
+
 fn regular(k: usize, r: f64, c: (f64, f64), phase: f64) -> Vec<[f64; 2]> {
     (0..k)
         .map(|i| {
@@ -514,5 +604,15 @@ proptest! {
         for q in [&x, &y] {
             assert_convex_ccw(q.vertices(), region.scale());
         }
+    }
+
+    #[test]
+    fn clipper_matches_clip_in_place_bit_for_bit(
+        k in 3usize..48, r in 1e-3f64..1e3, cx in -1e4f64..1e4, cy in -1e4f64..1e4,
+        phase in 0.0f64..7.0,
+        cuts in prop::collection::vec(
+            (0u8..4, 0.0f64..7.0, -0.6f64..0.6, 0usize..64, 0usize..64), 1..24),
+    ) {
+        clipper_sequence(&regular(k, r, (cx, cy), phase), &cuts);
     }
 }
