@@ -78,13 +78,29 @@ pub fn voronoi_cells_indexed(region: &ConvexRegion, index: &RobotIndex) -> Vec<C
 struct CellScratch {
     /// The cell being clipped.
     polygon: LabelledClipper,
-    /// Candidates found but not yet clipped: `(d2.to_bits(), j, entry slot)`. For the
+    /// Candidates found but not yet clipped with: `(d2.to_bits(), j, entry slot)`. For the
     /// positive finite `d2` kept here the bit pattern orders like the number, so sorting the
     /// tuples is the `(d2, j)` order; the slot gives the position without a random access
     /// into the robot-ordered positions.
     pending: Vec<(u64, usize, usize)>,
+    /// The candidates of the current ring that are nearer than every unsearched robot,
+    /// ascending.
+    ready: Vec<(u64, usize, usize)>,
     /// Robots at exactly this robot's position (possible when robots may leave their cells).
     coincident: Vec<usize>,
+}
+
+/// Inserts `c` into the ascending `v` (an insertion sort step: `ready` holds a few
+/// candidates, and this inline loop is cheaper than sorting them with `sort_unstable`).
+#[inline]
+fn insert_sorted<T: Ord + Copy>(v: &mut Vec<T>, c: T) {
+    let mut k = v.len();
+    v.push(c);
+    while k > 0 && v[k - 1] > c {
+        v[k] = v[k - 1];
+        k -= 1;
+    }
+    v[k] = c;
 }
 
 /// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
@@ -250,7 +266,10 @@ impl RobotIndex {
         (best.1 != usize::MAX).then_some((best.1, best.0))
     }
 
-    /// Bucket coordinates of `q`, clamped to the grid (NaN goes to 0).
+    /// Bucket coordinates of `q`, `floor((q - origin) / size)` clamped to the grid (NaN goes
+    /// to 0). No explicit `floor`: below 0 clamps to 0 anyway, `f >= n - 1` holds exactly
+    /// when `floor(f) >= n - 1`, and in between `as usize` truncates, which is `floor` for
+    /// `f >= 0` (and `f64::floor` is a libm call on baseline x86-64).
     #[inline]
     fn bucket_xy(&self, q: Vec2) -> (usize, usize) {
         let clamp = |f: f64, n: usize| -> usize {
@@ -263,8 +282,8 @@ impl RobotIndex {
             }
         };
         (
-            clamp(((q.x - self.origin.x) * self.inv_size).floor(), self.nx),
-            clamp(((q.y - self.origin.y) * self.inv_size).floor(), self.ny),
+            clamp((q.x - self.origin.x) * self.inv_size, self.nx),
+            clamp((q.y - self.origin.y) * self.inv_size, self.ny),
         )
     }
 
@@ -341,6 +360,7 @@ impl RobotIndex {
         let CellScratch {
             polygon,
             pending,
+            ready,
             coincident,
         } = scratch;
         polygon.reset(start);
@@ -349,8 +369,28 @@ impl RobotIndex {
         let mut r2max = polygon.max_distance_sq(p);
         let (bx, by) = self.bucket_xy(p);
         'rings: for r in 0.. {
-            // Robots at distance >= 2 R (R = farthest vertex) can never cut: skip them.
+            let lb = self.outside_lower_bound(p, bx, by, r);
+            let lb2 = if lb == f64::INFINITY {
+                f64::INFINITY
+            } else {
+                let l = (lb * (1.0 - 1e-12) - self.margin).max(0.0);
+                l * l
+            };
+            // Every robot outside rings 0..=r is at d2 >= lb2, so the candidates below lb2
+            // are the nearest of all remaining: they go to `ready` (kept in (d2, j) order) and
+            // are clipped with after this ring. The others wait, unsorted, in `pending`.
+            // Robots at distance >= 2 R (R = farthest vertex) can never cut: dropped.
             let cutoff = 4.0 * r2max;
+            ready.clear();
+            pending.retain(|&c| {
+                let d2 = f64::from_bits(c.0);
+                if d2 < lb2 {
+                    insert_sorted(ready, c);
+                    false
+                } else {
+                    d2 < cutoff
+                }
+            });
             self.for_each_ring_range(bx, by, r, |range| {
                 for t in range {
                     let (pos, j) = self.entries[t];
@@ -361,42 +401,19 @@ impl RobotIndex {
                     // d2 == 0: a coincident robot has no bisector; it is listed as a
                     // neighbour, so that ownership sees the tie and applies the index rule.
                     if d2 > 0.0 && d2 < cutoff {
-                        pending.push((d2.to_bits(), j, t));
+                        if d2 < lb2 {
+                            insert_sorted(ready, (d2.to_bits(), j, t));
+                        } else {
+                            pending.push((d2.to_bits(), j, t));
+                        }
                     } else if d2 == 0.0 {
                         coincident.push(j);
                     }
                 }
             });
-            let lb = self.outside_lower_bound(p, bx, by, r);
-            let lb2 = if lb == f64::INFINITY {
-                f64::INFINITY
-            } else {
-                let l = (lb * (1.0 - 1e-12) - self.margin).max(0.0);
-                l * l
-            };
-            // Every unsearched robot is at d2 >= lb2, so the pending ones below lb2 are the
-            // nearest of all remaining: move them to the front (dropping those that can no
-            // longer cut, d2 >= 4 R²) and clip with them in (d2, j) order. The others wait,
-            // unsorted, for a later ring.
-            let mut kept = 0;
-            let mut ready = 0;
-            for k in 0..pending.len() {
-                let c = pending[k];
-                let d2 = f64::from_bits(c.0);
+            for &(d2, j, t) in ready.iter() {
+                let d2 = f64::from_bits(d2);
                 if d2 >= 4.0 * r2max {
-                    continue;
-                }
-                pending[kept] = c;
-                if d2 < lb2 {
-                    pending.swap(kept, ready);
-                    ready += 1;
-                }
-                kept += 1;
-            }
-            pending.truncate(kept);
-            pending[..ready].sort_unstable();
-            for &(d2, j, t) in &pending[..ready] {
-                if f64::from_bits(d2) >= 4.0 * r2max {
                     // This and every later candidate (pending or unsearched) is too far.
                     break 'rings;
                 }
@@ -406,7 +423,7 @@ impl RobotIndex {
                 // the polygon unchanged: skip it.
                 let q = self.entries[t].0;
                 let (ex, ey) = (q.x - p.x, q.y - p.y);
-                let half = 0.5 * f64::from_bits(d2);
+                let half = 0.5 * d2;
                 if !polygon
                     .vertices()
                     .iter()
@@ -422,7 +439,6 @@ impl RobotIndex {
                     }
                 }
             }
-            pending.drain(..ready);
             if lb2 == f64::INFINITY || 4.0 * r2max <= lb2 {
                 break;
             }
