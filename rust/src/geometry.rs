@@ -778,11 +778,19 @@ impl ConvexPolygon {
     }
 }
 
+/// The largest `distance_sq(v, p)` over `vertices`, 0 when empty; NaN distances are
+/// ignored (as with `f64::max`, but a plain compare is cheaper than its NaN handling: this
+/// runs after every clip of the partition).
 #[inline]
 fn max_distance_sq(vertices: &[Vec2], p: Vec2) -> f64 {
-    vertices
-        .iter()
-        .fold(0.0, |m: f64, v| m.max(distance_sq(*v, p)))
+    let mut m = 0.0;
+    for v in vertices {
+        let d = distance_sq(*v, p);
+        if d > m {
+            m = d;
+        }
+    }
+    m
 }
 
 // ---------------------------------------------------------------------------------------------
