@@ -245,7 +245,7 @@ impl RobotIndex {
         let (bx, by) = self.bucket_xy(q);
         let mut best = (f64::INFINITY, usize::MAX);
         for r in 0.. {
-            self.for_each_ring_range(bx, by, r, |range| {
+            for range in self.ring_ranges(bx, by, r) {
                 for t in range {
                     let (pos, j) = self.entries[t];
                     let d2 = distance_sq(q, pos);
@@ -253,7 +253,7 @@ impl RobotIndex {
                         best = (d2, j);
                     }
                 }
-            });
+            }
             let lb = self.outside_lower_bound(q, bx, by, r);
             if lb == f64::INFINITY {
                 break;
@@ -293,42 +293,24 @@ impl RobotIndex {
         by * self.nx + bx
     }
 
-    /// Calls `f` with the entry ranges of the buckets at Chebyshev distance exactly `r` from
-    /// bucket `(bx, by)` (clipped to the grid; rows are contiguous, so a ring is at most
-    /// 2 row ranges plus 2 columns).
+    /// The entry ranges of the buckets at Chebyshev distance exactly `r` from bucket
+    /// `(bx, by)`, clipped to the grid: row by row, the whole row for the top and bottom rows
+    /// of the ring (rows are contiguous) and the two end buckets for the rows between. An
+    /// iterator rather than a callback, so that the caller's loop body is inlined once.
     #[inline]
-    fn for_each_ring_range(
-        &self,
-        bx: usize,
-        by: usize,
-        r: usize,
-        mut f: impl FnMut(std::ops::Range<usize>),
-    ) {
-        let (nx, ny) = (self.nx, self.ny);
-        let x0 = bx.saturating_sub(r);
-        let x1 = (bx + r).min(nx - 1);
-        let row = |y: usize, xa: usize, xb: usize| -> std::ops::Range<usize> {
-            self.starts[y * nx + xa]..self.starts[y * nx + xb + 1]
-        };
-        if r == 0 {
-            f(row(by, bx, bx));
-            return;
-        }
-        if by >= r {
-            f(row(by - r, x0, x1));
-        }
-        if by + r < ny {
-            f(row(by + r, x0, x1));
-        }
-        let y0 = by.saturating_sub(r - 1);
-        let y1 = (by + r - 1).min(ny - 1);
-        for y in y0..=y1 {
-            if bx >= r {
-                f(row(y, bx - r, bx - r));
-            }
-            if bx + r < nx {
-                f(row(y, bx + r, bx + r));
-            }
+    fn ring_ranges(&self, bx: usize, by: usize, r: usize) -> RingRanges<'_> {
+        RingRanges {
+            starts: &self.starts,
+            nx: self.nx,
+            y: by.saturating_sub(r),
+            y_end: (by + r).min(self.ny - 1) + 1,
+            top: by.checked_sub(r),
+            bottom: by + r,
+            x0: bx.saturating_sub(r),
+            x1: (bx + r).min(self.nx - 1),
+            left: bx.checked_sub(r),
+            right: (bx + r < self.nx).then_some(bx + r),
+            right_next: false,
         }
     }
 
@@ -391,7 +373,7 @@ impl RobotIndex {
                     d2 < cutoff
                 }
             });
-            self.for_each_ring_range(bx, by, r, |range| {
+            for range in self.ring_ranges(bx, by, r) {
                 for t in range {
                     let (pos, j) = self.entries[t];
                     if j == i {
@@ -410,7 +392,7 @@ impl RobotIndex {
                         coincident.push(j);
                     }
                 }
-            });
+            }
             for &(d2, j, t) in ready.iter() {
                 let d2 = f64::from_bits(d2);
                 if d2 >= 4.0 * r2max {
@@ -455,5 +437,55 @@ impl RobotIndex {
             polygon: polygon.to_polygon(),
             neighbours,
         }
+    }
+}
+
+/// Iterator of [`RobotIndex::ring_ranges`].
+struct RingRanges<'a> {
+    starts: &'a [usize],
+    nx: usize,
+    /// The next row, and one past the last row (clipped to the grid).
+    y: usize,
+    y_end: usize,
+    /// The ring's top row (`None` when it is below the grid) and bottom row.
+    top: Option<usize>,
+    bottom: usize,
+    /// The columns of the whole rows, clipped to the grid.
+    x0: usize,
+    x1: usize,
+    /// The end columns of the rows between (`None` when outside the grid).
+    left: Option<usize>,
+    right: Option<usize>,
+    /// Row `y`'s left end bucket is done; its right one is next.
+    right_next: bool,
+}
+
+impl Iterator for RingRanges<'_> {
+    type Item = std::ops::Range<usize>;
+
+    #[inline]
+    fn next(&mut self) -> Option<std::ops::Range<usize>> {
+        let row = |y: usize, xa: usize, xb: usize| -> std::ops::Range<usize> {
+            self.starts[y * self.nx + xa]..self.starts[y * self.nx + xb + 1]
+        };
+        while self.y < self.y_end {
+            let y = self.y;
+            if Some(y) == self.top || y == self.bottom {
+                self.y += 1;
+                return Some(row(y, self.x0, self.x1));
+            }
+            if !self.right_next {
+                self.right_next = true;
+                if let Some(x) = self.left {
+                    return Some(row(y, x, x));
+                }
+            }
+            self.right_next = false;
+            self.y += 1;
+            if let Some(x) = self.right {
+                return Some(row(y, x, x));
+            }
+        }
+        None
     }
 }
