@@ -103,6 +103,12 @@ fn insert_sorted<T: Ord + Copy>(v: &mut Vec<T>, c: T) {
     v[k] = c;
 }
 
+/// [`RobotIndex::cell`] scans the block of rings `0..=FIRST_BLOCK` at once (about 25 robots,
+/// in 5 contiguous row ranges instead of 25 bucket ranges of about one robot each), then
+/// ring by ring. A cell of uniform robots needs rings up to 2 or 3; rings 0 and 1 alone
+/// rarely let it stop, and the scan order changes nothing but the work.
+const FIRST_BLOCK: usize = 2;
+
 /// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
 /// the lowest index on ties).
 const BRUTE_FORCE_MAX: usize = 24;
@@ -299,6 +305,18 @@ impl RobotIndex {
     /// iterator rather than a callback, so that the caller's loop body is inlined once.
     #[inline]
     fn ring_ranges(&self, bx: usize, by: usize, r: usize) -> RingRanges<'_> {
+        self.ranges(bx, by, r, false)
+    }
+
+    /// The entry ranges of all buckets within Chebyshev distance `r` of `(bx, by)` (rings
+    /// `0..=r` at once), one whole row each.
+    #[inline]
+    fn block_ranges(&self, bx: usize, by: usize, r: usize) -> RingRanges<'_> {
+        self.ranges(bx, by, r, true)
+    }
+
+    #[inline]
+    fn ranges(&self, bx: usize, by: usize, r: usize, block: bool) -> RingRanges<'_> {
         RingRanges {
             starts: &self.starts,
             nx: self.nx,
@@ -306,6 +324,7 @@ impl RobotIndex {
             y_end: (by + r).min(self.ny - 1) + 1,
             top: by.checked_sub(r),
             bottom: by + r,
+            block,
             x0: bx.saturating_sub(r),
             x1: (bx + r).min(self.nx - 1),
             left: bx.checked_sub(r),
@@ -350,7 +369,7 @@ impl RobotIndex {
         coincident.clear();
         let mut r2max = polygon.max_distance_sq(p);
         let (bx, by) = self.bucket_xy(p);
-        'rings: for r in 0.. {
+        'rings: for r in FIRST_BLOCK.. {
             let lb = self.outside_lower_bound(p, bx, by, r);
             let lb2 = if lb == f64::INFINITY {
                 f64::INFINITY
@@ -373,7 +392,12 @@ impl RobotIndex {
                     d2 < cutoff
                 }
             });
-            for range in self.ring_ranges(bx, by, r) {
+            let ranges = if r == FIRST_BLOCK {
+                self.block_ranges(bx, by, r)
+            } else {
+                self.ring_ranges(bx, by, r)
+            };
+            for range in ranges {
                 for t in range {
                     let (pos, j) = self.entries[t];
                     if j == i {
@@ -450,6 +474,8 @@ struct RingRanges<'a> {
     /// The ring's top row (`None` when it is below the grid) and bottom row.
     top: Option<usize>,
     bottom: usize,
+    /// Every row is a whole row (the block of rings `0..=r`).
+    block: bool,
     /// The columns of the whole rows, clipped to the grid.
     x0: usize,
     x1: usize,
@@ -470,7 +496,7 @@ impl Iterator for RingRanges<'_> {
         };
         while self.y < self.y_end {
             let y = self.y;
-            if Some(y) == self.top || y == self.bottom {
+            if self.block || Some(y) == self.top || y == self.bottom {
                 self.y += 1;
                 return Some(row(y, self.x0, self.x1));
             }
