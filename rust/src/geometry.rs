@@ -24,7 +24,9 @@
 //!   which would silently move cell corners. The direct pass classifies every vertex once with
 //!   an explicit tolerance, so degenerate inputs (a line through a vertex, a polygon touching
 //!   the line, a sliver) come out well formed or empty, never with duplicate corners, and it
-//!   allocates nothing when the caller's scratch buffer is large enough.
+//!   allocates nothing when the caller's scratch buffer is large enough. The partition's
+//!   repeated clipping of one cell runs the same pass on fixed inline arrays
+//!   ([`LabelledClipper`]), with bit-for-bit the same results.
 //! - **region validation and the inside test** follow `algorithm.md` section 1 literally
 //!   (a numpy reference replicates the inside test bit for bit), so they are written out here.
 

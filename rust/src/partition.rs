@@ -11,9 +11,10 @@
 //! - [`voronoi_cells`] clips each cell, starting from the region, by the bisectors of the
 //!   other robots nearest first (order `(d2, index)`), and stops once the cell's farthest
 //!   vertex from its robot is closer than half the distance to every remaining robot (a
-//!   robot at distance `D` cuts only points farther than `D/2`). Every cell is computed
-//!   independently with a fixed clipping order, so the result does not depend on the number
-//!   of threads (rayon is used from [`PARALLEL_MIN_ROBOTS`] robots on).
+//!   robot at distance `D` cuts only points farther than `D/2`). The search starts with the
+//!   5 x 5 block of buckets around the robot, then goes on ring by ring. Every cell is
+//!   computed independently with a fixed clipping order, so the result does not depend on
+//!   the number of threads (rayon is used from [`PARALLEL_MIN_ROBOTS`] robots on).
 //!
 //! The geometry (half-planes, clipping) lives in [`crate::geometry`].
 
@@ -90,8 +91,8 @@ struct CellScratch {
     coincident: Vec<usize>,
 }
 
-/// Inserts `c` into the ascending `v` (an insertion sort step: `ready` holds a few
-/// candidates, and this inline loop is cheaper than sorting them with `sort_unstable`).
+/// Inserts `c` into the ascending `v` (an insertion sort step, so `ready` is in order as
+/// soon as a ring is scanned; measured as fast as one `sort_unstable` per ring).
 #[inline]
 fn insert_sorted<T: Ord + Copy>(v: &mut Vec<T>, c: T) {
     let mut k = v.len();
@@ -105,8 +106,9 @@ fn insert_sorted<T: Ord + Copy>(v: &mut Vec<T>, c: T) {
 
 /// [`RobotIndex::cell`] scans the block of rings `0..=FIRST_BLOCK` at once (about 25 robots,
 /// in 5 contiguous row ranges instead of 25 bucket ranges of about one robot each), then
-/// ring by ring. A cell of uniform robots needs rings up to 2 or 3; rings 0 and 1 alone
-/// rarely let it stop, and the scan order changes nothing but the work.
+/// ring by ring. With uniform robots about two thirds of the cells stop after this block and
+/// nearly all others after ring 3; a first block of radius 1 or 3 measured slower. The scan
+/// order changes nothing but the work.
 const FIRST_BLOCK: usize = 2;
 
 /// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
@@ -315,6 +317,7 @@ impl RobotIndex {
         self.ranges(bx, by, r, true)
     }
 
+    /// [`ring_ranges`](Self::ring_ranges), or with `block` [`block_ranges`](Self::block_ranges).
     #[inline]
     fn ranges(&self, bx: usize, by: usize, r: usize, block: bool) -> RingRanges<'_> {
         RingRanges {
@@ -464,7 +467,7 @@ impl RobotIndex {
     }
 }
 
-/// Iterator of [`RobotIndex::ring_ranges`].
+/// Iterator of [`RobotIndex::ring_ranges`] and [`RobotIndex::block_ranges`].
 struct RingRanges<'a> {
     starts: &'a [usize],
     nx: usize,
