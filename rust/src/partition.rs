@@ -11,16 +11,17 @@
 //! - [`voronoi_cells`] clips each cell, starting from the region, by the bisectors of the
 //!   other robots nearest first (order `(d2, index)`), and stops once the cell's farthest
 //!   vertex from its robot is closer than half the distance to every remaining robot (a
-//!   robot at distance `D` cuts only points farther than `D/2`). Every cell is computed
-//!   independently with a fixed clipping order, so the result does not depend on the number
-//!   of threads (rayon is used from [`PARALLEL_MIN_ROBOTS`] robots on).
+//!   robot at distance `D` cuts only points farther than `D/2`). The search starts with the
+//!   5 x 5 block of buckets around the robot, then goes on ring by ring. Every cell is
+//!   computed independently with a fixed clipping order, so the result does not depend on
+//!   the number of threads (rayon is used from [`PARALLEL_MIN_ROBOTS`] robots on).
 //!
 //! The geometry (half-planes, clipping) lives in [`crate::geometry`].
 
 use rayon::prelude::*;
 
 use crate::geometry::{
-    distance_sq, ConvexPolygon, ConvexRegion, EdgeTag, HalfPlane, LabelledPolygon, LabelledScratch,
+    distance_sq, ConvexPolygon, ConvexRegion, EdgeTag, HalfPlane, LabelledClipper, LabelledPolygon,
     Vec2,
 };
 
@@ -76,16 +77,39 @@ pub fn voronoi_cells_indexed(region: &ConvexRegion, index: &RobotIndex) -> Vec<C
 /// Reusable buffers of one cell computation.
 #[derive(Default)]
 struct CellScratch {
-    polygon: LabelledPolygon,
-    clip: LabelledScratch,
-    /// Candidates found but not yet clipped: `(d2.to_bits(), j, entry slot)`. For the
+    /// The cell being clipped.
+    polygon: LabelledClipper,
+    /// Candidates found but not yet clipped with: `(d2.to_bits(), j, entry slot)`. For the
     /// positive finite `d2` kept here the bit pattern orders like the number, so sorting the
     /// tuples is the `(d2, j)` order; the slot gives the position without a random access
     /// into the robot-ordered positions.
     pending: Vec<(u64, usize, usize)>,
+    /// The candidates of the current ring that are nearer than every unsearched robot,
+    /// ascending.
+    ready: Vec<(u64, usize, usize)>,
     /// Robots at exactly this robot's position (possible when robots may leave their cells).
     coincident: Vec<usize>,
 }
+
+/// Inserts `c` into the ascending `v` (an insertion sort step, so `ready` is in order as
+/// soon as a ring is scanned; measured as fast as one `sort_unstable` per ring).
+#[inline]
+fn insert_sorted<T: Ord + Copy>(v: &mut Vec<T>, c: T) {
+    let mut k = v.len();
+    v.push(c);
+    while k > 0 && v[k - 1] > c {
+        v[k] = v[k - 1];
+        k -= 1;
+    }
+    v[k] = c;
+}
+
+/// [`RobotIndex::cell`] scans the block of rings `0..=FIRST_BLOCK` at once (about 25 robots,
+/// in 5 contiguous row ranges instead of 25 bucket ranges of about one robot each), then
+/// ring by ring. With uniform robots about two thirds of the cells stop after this block and
+/// nearly all others after ring 3; a first block of radius 1 or 3 measured slower. The scan
+/// order changes nothing but the work.
+const FIRST_BLOCK: usize = 2;
 
 /// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
 /// the lowest index on ties).
@@ -229,7 +253,7 @@ impl RobotIndex {
         let (bx, by) = self.bucket_xy(q);
         let mut best = (f64::INFINITY, usize::MAX);
         for r in 0.. {
-            self.for_each_ring_range(bx, by, r, |range| {
+            for range in self.ring_ranges(bx, by, r) {
                 for t in range {
                     let (pos, j) = self.entries[t];
                     let d2 = distance_sq(q, pos);
@@ -237,7 +261,7 @@ impl RobotIndex {
                         best = (d2, j);
                     }
                 }
-            });
+            }
             let lb = self.outside_lower_bound(q, bx, by, r);
             if lb == f64::INFINITY {
                 break;
@@ -250,7 +274,10 @@ impl RobotIndex {
         (best.1 != usize::MAX).then_some((best.1, best.0))
     }
 
-    /// Bucket coordinates of `q`, clamped to the grid (NaN goes to 0).
+    /// Bucket coordinates of `q`, `floor((q - origin) / size)` clamped to the grid (NaN goes
+    /// to 0). No explicit `floor`: below 0 clamps to 0 anyway, `f >= n - 1` holds exactly
+    /// when `floor(f) >= n - 1`, and in between `as usize` truncates, which is `floor` for
+    /// `f >= 0` (and `f64::floor` is a libm call on baseline x86-64).
     #[inline]
     fn bucket_xy(&self, q: Vec2) -> (usize, usize) {
         let clamp = |f: f64, n: usize| -> usize {
@@ -263,8 +290,8 @@ impl RobotIndex {
             }
         };
         (
-            clamp(((q.x - self.origin.x) * self.inv_size).floor(), self.nx),
-            clamp(((q.y - self.origin.y) * self.inv_size).floor(), self.ny),
+            clamp((q.x - self.origin.x) * self.inv_size, self.nx),
+            clamp((q.y - self.origin.y) * self.inv_size, self.ny),
         )
     }
 
@@ -274,42 +301,38 @@ impl RobotIndex {
         by * self.nx + bx
     }
 
-    /// Calls `f` with the entry ranges of the buckets at Chebyshev distance exactly `r` from
-    /// bucket `(bx, by)` (clipped to the grid; rows are contiguous, so a ring is at most
-    /// 2 row ranges plus 2 columns).
+    /// The entry ranges of the buckets at Chebyshev distance exactly `r` from bucket
+    /// `(bx, by)`, clipped to the grid: row by row, the whole row for the top and bottom rows
+    /// of the ring (rows are contiguous) and the two end buckets for the rows between. An
+    /// iterator rather than a callback, so that the caller's loop body is inlined once.
     #[inline]
-    fn for_each_ring_range(
-        &self,
-        bx: usize,
-        by: usize,
-        r: usize,
-        mut f: impl FnMut(std::ops::Range<usize>),
-    ) {
-        let (nx, ny) = (self.nx, self.ny);
-        let x0 = bx.saturating_sub(r);
-        let x1 = (bx + r).min(nx - 1);
-        let row = |y: usize, xa: usize, xb: usize| -> std::ops::Range<usize> {
-            self.starts[y * nx + xa]..self.starts[y * nx + xb + 1]
-        };
-        if r == 0 {
-            f(row(by, bx, bx));
-            return;
-        }
-        if by >= r {
-            f(row(by - r, x0, x1));
-        }
-        if by + r < ny {
-            f(row(by + r, x0, x1));
-        }
-        let y0 = by.saturating_sub(r - 1);
-        let y1 = (by + r - 1).min(ny - 1);
-        for y in y0..=y1 {
-            if bx >= r {
-                f(row(y, bx - r, bx - r));
-            }
-            if bx + r < nx {
-                f(row(y, bx + r, bx + r));
-            }
+    fn ring_ranges(&self, bx: usize, by: usize, r: usize) -> RingRanges<'_> {
+        self.ranges(bx, by, r, false)
+    }
+
+    /// The entry ranges of all buckets within Chebyshev distance `r` of `(bx, by)` (rings
+    /// `0..=r` at once), one whole row each.
+    #[inline]
+    fn block_ranges(&self, bx: usize, by: usize, r: usize) -> RingRanges<'_> {
+        self.ranges(bx, by, r, true)
+    }
+
+    /// [`ring_ranges`](Self::ring_ranges), or with `block` [`block_ranges`](Self::block_ranges).
+    #[inline]
+    fn ranges(&self, bx: usize, by: usize, r: usize, block: bool) -> RingRanges<'_> {
+        RingRanges {
+            starts: &self.starts,
+            nx: self.nx,
+            y: by.saturating_sub(r),
+            y_end: (by + r).min(self.ny - 1) + 1,
+            top: by.checked_sub(r),
+            bottom: by + r,
+            block,
+            x0: bx.saturating_sub(r),
+            x1: (bx + r).min(self.nx - 1),
+            left: bx.checked_sub(r),
+            right: (bx + r < self.nx).then_some(bx + r),
+            right_next: false,
         }
     }
 
@@ -340,19 +363,44 @@ impl RobotIndex {
         let (p, i) = self.entries[slot];
         let CellScratch {
             polygon,
-            clip,
             pending,
+            ready,
             coincident,
         } = scratch;
-        polygon.clone_from(start);
+        polygon.reset(start);
         pending.clear();
         coincident.clear();
         let mut r2max = polygon.max_distance_sq(p);
         let (bx, by) = self.bucket_xy(p);
-        'rings: for r in 0.. {
-            // Robots at distance >= 2 R (R = farthest vertex) can never cut: skip them.
+        'rings: for r in FIRST_BLOCK.. {
+            let lb = self.outside_lower_bound(p, bx, by, r);
+            let lb2 = if lb == f64::INFINITY {
+                f64::INFINITY
+            } else {
+                let l = (lb * (1.0 - 1e-12) - self.margin).max(0.0);
+                l * l
+            };
+            // Every robot outside rings 0..=r is at d2 >= lb2, so the candidates below lb2
+            // are the nearest of all remaining: they go to `ready` (kept in (d2, j) order) and
+            // are clipped with after this ring. The others wait, unsorted, in `pending`.
+            // Robots at distance >= 2 R (R = farthest vertex) can never cut: dropped.
             let cutoff = 4.0 * r2max;
-            self.for_each_ring_range(bx, by, r, |range| {
+            ready.clear();
+            pending.retain(|&c| {
+                let d2 = f64::from_bits(c.0);
+                if d2 < lb2 {
+                    insert_sorted(ready, c);
+                    false
+                } else {
+                    d2 < cutoff
+                }
+            });
+            let ranges = if r == FIRST_BLOCK {
+                self.block_ranges(bx, by, r)
+            } else {
+                self.ring_ranges(bx, by, r)
+            };
+            for range in ranges {
                 for t in range {
                     let (pos, j) = self.entries[t];
                     if j == i {
@@ -362,42 +410,19 @@ impl RobotIndex {
                     // d2 == 0: a coincident robot has no bisector; it is listed as a
                     // neighbour, so that ownership sees the tie and applies the index rule.
                     if d2 > 0.0 && d2 < cutoff {
-                        pending.push((d2.to_bits(), j, t));
+                        if d2 < lb2 {
+                            insert_sorted(ready, (d2.to_bits(), j, t));
+                        } else {
+                            pending.push((d2.to_bits(), j, t));
+                        }
                     } else if d2 == 0.0 {
                         coincident.push(j);
                     }
                 }
-            });
-            let lb = self.outside_lower_bound(p, bx, by, r);
-            let lb2 = if lb == f64::INFINITY {
-                f64::INFINITY
-            } else {
-                let l = (lb * (1.0 - 1e-12) - self.margin).max(0.0);
-                l * l
-            };
-            // Every unsearched robot is at d2 >= lb2, so the pending ones below lb2 are the
-            // nearest of all remaining: move them to the front (dropping those that can no
-            // longer cut, d2 >= 4 R²) and clip with them in (d2, j) order. The others wait,
-            // unsorted, for a later ring.
-            let mut kept = 0;
-            let mut ready = 0;
-            for k in 0..pending.len() {
-                let c = pending[k];
-                let d2 = f64::from_bits(c.0);
-                if d2 >= 4.0 * r2max {
-                    continue;
-                }
-                pending[kept] = c;
-                if d2 < lb2 {
-                    pending.swap(kept, ready);
-                    ready += 1;
-                }
-                kept += 1;
             }
-            pending.truncate(kept);
-            pending[..ready].sort_unstable();
-            for &(d2, j, t) in &pending[..ready] {
-                if f64::from_bits(d2) >= 4.0 * r2max {
+            for &(d2, j, t) in ready.iter() {
+                let d2 = f64::from_bits(d2);
+                if d2 >= 4.0 * r2max {
                     // This and every later candidate (pending or unsearched) is too far.
                     break 'rings;
                 }
@@ -407,7 +432,7 @@ impl RobotIndex {
                 // the polygon unchanged: skip it.
                 let q = self.entries[t].0;
                 let (ex, ey) = (q.x - p.x, q.y - p.y);
-                let half = 0.5 * f64::from_bits(d2);
+                let half = 0.5 * d2;
                 if !polygon
                     .vertices()
                     .iter()
@@ -416,14 +441,13 @@ impl RobotIndex {
                     continue;
                 }
                 let h = HalfPlane::bisector(p, q);
-                if polygon.clip_in_place(&h, j, clip) {
+                if polygon.clip(&h, j) {
                     r2max = polygon.max_distance_sq(p);
                     if polygon.is_empty() {
                         break 'rings;
                     }
                 }
             }
-            pending.drain(..ready);
             if lb2 == f64::INFINITY || 4.0 * r2max <= lb2 {
                 break;
             }
@@ -440,5 +464,57 @@ impl RobotIndex {
             polygon: polygon.to_polygon(),
             neighbours,
         }
+    }
+}
+
+/// Iterator of [`RobotIndex::ring_ranges`] and [`RobotIndex::block_ranges`].
+struct RingRanges<'a> {
+    starts: &'a [usize],
+    nx: usize,
+    /// The next row, and one past the last row (clipped to the grid).
+    y: usize,
+    y_end: usize,
+    /// The ring's top row (`None` when it is below the grid) and bottom row.
+    top: Option<usize>,
+    bottom: usize,
+    /// Every row is a whole row (the block of rings `0..=r`).
+    block: bool,
+    /// The columns of the whole rows, clipped to the grid.
+    x0: usize,
+    x1: usize,
+    /// The end columns of the rows between (`None` when outside the grid).
+    left: Option<usize>,
+    right: Option<usize>,
+    /// Row `y`'s left end bucket is done; its right one is next.
+    right_next: bool,
+}
+
+impl Iterator for RingRanges<'_> {
+    type Item = std::ops::Range<usize>;
+
+    #[inline]
+    fn next(&mut self) -> Option<std::ops::Range<usize>> {
+        let row = |y: usize, xa: usize, xb: usize| -> std::ops::Range<usize> {
+            self.starts[y * self.nx + xa]..self.starts[y * self.nx + xb + 1]
+        };
+        while self.y < self.y_end {
+            let y = self.y;
+            if self.block || Some(y) == self.top || y == self.bottom {
+                self.y += 1;
+                return Some(row(y, self.x0, self.x1));
+            }
+            if !self.right_next {
+                self.right_next = true;
+                if let Some(x) = self.left {
+                    return Some(row(y, x, x));
+                }
+            }
+            self.right_next = false;
+            self.y += 1;
+            if let Some(x) = self.right {
+                return Some(row(y, x, x));
+            }
+        }
+        None
     }
 }
