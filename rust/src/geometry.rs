@@ -360,6 +360,52 @@ impl ConvexRegion {
         true
     }
 
+    /// Where the horizontal line at height `y` is inside, as two x-intervals `(sure, maybe)`
+    /// (`lo > hi`: empty): [`ConvexRegion::contains`] holds at every point of `sure` and at
+    /// no point outside `maybe`, so only points of `maybe` not in `sure` need the test.
+    ///
+    /// Each edge's test is linear in x along the line, so the exact set is one interval;
+    /// its ends are computed here with a bound on their rounding (and that of `contains`),
+    /// which separates `sure` from `maybe`. For rasterising the region row by row.
+    pub fn row_runs(&self, y: f64) -> ((f64, f64), (f64, f64)) {
+        const EMPTY: ((f64, f64), (f64, f64)) = ((1.0, 0.0), (1.0, 0.0));
+        let x_scale = self.bbox.0.x.abs().max(self.bbox.1.x.abs());
+        let (mut sure, mut maybe) = (
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        );
+        for ((a, u), len) in self
+            .corners
+            .iter()
+            .zip(&self.edge_vectors)
+            .zip(&self.edge_lengths)
+        {
+            let tol = EPS_INSIDE * len;
+            let along = u.x * (y - a.y);
+            if u.y == 0.0 {
+                // The test does not depend on x: `along - 0 · (x - a.x)` is `along`.
+                if along.is_nan() || along < -tol {
+                    return EMPTY;
+                }
+                continue;
+            }
+            // along - u.y (x - a.x) >= -tol  <=>  u.y x <= along + u.y a.x + tol.
+            let x_edge = (along + u.y * a.x + tol) / u.y;
+            let slack = 1e-14 * (along.abs() + u.y.abs() * (a.x.abs() + x_scale) + tol) / u.y.abs();
+            if !(x_edge.is_finite() && slack.is_finite()) {
+                return ((1.0, 0.0), maybe); // rounding unbounded: test every point
+            }
+            if u.y > 0.0 {
+                sure.1 = sure.1.min(x_edge - slack);
+                maybe.1 = maybe.1.min(x_edge + slack);
+            } else {
+                sure.0 = sure.0.max(x_edge + slack);
+                maybe.0 = maybe.0.max(x_edge - slack);
+            }
+        }
+        (sure, maybe)
+    }
+
     /// Area, square metres.
     #[inline]
     pub fn area(&self) -> f64 {

@@ -238,10 +238,20 @@ impl GridMap {
     pub fn for_region(region: &ConvexRegion, resolution: f64) -> Result<Self> {
         let spec = GridSpec::covering(region, resolution)?;
         let mut states = vec![state::OBSTACLE; spec.len()];
+        // Row by row: the cells of the region's sure run are inside without a test, only
+        // those near its ends are tested (the same test, so the same cells).
+        let r = spec.resolution;
         for iy in 0..spec.ny {
-            for ix in 0..spec.nx {
-                if region.contains(spec.centre_of(ix, iy)) {
-                    states[iy * spec.nx + ix] = state::UNKNOWN;
+            let y = spec.centre_of(0, iy).y;
+            let (sure, maybe) = region.row_runs(y);
+            let Some((c0, c1)) = spec.column_range(maybe.0 - r, maybe.1 + r) else {
+                continue;
+            };
+            let row = &mut states[iy * spec.nx..(iy + 1) * spec.nx];
+            for (ix, s) in row.iter_mut().enumerate().take(c1 + 1).skip(c0) {
+                let q = spec.centre_of(ix, iy);
+                if (sure.0 < q.x && q.x < sure.1) || region.contains(q) {
+                    *s = state::UNKNOWN;
                 }
             }
         }

@@ -616,3 +616,70 @@ proptest! {
         clipper_sequence(&regular(k, r, (cx, cy), phase), &cuts);
     }
 }
+
+/// The states `GridMap::for_region` gives, against `contains` at every cell centre.
+fn assert_raster_is_the_inside_test(region: &ConvexRegion, resolution: f64) {
+    let grid = discoverage::GridMap::for_region(region, resolution).unwrap();
+    let spec = *grid.spec();
+    let mut inside = 0;
+    for iy in 0..spec.ny {
+        for ix in 0..spec.nx {
+            let expected = region.contains(spec.centre_of(ix, iy));
+            let state = grid.states()[iy * spec.nx + ix];
+            assert_eq!(
+                state == discoverage::grid::state::UNKNOWN,
+                expected,
+                "cell ({ix}, {iy}) at {:?}",
+                spec.centre_of(ix, iy)
+            );
+            inside += usize::from(expected);
+        }
+    }
+    assert!(inside > 0);
+}
+
+#[test]
+fn raster_of_the_region_is_the_inside_test_on_edges_and_flat_edges() {
+    // Cell centres exactly on the edges (x = 0.2, 2.2 and y = 0.2, 2.2).
+    let aligned = ConvexRegion::new(&[[0.2, 0.2], [2.2, 0.2], [2.2, 2.2], [0.2, 2.2]]).unwrap();
+    assert_raster_is_the_inside_test(&aligned, 0.4);
+    // An edge within the tolerance of horizontal, and one just outside it.
+    let flat = ConvexRegion::new(&[[0.0, 0.0], [10.0, 1e-10], [5.0, 5.0]]).unwrap();
+    assert_raster_is_the_inside_test(&flat, 0.1);
+    let tilted = ConvexRegion::new(&[[0.0, 0.0], [10.0, 1e-6], [5.0, 5.0]]).unwrap();
+    assert_raster_is_the_inside_test(&tilted, 0.1);
+    assert_raster_is_the_inside_test(&ConvexRegion::new(&PAPER).unwrap(), 0.4);
+    // Far from the origin, where rounding is largest.
+    let far =
+        ConvexRegion::new(&[[1e6, 1e6], [1e6 + 30.0, 1e6], [1e6 + 12.0, 1e6 + 20.0]]).unwrap();
+    assert_raster_is_the_inside_test(&far, 0.25);
+}
+
+proptest! {
+    #[test]
+    fn raster_of_random_regions_is_the_inside_test(
+        angles in prop::collection::btree_set(0u32..3600, 3..9),
+        rx in 1.0f64..40.0,
+        ry in 1.0f64..40.0,
+        cx in -50.0f64..50.0,
+        cy in -50.0f64..50.0,
+        resolution in 0.05f64..2.0,
+    ) {
+        // Corners on an ellipse, counter-clockwise: convex.
+        let corners: Vec<[f64; 2]> = angles
+            .iter()
+            .map(|&a| {
+                let t = a as f64 * std::f64::consts::TAU / 3600.0;
+                [cx + rx * t.cos(), cy + ry * t.sin()]
+            })
+            .collect();
+        if let Ok(region) = ConvexRegion::new(&corners) {
+            if discoverage::GridMap::for_region(&region, resolution)
+                .map(|g| g.states().contains(&discoverage::grid::state::UNKNOWN))
+                .unwrap_or(false)
+            {
+                assert_raster_is_the_inside_test(&region, resolution);
+            }
+        }
+    }
+}
