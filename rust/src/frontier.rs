@@ -17,6 +17,15 @@ pub struct Frontier {
 }
 
 impl Frontier {
+    /// The frontier of a grid with no explored cell: none (no pass over the grid).
+    pub fn empty(neighbourhood: Neighbourhood) -> Frontier {
+        Frontier {
+            neighbourhood,
+            cells: Vec::new(),
+            added: Vec::new(),
+        }
+    }
+
     /// Computes the frontier of `grid` from scratch (one pass over the grid), marking the
     /// frontier cells `FRONTIER` and every other unknown cell `UNKNOWN`.
     pub fn scan(grid: &mut GridMap, neighbourhood: Neighbourhood) -> Frontier {

@@ -124,7 +124,8 @@ impl Simulation {
     pub fn new(scenario: &Scenario) -> Result<Simulation> {
         let (region, _) = scenario.validate()?;
         let mut grid = GridMap::for_region(&region, scenario.resolution)?;
-        let mut frontier = Frontier::scan(&mut grid, scenario.neighbourhood);
+        // Nothing is explored yet (the grid holds only unknown and obstacle cells).
+        let mut frontier = Frontier::empty(scenario.neighbourhood);
         let StateCounts {
             unknown, obstacle, ..
         } = grid.count_states();
