@@ -261,10 +261,11 @@ impl Controller {
         }
 
         let ownership = clock.lap();
+        // One objective per thread, big enough for every robot: no reallocation.
+        let most_owned = (0..n).map(|i| start[i + 1] - start[i]).max().unwrap_or(0);
         let decide_one = |objective: &mut RobotObjective, i: usize| -> Move {
             let p = positions[i];
             objective.reset(self.params.theta);
-            objective.reserve(start[i + 1] - start[i]);
             for &k in &owned[start[i]..start[i + 1]] {
                 let c = frontier[k as usize];
                 let log_w = match cache {
@@ -290,10 +291,10 @@ impl Controller {
         let moves: Vec<Move> = if n >= PARALLEL_MIN_ROBOTS {
             (0..n)
                 .into_par_iter()
-                .map_init(RobotObjective::default, decide_one)
+                .map_init(|| RobotObjective::with_capacity(most_owned), decide_one)
                 .collect()
         } else {
-            let mut objective = RobotObjective::default();
+            let mut objective = RobotObjective::with_capacity(most_owned);
             (0..n).map(|i| decide_one(&mut objective, i)).collect()
         };
 

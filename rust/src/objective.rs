@@ -330,11 +330,14 @@ impl RobotObjective {
         }
     }
 
-    /// Makes room for `additional` more points, so that pushing them does not reallocate.
-    pub fn reserve(&mut self, additional: usize) {
-        self.gamma.reserve(additional);
-        self.dx.reserve(additional);
-        self.log_c.reserve(additional);
+    /// An empty objective with room for `points` points (reset keeps the room).
+    pub fn with_capacity(points: usize) -> Self {
+        RobotObjective {
+            gamma: Vec::with_capacity(points),
+            dx: Vec::with_capacity(points),
+            log_c: Vec::with_capacity(points),
+            ..RobotObjective::default()
+        }
     }
 
     /// How many times H (with H' and H'') was evaluated since the last reset: the cost of
