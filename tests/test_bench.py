@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import statistics
 from pathlib import Path
 from typing import Any
 
@@ -107,6 +108,18 @@ def test_batch_gives_the_same_runs_on_every_thread_count() -> None:
     assert batch["same_results"]
     assert set(batch["median_s"]) >= {"1", "2"}
     assert batch["speedup_2_threads"] > 0.0
+
+
+def test_paired_speedup_cancels_a_drift_that_the_ratio_of_medians_keeps() -> None:
+    # Each two-thread batch takes half the one-thread batch just before it, but the
+    # machine slows down 3x in the middle of the third repeat.
+    one = [1.0, 1.0, 1.0, 3.0, 3.0]
+    two = [0.5, 0.5, 1.5, 1.5, 1.5]
+    assert bench.paired_speedup(one, two) == 2.0
+    assert statistics.median(one) / statistics.median(two) == pytest.approx(2.0 / 3.0)
+    assert bench.paired_speedup([2.0, 4.0, 9.0], [1.0, 1.0, 1.0]) == 4.0
+    with pytest.raises(ValueError, match="equally long"):
+        bench.paired_speedup([1.0], [1.0, 2.0])
 
 
 def test_memory_probe_reports_peak_rss() -> None:

@@ -60,6 +60,7 @@ __all__ = [
     "make_report",
     "median_time",
     "memory_probe",
+    "paired_speedup",
     "render",
     "run_benchmarks",
     "scaling_case",
@@ -104,9 +105,11 @@ class Settings:
     partition_repeats: int = 15
     scipy_repeats: int = 3
     scipy_max: int = 100_000
-    # batch: seeded random-start paper-fig7 runs, timed `batch_repeats` times per thread count.
-    batch_runs: int = 128
-    batch_repeats: int = 9
+    # batch: seeded random-start paper-fig7 runs, timed `batch_repeats` times per thread count
+    # (a batch of ~0.3 s on one thread: long enough that a thread's start and a moment of
+    # the machine's noise are small against it).
+    batch_runs: int = 256
+    batch_repeats: int = 11
     # memory: grid sides, one fresh subprocess each.
     memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
     seed: int = 1
@@ -681,6 +684,15 @@ def bench_partition(
 # ----------------------------------------------------------------------------------------
 
 
+def paired_speedup(base: list[float], other: list[float]) -> float:
+    """Median over repeats of ``base[k] / other[k]``. The two timings of one repeat are
+    taken back to back, so a slow drift of the machine (clock frequency, a neighbour's
+    load) cancels in their ratio, where it would not in a ratio of separate medians."""
+    if not base or len(base) != len(other):
+        raise ValueError("paired_speedup needs two equally long, non-empty lists of times")
+    return statistics.median(a / b for a, b in zip(base, other))
+
+
 def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
     """``run_batch`` of ``runs`` seeded random-start ``paper-fig7`` runs, 1 thread against 2
     threads (and all threads, if more): thread counts alternate in every repeat, in turned
@@ -703,13 +715,15 @@ def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
     medians = {t: statistics.median(v) for t, v in times.items()}
     same = all(v == iterations[1] for v in iterations.values())
     two = 2 if 2 in medians else max(medians)
+
     return {
         "runs": runs,
         "threads": threads,
         "median_s": {str(t): m for t, m in medians.items()},
         "times_s": {str(t): v for t, v in times.items()},
-        "speedup_2_threads": medians[1] / medians[two],
-        "speedup_all_threads": medians[1] / medians[max(threads)],
+        "speedup_2_threads": paired_speedup(times[1], times[two]),
+        "speedup_all_threads": paired_speedup(times[1], times[max(threads)]),
+        "speedup_of_medians_2_threads": medians[1] / medians[two],
         "same_results": same,
         "mean_iterations": statistics.mean(iterations[1]),
     }
@@ -1077,12 +1091,18 @@ def render(report: dict[str, Any]) -> str:
     if "batch" in results:
         b = results["batch"]
         lines.append(
-            f"batch of {b['runs']} random-start paper-fig7 runs (median ms; "
-            f"same results on every thread count: {b['same_results']})"
+            f"batch of {b['runs']} random-start paper-fig7 runs (median ms; speedup = median "
+            "of the 1-thread / n-thread ratios paired within each repeat; same results on "
+            f"every thread count: {b['same_results']})"
         )
+        paired = {"1": 1.0, "2": b["speedup_2_threads"]}
+        paired[str(max(b["threads"]))] = b["speedup_all_threads"]
         lines += _table(
             ("threads", "median", "speedup"),
-            [[t, _ms(s), f"{b['median_s']['1'] / s:.2f}x"] for t, s in b["median_s"].items()],
+            [
+                [t, _ms(s), f"{paired.get(t, b['median_s']['1'] / s):.2f}x"]
+                for t, s in b["median_s"].items()
+            ],
         )
         lines.append("")
     if "memory" in results:
