@@ -89,8 +89,24 @@ impl Frontier {
         let offsets = self.neighbourhood.offsets();
         let states = grid.states_mut();
         self.added.clear();
+        // Linear offsets of the neighbours, for the cells off the grid's edge (nearly all).
+        let mut linear = [0i64; 8];
+        for (l, &(dx, dy)) in linear.iter_mut().zip(offsets) {
+            *l = dy as i64 * nx + dx as i64;
+        }
+        let linear = &linear[..offsets.len()];
         for &cell in revealed {
             let (ix, iy) = (cell as i64 % nx, cell as i64 / nx);
+            if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
+                for &l in linear {
+                    let j = (cell as i64 + l) as usize;
+                    if states[j] == state::UNKNOWN {
+                        states[j] = state::FRONTIER;
+                        self.added.push(j as u32);
+                    }
+                }
+                continue;
+            }
             for &(dx, dy) in offsets {
                 let (jx, jy) = (ix + dx as i64, iy + dy as i64);
                 if jx < 0 || jy < 0 || jx >= nx || jy >= ny {
@@ -104,7 +120,7 @@ impl Frontier {
             }
         }
         self.added.sort_unstable();
-        // Revealed cells are FREE now: drop them, then merge the new ones in order.
+        // Revealed cells are FREE now: drop them, keeping the order.
         let values = payload;
         let mut kept = 0;
         for k in 0..self.cells.len() {
@@ -116,24 +132,29 @@ impl Frontier {
         }
         self.cells.truncate(kept);
         values.truncate(kept);
-        if !self.added.is_empty() {
-            let mut cells = Vec::with_capacity(kept + self.added.len());
-            let mut merged = Vec::with_capacity(kept + self.added.len());
-            let (mut i, mut j) = (0, 0);
-            while i < kept || j < self.added.len() {
-                if j == self.added.len() || (i < kept && self.cells[i] <= self.added[j]) {
-                    cells.push(self.cells[i]);
-                    merged.push(values[i]);
-                    i += 1;
-                } else {
-                    cells.push(self.added[j]);
-                    merged.push(make(self.added[j]));
-                    j += 1;
-                }
+        // Merge the new cells in, in place and from the back: the kept cells above the
+        // first new one move up once, those below it never move, and nothing is allocated
+        // once the vectors have grown to the frontier's size.
+        let Some(&first_new) = self.added.first() else {
+            return;
+        };
+        let total = kept + self.added.len();
+        self.cells.resize(total, 0);
+        let first_value = make(first_new);
+        values.resize(total, first_value);
+        let (mut i, mut w) = (kept, total);
+        for (j, &c) in self.added.iter().enumerate().rev() {
+            while i > 0 && self.cells[i - 1] > c {
+                i -= 1;
+                w -= 1;
+                self.cells[w] = self.cells[i];
+                values[w] = values[i];
             }
-            self.cells = cells;
-            *values = merged;
+            w -= 1;
+            self.cells[w] = c;
+            values[w] = if j == 0 { first_value } else { make(c) };
         }
+        debug_assert_eq!(w, i);
     }
 
     /// The frontier cells, increasing linear index.
