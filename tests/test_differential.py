@@ -47,6 +47,20 @@ def test_paper_fig7_variants_match_reference(fig7: dc.Scenario, changes: dict) -
     assert_same_run(result, reference.run(scenario.to_dict()))
 
 
+def test_crowd_with_robot_radius_matches_reference(fig7: dc.Scenario) -> None:
+    """40 robots (more than the index's brute-force size, so the motion cut finds nearby
+    robots through its buckets), some closer than 2 robot radii, where bisectors of robots
+    that are not Voronoi neighbours bind too."""
+    scenario = fig7.random_starts(40, 3, min_separation=0.5).replace(
+        robot_radius=0.4, max_iterations=12
+    )
+    positions = scenario.robot_positions
+    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    assert (gaps[np.triu_indices(40, 1)] < 0.8).any()
+    result = dc.Simulation(scenario).run()
+    assert_same_run(result, reference.run(scenario.to_dict()))
+
+
 @pytest.mark.parametrize("name", ["paper-fig6", "paper-fig7f"])
 def test_other_presets_match_reference(name: str) -> None:
     scenario = dc.Scenario.preset(name)

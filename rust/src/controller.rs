@@ -303,7 +303,7 @@ impl Controller {
             .iter()
             .enumerate()
             .map(|(i, m)| {
-                let t = self.step_fraction(positions, &cells[i], i, m.step);
+                let t = self.step_fraction(&index, &cells[i], i, m.step);
                 positions[i] + t * m.step
             })
             .collect();
@@ -441,7 +441,8 @@ impl Controller {
 
     /// The largest `t` in [0, 1] such that `p_i + t step` stays in robot i's motion region
     /// (`docs/algorithm.md` §8).
-    fn step_fraction(&self, positions: &[Vec2], cell: &Cell, i: usize, step: Vec2) -> f64 {
+    fn step_fraction(&self, index: &RobotIndex, cell: &Cell, i: usize, step: Vec2) -> f64 {
+        let positions = index.positions();
         let p = positions[i];
         let rho = self.params.robot_radius;
         let mut t: f64 = 1.0;
@@ -464,12 +465,14 @@ impl Controller {
                 // A robot may start outside its shrunk cell (robots closer than 2 rho), and
                 // then a non-neighbour's shrunk bisector can bind too: check every robot
                 // whose shrunk bisector the step can reach, |p_i - p_j| < 2 (rho + |step|).
+                // The bucket index finds them without a pass over all N robots; `limit`
+                // only takes minima, so the order they come in changes nothing.
                 let reach = 2.0 * (rho + step.norm());
-                for (j, &q) in positions.iter().enumerate() {
-                    if j != i && q != p && distance_sq(p, q) < reach * reach {
+                index.for_each_within(p, reach, |j, q| {
+                    if j != i && q != p {
                         limit(HalfPlane::bisector(p, q).shrunk(rho));
                     }
-                }
+                });
             } else {
                 // Point robots stay in their cell, which only the neighbours' bisectors bound.
                 for &j in &cell.neighbours {

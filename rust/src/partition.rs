@@ -274,6 +274,36 @@ impl RobotIndex {
         (best.1 != usize::MAX).then_some((best.1, best.0))
     }
 
+    /// Calls `f(j, p_j)` for every robot `j` with `dx*dx + dy*dy < reach * reach` from `q`
+    /// (the same expression as a brute-force scan, so exactly the same robots), in no
+    /// particular order. Work: the robots in the buckets within `reach` of `q`, not all N.
+    pub fn for_each_within(&self, q: Vec2, reach: f64, mut f: impl FnMut(usize, Vec2)) {
+        let reach_sq = reach * reach;
+        let mut visit = |pos: Vec2, j: usize| {
+            if distance_sq(q, pos) < reach_sq {
+                f(j, pos);
+            }
+        };
+        let whole = self.nx.max(self.ny);
+        // Buckets a robot within `reach` can be in: |dx| < reach is at most
+        // ceil(reach / size) buckets away, one more for the rounding of the assignment.
+        let r = ((reach + self.margin) * self.inv_size).ceil();
+        // A reach past the grid, or NaN: scan everyone (the exact test then decides).
+        let covers_all = r.is_nan() || r >= whole as f64;
+        if self.positions.len() <= BRUTE_FORCE_MAX || covers_all {
+            for (j, &pos) in self.positions.iter().enumerate() {
+                visit(pos, j);
+            }
+            return;
+        }
+        let (bx, by) = self.bucket_xy(q);
+        for range in self.block_ranges(bx, by, r as usize + 1) {
+            for &(pos, j) in &self.entries[range] {
+                visit(pos, j);
+            }
+        }
+    }
+
     /// Bucket coordinates of `q`, `floor((q - origin) / size)` clamped to the grid (NaN goes
     /// to 0). No explicit `floor`: below 0 clamps to 0 anyway, `f >= n - 1` holds exactly
     /// when `floor(f) >= n - 1`, and in between `as usize` truncates, which is `floor` for

@@ -589,11 +589,63 @@ proptest! {
     }
 
     #[test]
+    fn robots_within_a_reach_are_exactly_the_brute_force_set(
+        (region, positions) in scene(1, 200),
+        duplicates in 0usize..4,
+        reaches in proptest::collection::vec(0.0f64..1.2, 1..6),
+    ) {
+        // Coincident robots too: the motion cut asks about them.
+        let mut positions = positions;
+        for k in 0..duplicates.min(positions.len()) {
+            positions.push(positions[k]);
+        }
+        let index = RobotIndex::new(&positions);
+        let (lo, hi) = region.bounding_box();
+        let scale = (hi - lo).norm();
+        for &fraction in &reaches {
+            let reach = fraction * scale;
+            for (i, &q) in positions.iter().enumerate().step_by(7) {
+                let mut found = Vec::new();
+                index.for_each_within(q, reach, |j, p| {
+                    assert_eq!(p, positions[j]);
+                    found.push(j);
+                });
+                found.sort_unstable();
+                let expected: Vec<usize> = (0..positions.len())
+                    .filter(|&j| {
+                        let d = q - positions[j];
+                        d.x * d.x + d.y * d.y < reach * reach
+                    })
+                    .collect();
+                prop_assert_eq!(&found, &expected, "robot {} reach {}", i, reach);
+            }
+        }
+    }
+
+    #[test]
     fn partition_with_many_robots_matches_brute_force((region, positions) in scene(70, 200)) {
         prop_assume!(positions.len() >= 64);
         let cells = voronoi_cells(&region, &positions);
         check_partition(&region, &positions, &cells);
     }
+}
+
+#[test]
+fn reach_of_zero_infinity_and_nan() {
+    let positions: Vec<Vec2> = (0..100)
+        .map(|k| v((k % 10) as f64, (k / 10) as f64))
+        .collect();
+    let index = RobotIndex::new(&positions);
+    let count = |reach: f64| {
+        let mut n = 0;
+        index.for_each_within(v(4.0, 4.0), reach, |_, _| n += 1);
+        n
+    };
+    assert_eq!(count(0.0), 0); // strictly closer than the reach: not even the robot at q
+    assert_eq!(count(1.0), 1);
+    assert_eq!(count(1.0 + 1e-12), 5);
+    assert_eq!(count(f64::INFINITY), 100);
+    assert_eq!(count(f64::NAN), 0);
 }
 
 #[test]
