@@ -79,6 +79,7 @@ def test_fixed_frontier_has_the_same_frontier_on_every_grid() -> None:
     cases = fixed["cases"]
     assert [c["grid"] for c in cases] == [96, 128, 160]
     assert len({c["frontier_cells_start"] for c in cases}) == 1
+    assert all(c["build_s"] > 0 for c in cases)
     assert len({(c["frontier_cells_min"], c["frontier_cells_max"]) for c in cases}) == 1
     assert all(c["iterations"] == 4 for c in cases)
     assert fixed["growth"] == pytest.approx(cases[-1]["total_s"] / cases[0]["total_s"])
@@ -197,3 +198,51 @@ def test_main_rejects_an_unknown_section() -> None:
     with pytest.raises(SystemExit) as exit_info:
         bench.main(["--only", "nothing"])
     assert exit_info.value.code == 2
+
+
+def test_main_refuses_an_out_it_cannot_write_before_measuring(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a_file = tmp_path / "taken"
+    a_file.write_text("x", encoding="utf-8")
+    for out, reason in [(tmp_path, "is a directory"), (a_file / "b.json", "is not a folder")]:
+        with pytest.raises(SystemExit) as exit_info:
+            bench.main(["--quick", "--only", "fig7", "--out", str(out)])
+        assert exit_info.value.code == 2
+        captured = capsys.readouterr()
+        assert "--out" in captured.err and reason in captured.err
+        assert captured.out == ""  # nothing was measured
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
+
+
+def test_main_reports_a_failed_write_in_one_line_and_leaves_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def disk_full(out: Path, files: Any, force: bool) -> None:
+        raise dc.DiscoverageIOError(f"{out}: cannot write the results: No space left")
+
+    monkeypatch.setattr(bench, "write_outputs", disk_full)
+    out = tmp_path / "bench.json"
+    assert bench.main(["--quick", "--only", "fig7", "--out", str(out)]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith("discoverage-bench: error: ") and "No space left" in err[-1]
+    assert not any("Traceback" in line for line in err)
+    assert not out.exists()
+
+
+def test_json_has_null_where_a_number_is_not_finite() -> None:
+    ready = bench._json_ready({"a": [1.0, float("nan")], "b": (float("inf"), 2), "c": "x"})
+    assert ready == {"a": [1.0, None], "b": [None, 2], "c": "x"}
+    json.dumps(ready, allow_nan=False)
+
+
+def test_run_signatures_tell_apart_runs_that_differ_anywhere() -> None:
+    base = dc.Scenario.preset("paper-fig7").replace(max_iterations=6)
+    one, other = base.random_starts(5, 1, min_separation=1.0), base.random_starts(5, 2)
+    a = bench.run_signatures(dc.run_batch([one, other], threads=1))
+    b = bench.run_signatures(dc.run_batch([one, other], threads=2))
+    swapped = bench.run_signatures(dc.run_batch([other, one], threads=1))
+    assert a == b
+    assert a != swapped
+    # Same iteration count, different positions: still told apart.
+    assert a[0][0] == swapped[0][0] and a[0][1] != swapped[0][1]

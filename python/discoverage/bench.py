@@ -17,7 +17,7 @@ Sections (each a function below, so they can be run and tested on their own):
 Every time is a median over repeats; compared things are measured in the same run, close
 together in time (interleaved where cheap), because the machine may be busy. Each target of
 the performance issue is evaluated at the end (met / not met with the number). ``--quick``
-takes well under a minute; the full run a few minutes on a 2-core machine.
+takes well under a minute; the full run about 40 s on a 2-core machine (its budget: 15 min).
 """
 
 from __future__ import annotations
@@ -43,6 +43,8 @@ import numpy as np
 import numpy.typing as npt
 
 from discoverage import _core, reference
+from discoverage.cli import write_outputs
+from discoverage.errors import DiscoverageError
 
 __all__ = [
     "PHASES",
@@ -63,6 +65,7 @@ __all__ = [
     "paired_speedup",
     "render",
     "run_benchmarks",
+    "run_signatures",
     "scaling_case",
 ]
 
@@ -116,7 +119,7 @@ class Settings:
 
     @staticmethod
     def full() -> Settings:
-        """The full run (a few minutes on 2 cores)."""
+        """The full run (about 40 s on 2 cores)."""
         return Settings()
 
     @staticmethod
@@ -511,7 +514,9 @@ def bench_fixed_frontier(
             stall_iterations=1_000_000,
             name=f"fixed-frontier-{g}",
         )
+        t0 = time.perf_counter()
         sim = _core.Simulation(scenario)
+        build_s = time.perf_counter() - t0
         sim.reveal(_blob_centres(starts, headings, scenario.vision_radius, blob), blob)
         if warmup > 0:
             sim.profile(warmup)
@@ -521,6 +526,7 @@ def bench_fixed_frontier(
                 "grid": g,
                 "cells": g * g,
                 "robots": robots,
+                "build_s": build_s,
                 "frontier_cells_start": len(sim.frontier_indices),
                 "explored_fraction": sim.explored_fraction,
                 "first_iteration": sim.iteration,
@@ -684,6 +690,15 @@ def bench_partition(
 # ----------------------------------------------------------------------------------------
 
 
+def run_signatures(results: Sequence[_core.RunResult]) -> list[tuple[int, bytes, bytes]]:
+    """What must not depend on the thread count, run by run: the iteration count and the
+    exact bytes of every position and of the explored-cell counts."""
+    return [
+        (r.iterations, np.ascontiguousarray(r.positions).tobytes(), r.explored_cells.tobytes())
+        for r in results
+    ]
+
+
 def paired_speedup(base: list[float], other: list[float]) -> float:
     """Median over repeats of ``base[k] / other[k]``. The two timings of one repeat are
     taken back to back, so a slow drift of the machine (clock frequency, a neighbour's
@@ -704,16 +719,19 @@ def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
     for t in threads:  # warm-up: thread start, first touch of the memory
         _core.run_batch(scenarios, threads=t)
     times: dict[int, list[float]] = {t: [] for t in threads}
-    iterations: dict[int, list[int]] = {}
+    runs_seen: dict[int, list[tuple[int, bytes, bytes]]] = {}
+    iterations: list[int] = []
     for rep in range(max(1, repeats)):
         order = threads if rep % 2 == 0 else threads[::-1]
         for t in order:
             t0 = time.perf_counter()
             results = _core.run_batch(scenarios, threads=t)
             times[t].append(time.perf_counter() - t0)
-            iterations.setdefault(t, [r.iterations for r in results])
+            if t not in runs_seen:
+                runs_seen[t] = run_signatures(results)
+                iterations = [r.iterations for r in results]
     medians = {t: statistics.median(v) for t, v in times.items()}
-    same = all(v == iterations[1] for v in iterations.values())
+    same = all(v == runs_seen[1] for v in runs_seen.values())
     two = 2 if 2 in medians else max(medians)
 
     return {
@@ -725,7 +743,7 @@ def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
         "speedup_all_threads": paired_speedup(times[1], times[max(threads)]),
         "speedup_of_medians_2_threads": medians[1] / medians[two],
         "same_results": same,
-        "mean_iterations": statistics.mean(iterations[1]),
+        "mean_iterations": statistics.mean(iterations),
     }
 
 
@@ -1044,6 +1062,11 @@ def render(report: dict[str, Any]) -> str:
                 ],
             ),
         )
+        builds = ", ".join(
+            f"{c['grid']}^2 {1e3 * c['build_s']:.1f}" for c in f["cases"] if "build_s" in c
+        )
+        if builds:
+            lines.append(f"  building each simulation, once (ms): {builds}")
         lines.append("")
     if "partition" in results:
         p = results["partition"]
@@ -1159,15 +1182,49 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.memory_probe is not None:
         print(json.dumps(memory_probe(args.memory_probe)))
         return 0
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        problem = _out_problem(out)
+        if problem:  # before the run, so that minutes of measuring are not thrown away
+            parser.error(f"--out {out}: {problem}")
     settings = Settings.quick() if args.quick else Settings.full()
     command = ["discoverage-bench", *(sys.argv[1:] if argv is None else argv)]
     report = make_report(settings, args.only or list(SECTIONS), command)
     sys.stdout.write(render(report))
-    if args.out:
-        path = Path(args.out)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    if out is not None:
+        text = json.dumps(_json_ready(report), indent=2, allow_nan=False) + "\n"
+        try:  # all or nothing: a temporary file renamed into place
+            write_outputs(out.parent, {out.name: text}, force=True)
+        except DiscoverageError as e:
+            print(f"discoverage-bench: error: {e}", file=sys.stderr)
+            return 1
     return 0
+
+
+def _out_problem(out: Path) -> str | None:
+    """Why the JSON cannot go to ``out``, or None: a directory, or a parent that is a file
+    or that this process cannot write into (missing folders are created)."""
+    if out.is_dir():
+        return "is a directory; give a file name"
+    folder = out.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        return f"{folder} is not a folder"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"cannot write into {folder}"
+    return None
+
+
+def _json_ready(value: Any) -> Any:
+    """``value`` with every NaN or infinite float as None (JSON has no such numbers)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    return value
 
 
 def make_report(
