@@ -389,10 +389,14 @@ def test_run_releases_the_gil() -> None:
 
     t = threading.Thread(target=count)
     t.start()
-    sim.run(max_steps=400)
+    # About 0.2 s of work (3000 steps): a run that held the GIL would leave the counter
+    # a tick or two; released, it ticks about once per ms, and still dozens of times
+    # when the machine is loaded. (400 steps, 23 ms since the engine got faster, once
+    # gave only 8 ticks on a loaded machine.)
+    sim.run(max_steps=3000)
     stop.set()
     t.join()
-    assert ticks > 10  # the counter ran while run() worked
+    assert ticks > 20  # the counter ran while run() worked
 
 
 @pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
