@@ -48,8 +48,10 @@ def refuse_overwrite(out: Path, names: Iterable[str], force: bool) -> None:
 
 def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> None:
     """Writes every file or none: each goes to a temporary file in ``out`` first, and only
-    when all are written are they renamed into place (a rename is atomic). Text is written
-    as UTF-8, bytes as they are."""
+    when all are written are they renamed into place (a rename is atomic). If a rename
+    fails or is interrupted, the files already moved are taken back and the earlier ones
+    restored, so the folder holds either the whole earlier run or the whole new one. Text
+    is written as UTF-8, bytes as they are."""
     refuse_overwrite(out, files, force)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -75,14 +77,44 @@ def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> N
             with f:
                 f.write(text)
             os.chmod(tmp_name, mode)  # mkstemp makes 0600; results are files like any other
-        for name, tmp in staged:
-            os.replace(tmp, out / name)
+        _rename_all_or_none(out, staged)
     except OSError as e:
         raise DiscoverageIOError(f"{out}: cannot write the results: {e}") from e
     finally:
         for _, tmp in staged:
             if tmp.exists():
                 tmp.unlink()
+
+
+def _rename_all_or_none(out: Path, staged: list[tuple[str, Path]]) -> None:
+    """Renames each staged file to its name in ``out``; an existing file is first moved
+    aside, and put back if any rename fails (the new files placed so far are removed)."""
+    aside: list[tuple[Path, Path]] = []  # (final name, where the earlier file waits)
+    placed: list[Path] = []
+    try:
+        for name, tmp in staged:
+            final = out / name
+            if final.exists():
+                fd, spare_name = tempfile.mkstemp(prefix=f".{name}.", suffix=".old", dir=out)
+                os.close(fd)
+                try:
+                    os.replace(final, spare_name)
+                except BaseException:
+                    os.unlink(spare_name)
+                    raise
+                aside.append((final, Path(spare_name)))
+            os.replace(tmp, final)
+            placed.append(final)
+    except BaseException:
+        kept = {final for final, _ in aside}
+        for final in placed:
+            if final not in kept:
+                final.unlink(missing_ok=True)
+        for final, spare in aside:
+            os.replace(spare, final)
+        raise
+    for _, spare in aside:
+        spare.unlink(missing_ok=True)
 
 
 def result_files(result: _core.RunResult) -> dict[str, str]:
