@@ -720,20 +720,17 @@ def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
         _core.run_batch(scenarios, threads=t)
     times: dict[int, list[float]] = {t: [] for t in threads}
     runs_seen: dict[int, list[tuple[int, bytes, bytes]]] = {}
-    iterations: list[int] = []
     for rep in range(max(1, repeats)):
         order = threads if rep % 2 == 0 else threads[::-1]
         for t in order:
             t0 = time.perf_counter()
             results = _core.run_batch(scenarios, threads=t)
             times[t].append(time.perf_counter() - t0)
-            if t not in runs_seen:
+            if t not in runs_seen:  # the first repeat's runs, for the comparison
                 runs_seen[t] = run_signatures(results)
-                iterations = [r.iterations for r in results]
     medians = {t: statistics.median(v) for t, v in times.items()}
     same = all(v == runs_seen[1] for v in runs_seen.values())
     two = 2 if 2 in medians else max(medians)
-
     return {
         "runs": runs,
         "threads": threads,
@@ -743,7 +740,7 @@ def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
         "speedup_all_threads": paired_speedup(times[1], times[max(threads)]),
         "speedup_of_medians_2_threads": medians[1] / medians[two],
         "same_results": same,
-        "mean_iterations": statistics.mean(iterations),
+        "mean_iterations": statistics.mean(k for k, _, _ in runs_seen[1]),
     }
 
 
