@@ -287,7 +287,7 @@ impl RobotIndex {
         let whole = self.nx.max(self.ny);
         // Buckets a robot within `reach` can be in: |dx| < reach is at most
         // ceil(reach / size) buckets away, one more for the rounding of the assignment.
-        let r = ((reach + self.margin) * self.inv_size).ceil();
+        let r = ((reach.abs() + self.margin) * self.inv_size).ceil();
         // A reach past the grid, or NaN: scan everyone (the exact test then decides).
         let covers_all = r.is_nan() || r >= whole as f64;
         if self.positions.len() <= BRUTE_FORCE_MAX || covers_all {

@@ -646,6 +646,9 @@ fn reach_of_zero_infinity_and_nan() {
     assert_eq!(count(1.0 + 1e-12), 5);
     assert_eq!(count(f64::INFINITY), 100);
     assert_eq!(count(f64::NAN), 0);
+    // Only reach * reach counts, as in the formula: a negative reach is its magnitude.
+    assert_eq!(count(3.5), 37);
+    assert_eq!(count(-3.5), 37);
 }
 
 #[test]
