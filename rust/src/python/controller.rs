@@ -1,0 +1,216 @@
+//! `Controller` and `ControlDecision`: the decision for a robot stack with its own map.
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+
+use crate::controller::{Controller, ControllerParams, Decision};
+use crate::frontier::Frontier;
+use crate::geometry::{ConvexRegion, Vec2};
+use crate::grid::{state, GridMap, GridSpec, Neighbourhood};
+use crate::objective::HeadingMode;
+
+use super::convert::*;
+use super::errors::*;
+
+/// DisCoverage's decision for a robot stack that brings its own occupancy grid.
+#[pyclass(name = "Controller", module = "discoverage._core", frozen)]
+pub(crate) struct PyController {
+    pub(crate) inner: Controller,
+    neighbourhood: Neighbourhood,
+    free_threshold: i64,
+    occupied_threshold: i64,
+}
+
+/// What the controller decided.
+#[pyclass(name = "ControlDecision", module = "discoverage._core", frozen)]
+pub(crate) struct PyDecision {
+    /// New headings, (n,), radians in (-pi, pi].
+    #[pyo3(get)]
+    headings: Py<PyArray1<f64>>,
+    /// Robots that fell back to centroidal search, (n,) bool.
+    #[pyo3(get)]
+    fallback: Py<PyArray1<bool>>,
+    /// Targets (n, 2): the centroid for fallback robots, one step ahead for the others.
+    #[pyo3(get)]
+    targets: Py<PyArray2<f64>>,
+    /// Positions after one step of length `speed`, cut at each robot's cell, (n, 2).
+    #[pyo3(get)]
+    next_positions: Py<PyArray2<f64>>,
+    /// Voronoi cells, a list of (k, 2) arrays.
+    #[pyo3(get)]
+    cells: Py<PyList>,
+    /// Frontier cell centres found in the grid, (f, 2), and their owners (f,).
+    #[pyo3(get)]
+    frontier: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    frontier_owners: Py<PyArray1<u32>>,
+}
+
+#[pymethods]
+impl PyController {
+    #[new]
+    #[pyo3(signature = (region, *, density=None, theta=0.5, sigma=2.0, speed=0.4,
+        heading_mode="local", neighbourhood=8, stay_in_cell=true, robot_radius=0.0,
+        free_threshold=25, occupied_threshold=65))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        region: Bound<'_, PyAny>,
+        density: Option<Bound<'_, PyAny>>,
+        theta: f64,
+        sigma: f64,
+        speed: f64,
+        heading_mode: &str,
+        neighbourhood: i64,
+        stay_in_cell: bool,
+        robot_radius: f64,
+        free_threshold: i64,
+        occupied_threshold: i64,
+    ) -> PyResult<Self> {
+        let corners: Vec<[f64; 2]> = points(&region, "region")?
+            .iter()
+            .map(|p| [p.x, p.y])
+            .collect();
+        let region = ConvexRegion::new(&corners).or_raise(py)?;
+        if !(0..=100).contains(&free_threshold) {
+            return Err(param_error(py, "free_threshold", "must be in 0..=100"));
+        }
+        if !(free_threshold < occupied_threshold && occupied_threshold <= 100) {
+            return Err(param_error(
+                py,
+                "occupied_threshold",
+                "must be in free_threshold+1..=100",
+            ));
+        }
+        let params = ControllerParams {
+            theta,
+            sigma,
+            speed,
+            heading_mode: HeadingMode::from_name(heading_mode).or_raise(py)?,
+            stay_in_cell,
+            robot_radius,
+        };
+        let density = density_from_py(density.as_ref())?;
+        Ok(PyController {
+            inner: Controller::new(region, density, params).or_raise(py)?,
+            neighbourhood: Neighbourhood::from_size(neighbourhood).or_raise(py)?,
+            free_threshold,
+            occupied_threshold,
+        })
+    }
+
+    /// Decides new headings from an occupancy grid in the ROS `nav_msgs/OccupancyGrid`
+    /// convention: shape (height, width), row 0 at `origin` (the lower-left corner), values
+    /// -1 unknown, 0..=100 occupancy probability (<= free_threshold free, >=
+    /// occupied_threshold occupied, between: unknown). Cells outside the region are ignored.
+    #[pyo3(signature = (occupancy, origin, resolution, positions, headings=None))]
+    fn decide(
+        &self,
+        py: Python<'_>,
+        occupancy: Bound<'_, PyAny>,
+        origin: Bound<'_, PyAny>,
+        resolution: f64,
+        positions: Bound<'_, PyAny>,
+        headings: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<PyDecision> {
+        let np = py.import("numpy")?;
+        let arr = np.call_method1("asarray", (&occupancy,))?;
+        let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+        if kind != "i" && kind != "u" {
+            return Err(param_error(
+                py,
+                "occupancy",
+                format!("must be an integer array (ROS int8 convention), got dtype kind {kind:?}"),
+            ));
+        }
+        let arr = arr.call_method1("astype", ("int64",))?;
+        let grid: PyReadonlyArray2<'_, i64> = arr.extract().map_err(|_| {
+            param_error(
+                py,
+                "occupancy",
+                "must be a 2-D array of shape (height, width)",
+            )
+        })?;
+        let origin = point(&origin, "origin")?;
+        let positions = points(&positions, "positions")?;
+        let headings = match headings {
+            Some(h) => values1(&h, "headings")?,
+            None => vec![0.0; positions.len()],
+        };
+        let view = grid.as_array();
+        let spec = GridSpec::new(origin, resolution, view.ncols(), view.nrows()).or_raise(py)?;
+        let mut states = Vec::with_capacity(spec.len());
+        for (iy, row) in view.rows().into_iter().enumerate() {
+            for (ix, &v) in row.iter().enumerate() {
+                let s = match v {
+                    _ if !self.inner.region().contains(spec.centre_of(ix, iy)) => state::OBSTACLE,
+                    -1 => state::UNKNOWN,
+                    v if (0..=self.free_threshold).contains(&v) => state::FREE,
+                    v if (self.occupied_threshold..=100).contains(&v) => state::OBSTACLE,
+                    v if (0..=100).contains(&v) => state::UNKNOWN,
+                    v => {
+                        return Err(param_error(
+                            py,
+                            "occupancy",
+                            format!(
+                                "value {v} at row {iy}, column {ix}: values must be -1 or 0..=100"
+                            ),
+                        ))
+                    }
+                };
+                states.push(s);
+            }
+        }
+        let neighbourhood = self.neighbourhood;
+        let controller = &self.inner;
+        let decided = guarded(
+            py,
+            move || -> crate::error::Result<(Decision, Vec<Vec2>)> {
+                let mut map = GridMap::from_states(spec, states)?;
+                let frontier = Frontier::scan(&mut map, neighbourhood);
+                let d = controller.decide(&map, frontier.cells(), &positions, &headings)?;
+                let centres = frontier
+                    .cells()
+                    .iter()
+                    .map(|&c| spec.centre(c as usize))
+                    .collect();
+                Ok((d, centres))
+            },
+        )?;
+        let (d, centres) = decided.or_raise(py)?;
+        Ok(PyDecision {
+            headings: PyArray1::from_vec(py, d.headings).unbind(),
+            fallback: PyArray1::from_vec(py, d.fallback).unbind(),
+            targets: points_to_py(py, &d.targets).unbind(),
+            next_positions: points_to_py(py, &d.next_positions).unbind(),
+            cells: cells_to_py(py, &d.cells)?.unbind(),
+            frontier: points_to_py(py, &centres).unbind(),
+            frontier_owners: PyArray1::from_vec(py, d.owners).unbind(),
+        })
+    }
+
+    #[getter]
+    fn theta(&self) -> f64 {
+        self.inner.params().theta
+    }
+    #[getter]
+    fn sigma(&self) -> f64 {
+        self.inner.params().sigma
+    }
+    #[getter]
+    fn speed(&self) -> f64 {
+        self.inner.params().speed
+    }
+    #[getter]
+    fn heading_mode(&self) -> &'static str {
+        self.inner.params().heading_mode.name()
+    }
+}
+
+#[pymethods]
+impl PyDecision {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!("ControlDecision(robots={})", self.headings.bind(py).len())
+    }
+}

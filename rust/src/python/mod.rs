@@ -1,0 +1,42 @@
+//! Python bindings (`discoverage._core`): conversions and error mapping only, no logic.
+//!
+//! Arrays come in through `numpy` without copies where the dtype already matches (any
+//! strides are read correctly), and go out as arrays that take over Rust's buffers.
+//! Heavy calls release the GIL. One module per concern:
+//!
+//! - `errors`: the core's errors to Python exception classes, panics to `InternalError`;
+//! - `convert`: arrays, points and densities in and out;
+//! - `scenario`, `simulation`, `controller`: the classes;
+//! - `functions`: the module-level functions.
+
+mod controller;
+mod convert;
+mod errors;
+mod functions;
+mod scenario;
+mod simulation;
+
+use pyo3::prelude::*;
+
+use controller::{PyController, PyDecision};
+use functions::*;
+use scenario::PyScenario;
+use simulation::{PyRunResult, PySimulation};
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<PyScenario>()?;
+    m.add_class::<PySimulation>()?;
+    m.add_class::<PyRunResult>()?;
+    m.add_class::<PyController>()?;
+    m.add_class::<PyDecision>()?;
+    m.add_function(wrap_pyfunction!(objective, m)?)?;
+    m.add_function(wrap_pyfunction!(objective_derivative, m)?)?;
+    m.add_function(wrap_pyfunction!(best_heading, m)?)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(partition, m)?)?;
+    m.add_function(wrap_pyfunction!(time_partition, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,373 @@
+//! `Simulation` and `RunResult`.
+
+use std::time::{Duration, Instant};
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::geometry::Vec2;
+use crate::scenario::Scenario;
+use crate::simulation::{EndReason, History, Simulation, Summary};
+
+use super::convert::*;
+use super::errors::*;
+use super::scenario::*;
+
+/// One exploration run: `step()` or `run()`, and read access to the state.
+#[pyclass(name = "Simulation", module = "discoverage._core")]
+pub(crate) struct PySimulation {
+    pub(crate) inner: Simulation,
+}
+
+/// How long `run()` works without the GIL before it looks for Ctrl-C.
+pub(crate) const SIGNAL_CHECK: Duration = Duration::from_millis(50);
+
+#[pymethods]
+impl PySimulation {
+    #[new]
+    fn new(py: Python<'_>, scenario: &PyScenario) -> PyResult<Self> {
+        let s = scenario.inner.clone();
+        let inner = guarded(py, move || Simulation::new(&s))?.or_raise(py)?;
+        Ok(PySimulation { inner })
+    }
+
+    /// One iteration (decide, move, sense). Returns the end reason once the run is over,
+    /// else None.
+    fn step(&mut self, py: Python<'_>) -> PyResult<Option<&'static str>> {
+        let sim = &mut self.inner;
+        Ok(guarded(py, move || sim.step())?.map(EndReason::name))
+    }
+
+    /// Runs until the run ends (or `max_steps` more iterations), then returns the result.
+    /// Ctrl-C raises KeyboardInterrupt within a fraction of a second; the simulation stays
+    /// usable.
+    #[pyo3(signature = (max_steps=None))]
+    fn run(&mut self, py: Python<'_>, max_steps: Option<i64>) -> PyResult<PyRunResult> {
+        let mut left = match max_steps {
+            Some(k) => non_negative(py, k, "max_steps")?,
+            None => u64::MAX,
+        };
+        while left > 0 && self.inner.end_reason().is_none() {
+            let sim = &mut self.inner;
+            let done = guarded(py, || {
+                let start = Instant::now();
+                while left > 0 && start.elapsed() < SIGNAL_CHECK {
+                    left -= 1;
+                    if sim.step().is_some() {
+                        return true;
+                    }
+                }
+                false
+            })?;
+            py.check_signals()?;
+            if done {
+                break;
+            }
+        }
+        self.result(py)
+    }
+
+    /// Marks as explored every cell within `radius` metres (default: the vision radius) of
+    /// each of `points` (n, 2): prior knowledge of the map. Returns the number of cells
+    /// newly explored.
+    #[pyo3(signature = (points, radius=None))]
+    fn reveal(
+        &mut self,
+        py: Python<'_>,
+        points: Bound<'_, PyAny>,
+        radius: Option<f64>,
+    ) -> PyResult<usize> {
+        let pts = self::points(&points, "points")?;
+        let sim = &mut self.inner;
+        guarded(py, move || sim.reveal(&pts, radius))?.or_raise(py)
+    }
+
+    /// Runs up to `steps` iterations with each phase timed; returns a dict of arrays of
+    /// seconds per iteration: partition, ownership, heading, motion, sensing, total.
+    fn profile<'py>(&mut self, py: Python<'py>, steps: i64) -> PyResult<Bound<'py, PyDict>> {
+        let steps = non_negative(py, steps, "steps")?;
+        let sim = &mut self.inner;
+        let rows = guarded(py, move || {
+            sim.set_profiling(true);
+            let mut rows = Vec::new();
+            for _ in 0..steps {
+                if sim.end_reason().is_some() {
+                    break;
+                }
+                let start = Instant::now();
+                sim.step();
+                let total = start.elapsed().as_secs_f64();
+                if let Some(t) = sim.last_phase_times() {
+                    rows.push([
+                        t.partition,
+                        t.ownership,
+                        t.heading,
+                        t.motion,
+                        t.sensing,
+                        total,
+                    ]);
+                }
+            }
+            sim.set_profiling(false);
+            rows
+        })?;
+        let out = PyDict::new(py);
+        let names = [
+            "partition",
+            "ownership",
+            "heading",
+            "motion",
+            "sensing",
+            "total",
+        ];
+        for (k, name) in names.iter().enumerate() {
+            out.set_item(
+                *name,
+                PyArray1::from_vec(py, rows.iter().map(|r| r[k]).collect()),
+            )?;
+        }
+        Ok(out)
+    }
+
+    /// The result so far (metrics per iteration, trajectories, summary).
+    fn result(&self, py: Python<'_>) -> PyResult<PyRunResult> {
+        PyRunResult::from_simulation(py, &self.inner)
+    }
+
+    /// The scenario being run.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario {
+            inner: self.inner.scenario().clone(),
+        }
+    }
+    #[getter]
+    fn iteration(&self) -> usize {
+        self.inner.iteration()
+    }
+    /// "complete", "max_iterations", "stalled", or None while the run goes on.
+    #[getter]
+    fn end_reason(&self) -> Option<&'static str> {
+        self.inner.end_reason().map(EndReason::name)
+    }
+    #[getter]
+    fn done(&self) -> bool {
+        self.inner.end_reason().is_some()
+    }
+    /// Robot positions, shape (n, 2), metres.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        points_to_py(py, self.inner.positions())
+    }
+    /// Robot headings, shape (n,), radians.
+    #[getter]
+    fn headings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.headings().to_vec())
+    }
+    /// Cell states, shape (ny, nx), uint8: 0 unknown, 1 free, 2 obstacle, 3 frontier.
+    /// A snapshot (the simulation keeps running on its own copy).
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
+        states_to_py(py, self.inner.grid())
+    }
+    /// Lower-left corner of cell (0, 0), metres.
+    #[getter]
+    fn origin(&self) -> (f64, f64) {
+        let o = self.inner.grid().spec().origin;
+        (o.x, o.y)
+    }
+    #[getter]
+    fn resolution(&self) -> f64 {
+        self.inner.grid().spec().resolution
+    }
+    /// Voronoi cells of the robots at their current positions: a list of (k, 2) arrays.
+    #[getter]
+    fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        cells_to_py(py, &self.inner.cells())
+    }
+    /// Linear indices (row-major) of the frontier cells, increasing.
+    #[getter]
+    fn frontier_indices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        PyArray1::from_vec(py, self.inner.frontier().cells().to_vec())
+    }
+    /// Centres of the frontier cells, shape (f, 2), metres.
+    #[getter]
+    fn frontier<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let spec = self.inner.grid().spec();
+        let pts: Vec<Vec2> = self
+            .inner
+            .frontier()
+            .cells()
+            .iter()
+            .map(|&c| spec.centre(c as usize))
+            .collect();
+        points_to_py(py, &pts)
+    }
+    /// The robot owning each frontier cell (order of `frontier`).
+    #[getter]
+    fn frontier_owners<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        PyArray1::from_vec(py, self.inner.frontier_owners())
+    }
+    /// Which robots fell back to centroidal search in the last iteration, shape (n,).
+    #[getter]
+    fn fallback<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        let f = self.inner.last_decision().map_or_else(
+            || vec![false; self.inner.positions().len()],
+            |d| d.fallback.clone(),
+        );
+        PyArray1::from_vec(py, f)
+    }
+    #[getter]
+    fn explored_fraction(&self) -> f64 {
+        self.inner
+            .history()
+            .metrics
+            .last()
+            .map_or(0.0, |m| m.explored_fraction)
+    }
+    #[getter]
+    fn cells_in_region(&self) -> usize {
+        self.inner.region_cells()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Simulation(scenario={:?}, iteration={}, explored={:.4}, end_reason={:?})",
+            self.inner.scenario().name,
+            self.inner.iteration(),
+            self.explored_fraction(),
+            self.end_reason()
+        )
+    }
+}
+
+/// What a run recorded: arrays indexed by iteration (index 0 is the start, after the
+/// initial sensing), trajectories, and the summary figures.
+#[pyclass(name = "RunResult", module = "discoverage._core", frozen)]
+pub(crate) struct PyRunResult {
+    #[pyo3(get)]
+    explored_fraction: Py<PyArray1<f64>>,
+    #[pyo3(get)]
+    explored_cells: Py<PyArray1<u64>>,
+    #[pyo3(get)]
+    newly_explored: Py<PyArray1<u64>>,
+    #[pyo3(get)]
+    frontier_cells: Py<PyArray1<u64>>,
+    #[pyo3(get)]
+    fallback_robots: Py<PyArray1<u64>>,
+    #[pyo3(get)]
+    min_distance: Py<PyArray1<f64>>,
+    /// (K+1, n, 2)
+    #[pyo3(get)]
+    positions: Py<PyArray3<f64>>,
+    /// (K+1, n)
+    #[pyo3(get)]
+    headings: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    iterations: usize,
+    #[pyo3(get)]
+    end_reason: Option<&'static str>,
+    #[pyo3(get)]
+    cells_in_region: usize,
+    #[pyo3(get)]
+    scenario: Py<PyScenario>,
+    summary: Py<PyDict>,
+}
+
+impl PyRunResult {
+    pub(crate) fn from_simulation(py: Python<'_>, sim: &Simulation) -> PyResult<Self> {
+        let summary = sim.summary();
+        Self::from_parts(
+            py,
+            sim.scenario(),
+            sim.history(),
+            &summary,
+            sim.region_cells(),
+        )
+    }
+
+    pub(crate) fn from_parts(
+        py: Python<'_>,
+        scenario: &Scenario,
+        h: &History,
+        s: &Summary,
+        region_cells: usize,
+    ) -> PyResult<Self> {
+        let m = &h.metrics;
+        let col_f = |f: fn(&crate::simulation::IterationMetrics) -> f64| {
+            PyArray1::from_vec(py, m.iter().map(f).collect()).unbind()
+        };
+        let col_u = |f: fn(&crate::simulation::IterationMetrics) -> usize| {
+            PyArray1::from_vec(py, m.iter().map(|r| f(r) as u64).collect()).unbind()
+        };
+        let k = h.positions.len();
+        let n = scenario.robots.len();
+        let flat: Vec<f64> = h
+            .positions
+            .iter()
+            .flat_map(|ps| ps.iter().flat_map(|p| [p.x, p.y]))
+            .collect();
+        let positions = Array3::from_shape_vec((k, n, 2), flat)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py)
+            .unbind();
+        let headings = Array2::from_shape_vec((k, n), h.headings.concat())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py)
+            .unbind();
+        let summary = PyDict::new(py);
+        summary.set_item("scenario", &scenario.name)?;
+        summary.set_item("robots", n)?;
+        summary.set_item("iterations", s.iterations)?;
+        summary.set_item("end_reason", s.end_reason.map(EndReason::name))?;
+        summary.set_item("explored_fraction", s.explored_fraction)?;
+        summary.set_item("cells_in_region", region_cells)?;
+        for (level, at) in s.iterations_to {
+            summary.set_item(format!("iterations_to_{level}"), at)?;
+        }
+        summary.set_item("mean_newly_explored", s.mean_newly_explored)?;
+        summary.set_item("time_optimal_rate", s.time_optimal_rate)?;
+        summary.set_item("path_lengths", s.path_lengths.clone())?;
+        summary.set_item(
+            "min_distance",
+            s.min_distance.is_finite().then_some(s.min_distance),
+        )?;
+        Ok(PyRunResult {
+            explored_fraction: col_f(|r| r.explored_fraction),
+            explored_cells: col_u(|r| r.explored_cells),
+            newly_explored: col_u(|r| r.newly_explored),
+            frontier_cells: col_u(|r| r.frontier_cells),
+            fallback_robots: col_u(|r| r.fallback_robots),
+            min_distance: col_f(|r| r.min_distance),
+            positions,
+            headings,
+            iterations: s.iterations,
+            end_reason: s.end_reason.map(EndReason::name),
+            cells_in_region: region_cells,
+            scenario: Py::new(
+                py,
+                PyScenario {
+                    inner: scenario.clone(),
+                },
+            )?,
+            summary: summary.unbind(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyRunResult {
+    /// The summary figures as a dict (a fresh copy each call).
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.summary.bind(py).copy()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "RunResult(iterations={}, end_reason={:?})",
+            self.iterations, self.end_reason
+        )
+    }
+}
