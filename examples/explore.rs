@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Scenario::preset(&arg)?
     };
     let mut sim = Simulation::new(&scenario)?;
-    let end = sim.run();
+    let end = sim.run()?;
     let s = sim.summary();
     println!(
         "{}: {} after {} iterations",

@@ -38,6 +38,7 @@ from discoverage.errors import (
     ScenarioFileError,
     UnknownPresetError,
 )
+from discoverage.planning import Planner, View, run_planner
 
 #: Cell state values in ``Simulation.states``.
 UNKNOWN, FREE, OBSTACLE, FRONTIER = 0, 1, 2, 3
@@ -54,12 +55,14 @@ __all__ = [
     "InputError",
     "InternalError",
     "ParameterError",
+    "Planner",
     "RegionError",
     "RunResult",
     "Scenario",
     "ScenarioFileError",
     "Simulation",
     "UnknownPresetError",
+    "View",
     "__version__",
     "best_heading",
     "objective",
@@ -67,5 +70,6 @@ __all__ = [
     "partition",
     "presets",
     "run_batch",
+    "run_planner",
     "time_partition",
 ]

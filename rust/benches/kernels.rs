@@ -23,7 +23,7 @@ use discoverage::grid::GridMap;
 use discoverage::objective::{HeadingMode, RobotObjective};
 use discoverage::partition::voronoi_cells;
 use discoverage::random::SplitMix64;
-use discoverage::sensing::{DiscSensor, Sensor};
+use discoverage::sensing::DiscSensor;
 use discoverage::{Scenario, Simulation};
 
 /// The paper's parameters (theta, sigma) and cell area (0.4 m cells).
@@ -133,7 +133,7 @@ fn frontier(c: &mut Criterion) {
         b.iter_batched_ref(
             || (grid.clone(), frontier.clone(), Vec::with_capacity(128)),
             |(grid, frontier, revealed)| {
-                sensor.sense(grid, at, revealed);
+                sensor.reveal(grid, at, revealed);
                 frontier.update(grid, revealed);
                 black_box(frontier.len())
             },
@@ -145,7 +145,7 @@ fn frontier(c: &mut Criterion) {
             || {
                 let (mut grid, frontier) = (grid.clone(), frontier.clone());
                 let mut revealed = Vec::with_capacity(128);
-                sensor.sense(&mut grid, at, &mut revealed);
+                sensor.reveal(&mut grid, at, &mut revealed);
                 (grid, frontier, revealed)
             },
             |(grid, frontier, revealed)| {
@@ -164,10 +164,10 @@ fn simulation_step(c: &mut Criterion) {
         b.iter_batched_ref(
             || {
                 let mut sim = Simulation::new(&scenario).expect("a valid scenario");
-                sim.run_for(10);
+                sim.run_for(10).unwrap();
                 sim
             },
-            |sim| black_box(sim.step()),
+            |sim| black_box(sim.step().unwrap()),
             BatchSize::SmallInput,
         )
     });

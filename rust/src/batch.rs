@@ -66,7 +66,7 @@ pub fn run_batch(
             .with_max_len(1)
             .map(|s| {
                 let mut sim = Simulation::new(s)?;
-                while !control.cancelled() && sim.step().is_none() {}
+                while !control.cancelled() && sim.step()?.is_none() {}
                 control.done.fetch_add(1, Ordering::Relaxed);
                 Ok(sim.into_record())
             })
@@ -90,7 +90,7 @@ mod tests {
         assert_eq!(control.done(), 12);
         for (k, s) in scenarios.iter().enumerate() {
             let mut sim = Simulation::new(s).unwrap();
-            sim.run();
+            sim.run().unwrap();
             assert_eq!(one[k].history.positions, sim.history().positions);
             assert_eq!(two[k].history.positions, sim.history().positions);
             assert_eq!(one[k].summary, sim.summary());

@@ -123,6 +123,15 @@ impl Density {
         }
     }
 
+    /// `ln(phi(q) A)` of the cell with linear index `cell` of `spec` (A the cell area; minus
+    /// infinity where phi is 0): the weight of a frontier cell in the objective, in log form.
+    #[inline]
+    pub fn log_weight(&self, spec: &GridSpec, cell: u32) -> f64 {
+        let q = spec.centre(cell as usize);
+        // ln phi + ln A: the product itself could overflow for a huge phi or cell.
+        self.at_cell(q, cell as usize).ln() + 2.0 * spec.resolution.ln()
+    }
+
     /// phi at a point; a grid density answers with the value of the cell containing it.
     /// For the grid variant, `spec` is needed: use [`Density::at_cell`].
     #[inline]

@@ -8,6 +8,17 @@
 
 use crate::grid::{state, GridMap, Neighbourhood};
 
+/// What a world keeps of each frontier cell, aligned with [`Frontier::cells`]: its weight,
+/// computed once when the cell joins the frontier, and its owner in the last decision,
+/// which the next decision's ownership checks first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontierCache {
+    /// `ln(phi(q) A)`, A the cell area (minus infinity where phi is 0).
+    pub log_weight: f64,
+    /// The robot that owned the cell in the last decision (`u32::MAX`: none yet).
+    pub owner: u32,
+}
+
 /// The frontier cells of a grid, in increasing linear index.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Frontier {
@@ -182,7 +193,7 @@ impl Frontier {
 mod tests {
     use super::*;
     use crate::geometry::{ConvexRegion, Vec2};
-    use crate::sensing::{DiscSensor, Sensor};
+    use crate::sensing::DiscSensor;
 
     fn square(side: f64) -> ConvexRegion {
         ConvexRegion::new(&[[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]]).unwrap()
@@ -212,7 +223,7 @@ mod tests {
                 let t = k as f64 * 0.37;
                 let p = Vec2::new(6.0 + 4.5 * t.cos(), 6.0 + 4.0 * (1.3 * t).sin());
                 revealed.clear();
-                sensor.sense(&mut grid, p, &mut revealed);
+                sensor.reveal(&mut grid, p, &mut revealed);
                 frontier.update(&mut grid, &revealed);
                 let mut fresh = grid.clone();
                 let full = Frontier::scan(&mut fresh, nb);
@@ -229,12 +240,12 @@ mod tests {
         let mut grid = GridMap::for_region(&region, 1.0).unwrap();
         let mut frontier = Frontier::scan(&mut grid, Neighbourhood::Eight);
         let mut revealed = Vec::new();
-        DiscSensor { radius: 0.1 }.sense(&mut grid, Vec2::new(0.5, 0.5), &mut revealed);
+        DiscSensor { radius: 0.1 }.reveal(&mut grid, Vec2::new(0.5, 0.5), &mut revealed);
         assert_eq!(revealed, vec![0]);
         frontier.update(&mut grid, &revealed);
         assert_eq!(frontier.cells(), &[1, 5, 6]);
         revealed.clear();
-        DiscSensor { radius: 0.1 }.sense(&mut grid, Vec2::new(1.5, 0.5), &mut revealed);
+        DiscSensor { radius: 0.1 }.reveal(&mut grid, Vec2::new(1.5, 0.5), &mut revealed);
         frontier.update(&mut grid, &revealed);
         assert_eq!(frontier.cells(), &[2, 5, 6, 7]);
     }

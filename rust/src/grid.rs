@@ -298,8 +298,10 @@ impl GridMap {
         &self.states
     }
 
-    /// Mutable states, for the frontier and sensing modules.
-    pub(crate) fn states_mut(&mut self) -> &mut [u8] {
+    /// Mutable states, for the frontier and for sensors. A [`crate::sensing::Sensor`] turns
+    /// only `UNKNOWN` or `FRONTIER` cells into `FREE` or `OBSTACLE` and reports each one, so
+    /// that the world's frontier and counts stay right.
+    pub fn states_mut(&mut self) -> &mut [u8] {
         &mut self.states
     }
 

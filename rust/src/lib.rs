@@ -5,12 +5,17 @@
 //! sum over the frontier cells of its cell; with no frontier it falls back to centroidal
 //! coverage. `docs/algorithm.md` fixes every detail; `README.md` has the architecture.
 //!
+//! The house: a [`World`] (truth, belief, robots, metrics) advances on moves; a [`Planner`]
+//! ([`DisCoverage`], [`Lloyd`], or a program's own) turns the belief into actions; a
+//! [`partition::Partition`] gives ownership, the motion cut and centroids; a
+//! [`sensing::Sensor`] reveals the belief; [`Simulation`] runs the loop.
+//!
 //! ```
 //! use discoverage::{Scenario, Simulation, EndReason};
 //!
 //! let scenario = Scenario::preset("paper-fig7").unwrap();
 //! let mut sim = Simulation::new(&scenario).unwrap();
-//! assert_eq!(sim.run(), EndReason::Complete);
+//! assert_eq!(sim.run().unwrap(), EndReason::Complete);
 //! let summary = sim.summary();
 //! assert!(summary.iterations < 200);
 //! ```
@@ -23,22 +28,29 @@ pub mod frontier;
 pub mod geometry;
 pub mod grid;
 mod math;
+pub mod motion;
 pub mod objective;
 pub mod partition;
+pub mod planner;
 pub mod random;
 pub mod scenario;
 pub mod sensing;
 pub mod simulation;
+pub mod world;
 
 #[cfg(feature = "python")]
 mod python;
 
 pub use batch::{run_batch, BatchControl};
-pub use controller::{Controller, ControllerParams, Decision};
+pub use controller::{Controller, ControllerParams, Decision, DisCoverage};
 pub use density::Density;
 pub use error::{Error, Result};
 pub use geometry::{ConvexPolygon, ConvexRegion, Vec2};
 pub use grid::{GridMap, GridSpec, Neighbourhood};
 pub use objective::HeadingMode;
+pub use partition::{ConvexPartition, MotionLimits, Partition};
+pub use planner::{Action, Lloyd, Planner, View};
 pub use scenario::{RobotStart, Scenario, PRESETS};
-pub use simulation::{EndReason, History, IterationMetrics, RunRecord, Simulation, Summary};
+pub use sensing::{DiscSensor, Seen, Sensor, Truth};
+pub use simulation::{Parts, PhaseTimes, RunRecord, Simulation};
+pub use world::{EndLimits, EndReason, History, IterationMetrics, Summary, World};

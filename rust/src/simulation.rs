@@ -1,84 +1,31 @@
 //! The exploration loop of Algorithm 1: decide -> move -> sense, with metrics per iteration.
+//!
+//! A [`Simulation`] ties four parts together, each replaceable: the [`World`] (truth,
+//! belief, robots, record), a [`Partition`] of it among the robots, a [`Planner`] that
+//! decides, and a [`Sensor`] that reveals. One iteration:
+//!
+//! ```text
+//! partition.update -> partition.assign (frontier owners) -> planner.plan (actions)
+//!   -> motion law (cut at each robot's motion region) -> world.advance (sense, frontier,
+//!   metrics)
+//! ```
+//!
+//! [`Simulation::apply`] runs the same iteration with actions given from outside (a Python
+//! policy, a learning agent) instead of the planner's.
 
-use crate::controller::{Controller, Decision, FrontierCache, PhaseTimes};
-use crate::error::Result;
-use crate::frontier::Frontier;
+use crate::controller::{Decision, DisCoverage};
+use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::grid::{GridMap, StateCounts};
+use crate::grid::{GridMap, GridSpec};
+use crate::motion;
+use crate::partition::{Cell, ConvexPartition, MotionLimits, Partition};
+use crate::planner::{Action, Planner, View};
 use crate::scenario::Scenario;
-use crate::sensing::{DiscSensor, Sensor};
+use crate::sensing::{DiscSensor, Sensor, Truth};
 
-/// Why a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EndReason {
-    /// No unknown cell of the region is left.
-    Complete,
-    /// The iteration limit was reached first.
-    MaxIterations,
-    /// Nothing new was explored for `stall_iterations` iterations in a row.
-    Stalled,
-}
-
-impl EndReason {
-    /// `"complete"`, `"max_iterations"` or `"stalled"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            EndReason::Complete => "complete",
-            EndReason::MaxIterations => "max_iterations",
-            EndReason::Stalled => "stalled",
-        }
-    }
-}
-
-/// What one iteration did. Index 0 of a [`History`] describes the start: its
-/// `newly_explored` counts the cells of the initial sensing, its `fallback_robots` is 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct IterationMetrics {
-    /// Explored (free) cells over the cells of the region, after sensing.
-    pub explored_fraction: f64,
-    /// Explored cells, after sensing.
-    pub explored_cells: usize,
-    /// Cells that became free in this iteration's sensing.
-    pub newly_explored: usize,
-    /// Frontier cells after sensing.
-    pub frontier_cells: usize,
-    /// Robots that fell back to centroidal search in this iteration's decision.
-    pub fallback_robots: usize,
-    /// Smallest distance between two robots after the move (infinite for one robot).
-    pub min_distance: f64,
-}
-
-/// Everything recorded over a run, one entry per iteration, index 0 the start.
-#[derive(Clone, Debug, Default)]
-pub struct History {
-    /// Metrics per iteration.
-    pub metrics: Vec<IterationMetrics>,
-    /// Positions per iteration, `N` entries each.
-    pub positions: Vec<Vec<Vec2>>,
-    /// Headings per iteration, `N` entries each.
-    pub headings: Vec<Vec<f64>>,
-}
-
-/// The figures a researcher reports for a run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Summary {
-    /// Iterations run.
-    pub iterations: usize,
-    /// Why the run ended (`None` while it runs).
-    pub end_reason: Option<EndReason>,
-    /// Explored fraction at the end.
-    pub explored_fraction: f64,
-    /// First iteration at which 90 / 95 / 98 / 100 % of the region was explored.
-    pub iterations_to: [(u32, Option<usize>); 4],
-    /// Mean newly explored cells per iteration (iterations 1..=K).
-    pub mean_newly_explored: f64,
-    /// The paper's time-optimal rate 2 N v r / A, cells per iteration.
-    pub time_optimal_rate: f64,
-    /// Distance travelled by each robot, metres.
-    pub path_lengths: Vec<f64>,
-    /// Smallest distance between two robots over the run, metres (infinite for one robot).
-    pub min_distance: f64,
-}
+pub use crate::world::{
+    min_pairwise_distance, EndLimits, EndReason, History, IterationMetrics, Summary, World,
+};
 
 /// What remains of a finished run once its map is dropped: the scenario, the record and the
 /// summary (what a batch of thousands of runs keeps).
@@ -90,48 +37,69 @@ pub struct RunRecord {
     pub history: History,
     /// The summary figures.
     pub summary: Summary,
-    /// Cells of the region.
+    /// Cells of the ground to explore (the region's cells).
     pub region_cells: usize,
+}
+
+/// Seconds spent in each phase of one iteration, when profiling (see
+/// [`Simulation::set_profiling`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// The partition (for the convex one: the robot index and the Voronoi cells).
+    pub partition: f64,
+    /// Frontier cells to their owners.
+    pub ownership: f64,
+    /// The planner (DisCoverage: objective, heading search and centroidal fallback).
+    pub heading: f64,
+    /// The move, cut at each robot's motion region.
+    pub motion: f64,
+    /// Sensing and the frontier update.
+    pub sensing: f64,
+}
+
+/// The parts of a simulation that a program may bring instead of the scenario's: `None`
+/// keeps the scenario's (DisCoverage, the ideal disc of the vision radius, the convex
+/// Voronoi partition of the region).
+#[derive(Default)]
+pub struct Parts {
+    /// The planner.
+    pub planner: Option<Box<dyn Planner>>,
+    /// The sensor.
+    pub sensor: Option<Box<dyn Sensor>>,
+    /// The partition.
+    pub partition: Option<Box<dyn Partition>>,
 }
 
 /// One exploration run (Algorithm 1 of the paper).
 pub struct Simulation {
     scenario: Scenario,
-    controller: Controller,
-    sensor: DiscSensor,
-    grid: GridMap,
-    frontier: Frontier,
-    /// Weight and last owner of each frontier cell, aligned with `frontier.cells()`.
-    cache: Vec<FrontierCache>,
-    positions: Vec<Vec2>,
-    headings: Vec<f64>,
-    region_cells: usize,
-    free_cells: usize,
-    unknown_cells: usize,
-    iteration: usize,
-    stalled_for: u64,
-    end: Option<EndReason>,
-    history: History,
+    world: World,
+    partition: Box<dyn Partition>,
+    planner: Box<dyn Planner>,
+    sensor: Box<dyn Sensor>,
+    speed: f64,
+    limits: MotionLimits,
+    /// Whether `partition` holds the cells of the current positions.
+    partition_fresh: bool,
+    actions: Vec<Action>,
     last_decision: Option<Decision>,
-    revealed: Vec<u32>,
     profiling: bool,
     last_times: Option<PhaseTimes>,
 }
 
 impl Simulation {
-    /// Sets up a run: validates the scenario, builds the grid and senses at the start
-    /// positions (S(0)).
+    /// Sets up a run of `scenario` with its own parts: validates the scenario, builds the
+    /// grid and senses at the start positions (S(0)).
     pub fn new(scenario: &Scenario) -> Result<Simulation> {
+        Simulation::with_parts(scenario, Parts::default())
+    }
+
+    /// [`Simulation::new`] with some parts brought by the caller.
+    pub fn with_parts(scenario: &Scenario, parts: Parts) -> Result<Simulation> {
         let (region, _) = scenario.validate()?;
-        let mut grid = GridMap::for_region(&region, scenario.resolution)?;
-        // Nothing is explored yet (the grid holds only unknown and obstacle cells).
-        let mut frontier = Frontier::empty(scenario.neighbourhood);
-        let StateCounts {
-            unknown, obstacle, ..
-        } = grid.count_states();
-        let region_cells = grid.states().len() - obstacle;
-        if region_cells == 0 {
-            return Err(crate::Error::param(
+        let belief = GridMap::for_region(&region, scenario.resolution)?;
+        if belief.count_states().unknown == 0 {
+            return Err(Error::param(
                 "resolution",
                 format!(
                     "no cell centre lies in the region at {} m: use a finer resolution",
@@ -139,109 +107,185 @@ impl Simulation {
                 ),
             ));
         }
-        let controller = Controller::new(
-            region,
-            scenario.density.clone(),
-            scenario.controller.clone(),
-        )?;
-        let sensor = DiscSensor {
-            radius: scenario.vision_radius,
+        let params = &scenario.controller;
+        let planner: Box<dyn Planner> = match parts.planner {
+            Some(p) => p,
+            None => Box::new(DisCoverage::new(params.clone())?),
         };
-        let positions: Vec<Vec2> = scenario.robots.iter().map(|r| r.position).collect();
-        let headings: Vec<f64> = scenario.robots.iter().map(|r| r.heading).collect();
-        let mut revealed = Vec::new();
-        for &p in &positions {
-            sensor.sense(&mut grid, p, &mut revealed);
-        }
-        let spec = *grid.spec();
-        let new_entry = |c: u32| controller.cache_entry(&spec, c);
-        let mut cache: Vec<FrontierCache> =
-            frontier.cells().iter().map(|&c| new_entry(c)).collect();
-        frontier.update_with(&mut grid, &revealed, &mut cache, &new_entry);
-        let mut sim = Simulation {
+        let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| {
+            Box::new(DiscSensor {
+                radius: scenario.vision_radius,
+            })
+        });
+        let partition = parts
+            .partition
+            .unwrap_or_else(|| Box::new(ConvexPartition::new(region)));
+        let world = World::new(
+            Truth::KnownBorder,
+            belief,
+            scenario.density.clone(),
+            scenario.neighbourhood,
+            scenario.robots.iter().map(|r| r.position).collect(),
+            scenario.robots.iter().map(|r| r.heading).collect(),
+            EndLimits {
+                max_iterations: scenario.max_iterations,
+                stall_iterations: scenario.stall_iterations,
+            },
+            sensor.as_ref(),
+        )?;
+        Ok(Simulation {
             scenario: scenario.clone(),
-            controller,
+            world,
+            partition,
+            planner,
             sensor,
-            grid,
-            frontier,
-            cache,
-            positions,
-            headings,
-            region_cells,
-            free_cells: revealed.len(),
-            unknown_cells: unknown - revealed.len(),
-            iteration: 0,
-            stalled_for: 0,
-            end: None,
-            history: History::default(),
+            speed: params.speed,
+            limits: params.motion_limits(),
+            partition_fresh: false,
+            actions: Vec::new(),
             last_decision: None,
-            revealed,
             profiling: false,
             last_times: None,
-        };
-        let initial = sim.free_cells;
-        sim.record(initial, 0);
-        sim.end = sim.check_end();
-        Ok(sim)
+        })
     }
 
-    /// Runs one iteration (decide, move, sense), unless the run has ended. Returns the end
-    /// reason once the run is over.
-    pub fn step(&mut self) -> Option<EndReason> {
-        if self.end.is_some() {
-            return self.end;
+    /// Runs one iteration (the planner decides, the robots move and sense), unless the run
+    /// has ended. Returns the end reason once the run is over. An error comes only from a
+    /// planner of the caller's that failed or gave invalid actions; nothing moved then.
+    pub fn step(&mut self) -> Result<Option<EndReason>> {
+        if let Some(end) = self.world.end_reason() {
+            return Ok(Some(end));
         }
-        let mut times = self.profiling.then(PhaseTimes::default);
-        let decision = self.controller.decide_unchecked(
-            &self.grid,
-            self.frontier.cells(),
-            Some(&self.cache),
-            &self.positions,
-            &self.headings,
-            times.as_mut(),
+        let mut clock = Clock::start(self.profiling);
+        self.refresh_partition();
+        let partition_time = clock.lap();
+        let world = &self.world;
+        let spec = world.belief().spec();
+        let owners = self.partition.as_ref().assign(
+            spec,
+            world.frontier().cells(),
+            Some(world.frontier_cache()),
         );
-        let sensing_start = self.profiling.then(std::time::Instant::now);
-        for (entry, &owner) in self.cache.iter_mut().zip(&decision.owners) {
-            entry.owner = owner;
+        let ownership_time = clock.lap();
+        let view = View {
+            belief: world.belief(),
+            frontier: world.frontier().cells(),
+            cache: Some(world.frontier_cache()),
+            owners: &owners,
+            positions: world.positions(),
+            headings: world.headings(),
+            density: world.density(),
+            partition: self.partition.as_ref(),
+            speed: self.speed,
+        };
+        let mut actions = std::mem::take(&mut self.actions);
+        let planned = self
+            .planner
+            .plan(&view, &mut actions)
+            .and_then(|()| motion::check_actions(&mut actions, world.positions().len()));
+        let heading_time = clock.lap();
+        if let Err(e) = planned {
+            self.actions = actions;
+            return Err(e);
         }
-        self.positions.clone_from(&decision.next_positions);
-        self.headings.clone_from(&decision.headings);
-        self.revealed.clear();
-        for &p in &self.positions {
-            self.sensor.sense(&mut self.grid, p, &mut self.revealed);
+        let end = self.advance(
+            &actions,
+            owners,
+            &mut clock,
+            [partition_time, ownership_time, heading_time],
+        );
+        self.actions = actions;
+        Ok(end)
+    }
+
+    /// Runs one iteration with the robots' actions given (one per robot: a heading to drive
+    /// along, or a point to drive toward), through the same motion law, sensing, frontier
+    /// update and metrics as [`Simulation::step`]. Headings outside (-π, π] are wrapped.
+    pub fn apply(&mut self, actions: &[Action]) -> Result<Option<EndReason>> {
+        if let Some(end) = self.world.end_reason() {
+            return Ok(Some(end));
         }
-        self.update_frontier();
-        if let (Some(t), Some(start)) = (times.as_mut(), sensing_start) {
-            t.sensing = start.elapsed().as_secs_f64();
-        }
-        self.last_times = times;
-        let newly = self.revealed.len();
-        self.free_cells += newly;
-        self.unknown_cells -= newly;
-        self.iteration += 1;
-        self.stalled_for = if newly == 0 { self.stalled_for + 1 } else { 0 };
-        let fallback = decision.fallback.iter().filter(|&&f| f).count();
-        self.last_decision = Some(decision);
-        self.record(newly, fallback);
-        self.end = self.check_end();
-        self.end
+        let mut actions = actions.to_vec();
+        motion::check_actions(&mut actions, self.world.positions().len())?;
+        let mut clock = Clock::start(self.profiling);
+        self.refresh_partition();
+        let partition_time = clock.lap();
+        let owners = self.partition.assign(
+            self.world.belief().spec(),
+            self.world.frontier().cells(),
+            Some(self.world.frontier_cache()),
+        );
+        let ownership_time = clock.lap();
+        Ok(self.advance(
+            &actions,
+            owners,
+            &mut clock,
+            [partition_time, ownership_time, 0.0],
+        ))
     }
 
     /// Runs until the run ends.
-    pub fn run(&mut self) -> EndReason {
+    pub fn run(&mut self) -> Result<EndReason> {
         loop {
-            if let Some(end) = self.step() {
-                return end;
+            if let Some(end) = self.step()? {
+                return Ok(end);
             }
         }
     }
 
     /// Runs at most `steps` iterations; returns the end reason if the run ended.
-    pub fn run_for(&mut self, steps: usize) -> Option<EndReason> {
+    pub fn run_for(&mut self, steps: usize) -> Result<Option<EndReason>> {
         for _ in 0..steps {
-            self.step()?;
+            if let Some(end) = self.step()? {
+                return Ok(Some(end));
+            }
         }
-        self.end
+        Ok(self.world.end_reason())
+    }
+
+    /// The partition for the current positions (computed once per iteration).
+    fn refresh_partition(&mut self) {
+        if !self.partition_fresh {
+            self.partition
+                .update(self.world.belief(), self.world.positions());
+            self.partition_fresh = true;
+        }
+    }
+
+    /// The motion law, then the world's sensing and record.
+    fn advance(
+        &mut self,
+        actions: &[Action],
+        owners: Vec<u32>,
+        clock: &mut Clock,
+        [partition, ownership, heading]: [f64; 3],
+    ) -> Option<EndReason> {
+        let world = &self.world;
+        let moves = motion::moves(actions, world.positions(), world.headings(), self.speed);
+        let next = motion::next_positions(&moves, self.partition.as_ref(), &self.limits);
+        let motion_time = clock.lap();
+        // The cells stay with the partition ([`Simulation::cells`]): no copy per iteration.
+        let decision = Decision::new(&moves, next, Vec::new(), owners);
+        let fallback = decision.fallback.iter().filter(|&&f| f).count();
+        let end = self.world.advance(
+            &decision.next_positions,
+            &decision.headings,
+            Some(&decision.owners),
+            fallback,
+            self.sensor.as_ref(),
+        );
+        self.partition_fresh = false;
+        if self.profiling {
+            self.last_times = Some(PhaseTimes {
+                partition,
+                ownership,
+                heading,
+                motion: motion_time,
+                sensing: clock.lap(),
+            });
+        }
+        self.last_decision = Some(decision);
+        end
     }
 
     /// Turns the timing of each phase of an iteration on or off (off by default: it costs a
@@ -260,139 +304,85 @@ impl Simulation {
     /// or a map handed over from an earlier run. The explored cells are added to the current
     /// iteration's record; no iteration is run. Returns the number of cells newly explored.
     pub fn reveal(&mut self, points: &[Vec2], radius: Option<f64>) -> Result<usize> {
-        if let Some(p) = points
-            .iter()
-            .find(|p| !(p.x.is_finite() && p.y.is_finite()))
-        {
-            return Err(crate::Error::param(
-                "points",
-                format!("({}, {}) is not finite", p.x, p.y),
-            ));
-        }
-        let sensor = match radius {
-            Some(r) if !(r.is_finite() && r >= 0.0) => {
-                return Err(crate::Error::param(
-                    "radius",
-                    format!("must be finite and >= 0, got {r}"),
-                ))
-            }
-            Some(r) => DiscSensor { radius: r },
-            None => self.sensor,
-        };
-        self.revealed.clear();
-        for &p in points {
-            sensor.sense(&mut self.grid, p, &mut self.revealed);
-        }
-        self.update_frontier();
-        let newly = self.revealed.len();
-        self.free_cells += newly;
-        self.unknown_cells -= newly;
-        if let Some(m) = self.history.metrics.last_mut() {
-            m.explored_cells = self.free_cells;
-            m.explored_fraction = self.free_cells as f64 / self.region_cells.max(1) as f64;
-            m.frontier_cells = self.frontier.len();
-            m.newly_explored += newly;
-        }
-        if self.end.is_none() || self.end == Some(EndReason::Complete) {
-            self.end = self.check_end();
-        }
-        Ok(newly)
-    }
-
-    /// The frontier (and its weights) after the cells in `self.revealed` turned free.
-    fn update_frontier(&mut self) {
-        let spec = *self.grid.spec();
-        let controller = &self.controller;
-        self.frontier
-            .update_with(&mut self.grid, &self.revealed, &mut self.cache, &|c| {
-                controller.cache_entry(&spec, c)
-            });
-    }
-
-    fn check_end(&self) -> Option<EndReason> {
-        if self.unknown_cells == 0 {
-            Some(EndReason::Complete)
-        } else if self.iteration as u64 >= self.scenario.max_iterations {
-            Some(EndReason::MaxIterations)
-        } else if self.stalled_for >= self.scenario.stall_iterations {
-            Some(EndReason::Stalled)
-        } else {
-            None
-        }
-    }
-
-    fn record(&mut self, newly: usize, fallback: usize) {
-        self.history.metrics.push(IterationMetrics {
-            explored_fraction: self.free_cells as f64 / self.region_cells.max(1) as f64,
-            explored_cells: self.free_cells,
-            newly_explored: newly,
-            frontier_cells: self.frontier.len(),
-            fallback_robots: fallback,
-            min_distance: min_pairwise_distance(&self.positions),
-        });
-        self.history.positions.push(self.positions.clone());
-        self.history.headings.push(self.headings.clone());
+        let radius = radius.unwrap_or(self.scenario.vision_radius);
+        self.world.reveal(points, radius)
     }
 
     /// The scenario being run.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
-    /// The controller (region, density, parameters).
-    pub fn controller(&self) -> &Controller {
-        &self.controller
+    /// The world: truth, belief, robots and record.
+    pub fn world(&self) -> &World {
+        &self.world
     }
-    /// The map.
+    /// The robots' belief of the map.
     pub fn grid(&self) -> &GridMap {
-        &self.grid
+        self.world.belief()
     }
     /// The frontier cells, increasing linear index.
-    pub fn frontier(&self) -> &Frontier {
-        &self.frontier
+    pub fn frontier(&self) -> &crate::frontier::Frontier {
+        self.world.frontier()
     }
     /// Current positions.
     pub fn positions(&self) -> &[Vec2] {
-        &self.positions
+        self.world.positions()
     }
     /// Current headings.
     pub fn headings(&self) -> &[f64] {
-        &self.headings
+        self.world.headings()
     }
     /// Iterations run so far.
     pub fn iteration(&self) -> usize {
-        self.iteration
+        self.world.iteration()
     }
     /// Why the run ended, or `None` while it goes on.
     pub fn end_reason(&self) -> Option<EndReason> {
-        self.end
+        self.world.end_reason()
     }
-    /// Cells of the region.
+    /// Cells of the region (the ground to explore).
     pub fn region_cells(&self) -> usize {
-        self.region_cells
+        self.world.ground_cells()
     }
-    /// The decision of the last iteration (cells, owners, fallback), if any ran.
+    /// The decision of the last iteration (headings, targets, owners, fallback), if any ran;
+    /// its `cells` are left empty ([`Simulation::cells`] has them).
     pub fn last_decision(&self) -> Option<&Decision> {
         self.last_decision.as_ref()
     }
     /// The record so far.
     pub fn history(&self) -> &History {
-        &self.history
+        self.world.history()
     }
 
-    /// The Voronoi cells of the robots at their current positions.
-    pub fn cells(&self) -> Vec<crate::partition::Cell> {
-        crate::partition::voronoi_cells(self.controller.region(), &self.positions)
+    /// The cells of the robots at their current positions (for the convex partition, the
+    /// Voronoi polygons; empty for a partition not made of polygons).
+    pub fn cells(&mut self) -> Vec<Cell> {
+        self.refresh_partition();
+        self.partition
+            .polygons()
+            .map(<[Cell]>::to_vec)
+            .unwrap_or_default()
     }
 
     /// Owner of each current frontier cell (order of [`Simulation::frontier`]).
-    pub fn frontier_owners(&self) -> Vec<u32> {
-        let index = crate::partition::RobotIndex::new(&self.positions);
-        let spec = self.grid.spec();
-        self.frontier
-            .cells()
-            .iter()
-            .map(|&c| index.nearest(spec.centre(c as usize)) as u32)
-            .collect()
+    pub fn frontier_owners(&mut self) -> Vec<u32> {
+        self.refresh_partition();
+        self.partition.assign(
+            self.world.belief().spec(),
+            self.world.frontier().cells(),
+            None,
+        )
+    }
+
+    /// `phi(q) A` of each current frontier cell (order of [`Simulation::frontier`]), A the
+    /// cell area: the weights of the objective.
+    pub fn frontier_weights(&self) -> Vec<f64> {
+        self.world.frontier_weights()
+    }
+
+    /// The grid geometry.
+    pub fn spec(&self) -> &GridSpec {
+        self.world.belief().spec()
     }
 
     /// The run's record, without the map.
@@ -400,71 +390,38 @@ impl Simulation {
         let summary = self.summary();
         RunRecord {
             summary,
-            region_cells: self.region_cells,
-            history: self.history,
+            region_cells: self.world.ground_cells(),
+            history: self.world.into_history(),
             scenario: self.scenario,
         }
     }
 
     /// The summary figures of the run so far.
     pub fn summary(&self) -> Summary {
-        let m = &self.history.metrics;
-        let first = |level: f64| {
-            m.iter()
-                .position(|r| r.explored_cells as f64 >= level * self.region_cells as f64 - 1e-9)
-        };
-        let n = self.positions.len() as f64;
-        let area = self.scenario.resolution * self.scenario.resolution;
-        let mut path_lengths = vec![0.0; self.positions.len()];
-        for w in self.history.positions.windows(2) {
-            for (i, (a, b)) in w[0].iter().zip(&w[1]).enumerate() {
-                path_lengths[i] += (b - a).norm();
-            }
-        }
-        let newly: usize = m.iter().skip(1).map(|r| r.newly_explored).sum();
-        Summary {
-            iterations: self.iteration,
-            end_reason: self.end,
-            explored_fraction: m.last().map_or(0.0, |r| r.explored_fraction),
-            iterations_to: [
-                (90, first(0.90)),
-                (95, first(0.95)),
-                (98, first(0.98)),
-                (100, first(1.0)),
-            ],
-            mean_newly_explored: if self.iteration > 0 {
-                newly as f64 / self.iteration as f64
-            } else {
-                0.0
-            },
-            time_optimal_rate: 2.0
-                * n
-                * self.scenario.controller.speed
-                * self.scenario.vision_radius
-                / area,
-            path_lengths,
-            min_distance: m
-                .iter()
-                .map(|r| r.min_distance)
-                .fold(f64::INFINITY, f64::min),
-        }
+        let s = &self.scenario;
+        let n = s.robots.len() as f64;
+        let area = s.resolution * s.resolution;
+        let rate = 2.0 * n * s.controller.speed * s.vision_radius / area;
+        self.world.summary(rate)
     }
 }
 
-/// Smallest distance between two of `points` (infinite for fewer than two): a sweep over
-/// the points sorted by x, O(N log N) for spread-out robots.
-pub fn min_pairwise_distance(points: &[Vec2]) -> f64 {
-    let mut sorted: Vec<Vec2> = points.to_vec();
-    sorted.sort_by(|a, b| a.x.total_cmp(&b.x));
-    let mut best = f64::INFINITY;
-    for i in 0..sorted.len() {
-        for j in i + 1..sorted.len() {
-            let dx = sorted[j].x - sorted[i].x;
-            if dx >= best {
-                break;
+/// Lap times, or nothing at all when not profiling.
+struct Clock(Option<std::time::Instant>);
+
+impl Clock {
+    fn start(on: bool) -> Clock {
+        Clock(on.then(std::time::Instant::now))
+    }
+    fn lap(&mut self) -> f64 {
+        match &mut self.0 {
+            Some(last) => {
+                let now = std::time::Instant::now();
+                let dt = (now - *last).as_secs_f64();
+                *last = now;
+                dt
             }
-            best = best.min((sorted[j] - sorted[i]).norm());
+            None => 0.0,
         }
     }
-    best
 }

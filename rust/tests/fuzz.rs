@@ -51,7 +51,7 @@ proptest! {
         s.vision_radius = radius;
         s.max_iterations = 5;
         if let Ok(mut sim) = Simulation::new(&s) {
-            sim.run();
+            sim.run().unwrap();
             prop_assert!(sim.positions().iter().all(|p| p.x.is_finite() && p.y.is_finite()));
         }
         let _ = Scenario::from_toml_str(&s.to_toml_string());

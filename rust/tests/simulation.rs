@@ -28,7 +28,7 @@ fn scenario(corners: Vec<[f64; 2]>, starts: Vec<Vec2>, global: bool) -> Scenario
 fn paper_fig7_completes_and_keeps_robots_apart() {
     let s = Scenario::preset("paper-fig7").unwrap();
     let mut sim = Simulation::new(&s).unwrap();
-    assert_eq!(sim.run(), EndReason::Complete);
+    assert_eq!(sim.run().unwrap(), EndReason::Complete);
     let summary = sim.summary();
     assert_eq!(summary.iterations_to[3].1, Some(summary.iterations));
     assert!(summary.min_distance > 0.5, "{}", summary.min_distance);
@@ -45,7 +45,7 @@ fn results_do_not_depend_on_the_number_of_threads() {
             .unwrap();
         pool.install(|| {
             let mut sim = Simulation::new(&s).unwrap();
-            sim.run();
+            sim.run().unwrap();
             sim.history().positions.clone()
         })
     };
@@ -81,7 +81,7 @@ proptest! {
         loop {
             let before: Vec<Vec2> = sim.positions().to_vec();
             let cells = voronoi_cells(&region, &before);
-            let end = sim.step();
+            let end = sim.step().unwrap();
             for (i, p) in sim.positions().iter().enumerate() {
                 prop_assert!(region.contains(*p), "robot {} left the region: {:?}", i, p);
                 prop_assert!(cells[i].polygon.contains(*p, 1e-9), "robot {} left its cell", i);

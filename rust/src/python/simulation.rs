@@ -9,8 +9,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::geometry::Vec2;
+use crate::planner::{Lloyd, Planner};
 use crate::scenario::Scenario;
-use crate::simulation::{EndReason, History, Simulation, Summary};
+use crate::simulation::{EndReason, History, Parts, Simulation, Summary};
 
 use super::convert::*;
 use super::errors::*;
@@ -27,10 +28,28 @@ pub(crate) const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 
 #[pymethods]
 impl PySimulation {
+    /// A run of `scenario`, decided by `planner`: "discoverage" (the paper's method) or
+    /// "lloyd" (centroidal coverage alone, DisCoverage's fallback as a planner of its own).
     #[new]
-    fn new(py: Python<'_>, scenario: &PyScenario) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, *, planner="discoverage"))]
+    fn new(py: Python<'_>, scenario: &PyScenario, planner: &str) -> PyResult<Self> {
         let s = scenario.inner.clone();
-        let inner = guarded(py, move || Simulation::new(&s))?.or_raise(py)?;
+        let planner: Option<Box<dyn Planner>> = match planner {
+            "discoverage" => None,
+            "lloyd" => Some(Box::new(Lloyd)),
+            other => {
+                return Err(param_error(
+                    py,
+                    "planner",
+                    format!("must be \"discoverage\" or \"lloyd\", got {other:?}"),
+                ))
+            }
+        };
+        let parts = Parts {
+            planner,
+            ..Parts::default()
+        };
+        let inner = guarded(py, move || Simulation::with_parts(&s, parts))?.or_raise(py)?;
         Ok(PySimulation { inner })
     }
 
@@ -38,7 +57,43 @@ impl PySimulation {
     /// else None.
     fn step(&mut self, py: Python<'_>) -> PyResult<Option<&'static str>> {
         let sim = &mut self.inner;
-        Ok(guarded(py, move || sim.step())?.map(EndReason::name))
+        Ok(guarded(py, move || sim.step())?
+            .or_raise(py)?
+            .map(EndReason::name))
+    }
+
+    /// One iteration with the robots' moves given instead of decided: `headings` (n,)
+    /// radians to drive along, or `targets` (n, 2) metres to drive toward, or both with
+    /// `to_target` (n,) bool choosing per robot (True: its target). The same motion law (a
+    /// step of at most `speed`, cut at the region and, with `stay_in_cell`, at each robot's
+    /// cell), sensing, frontier update and metrics as `step()`. Returns the end reason once
+    /// the run is over, else None.
+    #[pyo3(signature = (*, headings=None, targets=None, to_target=None))]
+    fn apply(
+        &mut self,
+        py: Python<'_>,
+        headings: Option<Bound<'_, PyAny>>,
+        targets: Option<Bound<'_, PyAny>>,
+        to_target: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Option<&'static str>> {
+        let headings = headings.map(|h| values1(&h, "headings")).transpose()?;
+        let targets = targets.map(|t| points(&t, "targets")).transpose()?;
+        let to_target = to_target
+            .map(|m| {
+                m.extract::<Vec<bool>>()
+                    .map_err(|_| param_error(py, "to_target", "must be a sequence of bools (n,)"))
+            })
+            .transpose()?;
+        let actions = crate::motion::actions_from(
+            headings.as_deref(),
+            targets.as_deref(),
+            to_target.as_deref(),
+        )
+        .or_raise(py)?;
+        let sim = &mut self.inner;
+        Ok(guarded(py, move || sim.apply(&actions))?
+            .or_raise(py)?
+            .map(EndReason::name))
     }
 
     /// Runs until the run ends (or `max_steps` more iterations), then returns the result.
@@ -56,12 +111,13 @@ impl PySimulation {
                 let start = Instant::now();
                 while left > 0 && start.elapsed() < SIGNAL_CHECK {
                     left -= 1;
-                    if sim.step().is_some() {
-                        return true;
+                    if sim.step()?.is_some() {
+                        return Ok(true);
                     }
                 }
-                false
-            })?;
+                Ok(false)
+            })?
+            .or_raise(py)?;
             py.check_signals()?;
             if done {
                 break;
@@ -98,7 +154,10 @@ impl PySimulation {
                     break;
                 }
                 let start = Instant::now();
-                sim.step();
+                if let Err(e) = sim.step() {
+                    sim.set_profiling(false);
+                    return Err(e);
+                }
                 let total = start.elapsed().as_secs_f64();
                 if let Some(t) = sim.last_phase_times() {
                     rows.push([
@@ -112,8 +171,9 @@ impl PySimulation {
                 }
             }
             sim.set_profiling(false);
-            rows
-        })?;
+            Ok(rows)
+        })?
+        .or_raise(py)?;
         let out = PyDict::new(py);
         let names = [
             "partition",
@@ -185,7 +245,7 @@ impl PySimulation {
     }
     /// Voronoi cells of the robots at their current positions: a list of (k, 2) arrays.
     #[getter]
-    fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    fn cells<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         cells_to_py(py, &self.inner.cells())
     }
     /// Linear indices (row-major) of the frontier cells, increasing.
@@ -208,8 +268,14 @@ impl PySimulation {
     }
     /// The robot owning each frontier cell (order of `frontier`).
     #[getter]
-    fn frontier_owners<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+    fn frontier_owners<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         PyArray1::from_vec(py, self.inner.frontier_owners())
+    }
+    /// `phi(q) A` of each frontier cell (order of `frontier`), A the cell area: the weights
+    /// of the objective H.
+    #[getter]
+    fn frontier_weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.frontier_weights())
     }
     /// Which robots fell back to centroidal search in the last iteration, shape (n,).
     #[getter]
@@ -253,6 +319,10 @@ pub(crate) struct PyRunResult {
     explored_cells: Py<PyArray1<u64>>,
     #[pyo3(get)]
     newly_explored: Py<PyArray1<u64>>,
+    /// (K+1, n): cells each robot newly explored per iteration (a cell goes to the first
+    /// robot, in index order, whose sensing revealed it; rows sum to `newly_explored`).
+    #[pyo3(get)]
+    newly_explored_by_robot: Py<PyArray2<u64>>,
     #[pyo3(get)]
     frontier_cells: Py<PyArray1<u64>>,
     #[pyo3(get)]
@@ -317,6 +387,15 @@ impl PyRunResult {
             .map_err(|e| PyValueError::new_err(e.to_string()))?
             .into_pyarray(py)
             .unbind();
+        let by_robot: Vec<u64> = h
+            .newly_by_robot
+            .iter()
+            .flat_map(|row| row.iter().map(|&c| c as u64))
+            .collect();
+        let newly_explored_by_robot = Array2::from_shape_vec((h.newly_by_robot.len(), n), by_robot)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py)
+            .unbind();
         let summary = PyDict::new(py);
         summary.set_item("scenario", &scenario.name)?;
         summary.set_item("robots", n)?;
@@ -338,6 +417,7 @@ impl PyRunResult {
             explored_fraction: col_f(|r| r.explored_fraction),
             explored_cells: col_u(|r| r.explored_cells),
             newly_explored: col_u(|r| r.newly_explored),
+            newly_explored_by_robot,
             frontier_cells: col_u(|r| r.frontier_cells),
             fallback_robots: col_u(|r| r.fallback_robots),
             min_distance: col_f(|r| r.min_distance),

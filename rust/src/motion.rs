@@ -1,0 +1,167 @@
+//! The motion law of eq. 10 for every planner: an [`Action`] becomes a step of length at
+//! most `speed`, cut short where it would leave the robot's motion region
+//! (`docs/algorithm.md` section 8).
+
+use std::f64::consts::PI;
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec2;
+use crate::objective::wrap_heading;
+use crate::partition::{MotionLimits, Partition};
+use crate::planner::Action;
+
+/// One robot's move.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Move {
+    /// The robot's new heading, radians in (-π, π].
+    pub heading: f64,
+    /// The full step, metres (before the cut).
+    pub step: Vec2,
+    /// Where the robot is sent: the point of a [`Action::Target`], else one full step ahead.
+    pub target: Vec2,
+    /// Whether the action was a target point.
+    pub to_target: bool,
+}
+
+impl Move {
+    /// The move of a robot at `p` with heading `previous` for `action`, at `speed`:
+    /// a heading gives the full step `speed (cos δ, sin δ)`; a target the step toward it,
+    /// shortened to `speed`, along which the robot then heads (it keeps `previous` when
+    /// already there).
+    pub fn new(action: Action, p: Vec2, previous: f64, speed: f64) -> Move {
+        match action {
+            Action::Heading(delta) => {
+                let step = speed * Vec2::new(delta.cos(), delta.sin());
+                Move {
+                    heading: delta,
+                    step,
+                    target: p + step,
+                    to_target: false,
+                }
+            }
+            Action::Target(target) => {
+                let mut step = target - p;
+                let length = step.norm();
+                if length > speed {
+                    step *= speed / length;
+                }
+                let heading = if length > 1e-12 {
+                    step.y.atan2(step.x)
+                } else {
+                    wrap_heading(previous)
+                };
+                Move {
+                    heading,
+                    step,
+                    target,
+                    to_target: true,
+                }
+            }
+        }
+    }
+}
+
+/// Checks `actions` against `n` robots: one each, finite; headings outside (-π, π] are
+/// wrapped into it (in place; a heading inside is left as it is, bit for bit).
+pub fn check_actions(actions: &mut [Action], n: usize) -> Result<()> {
+    if actions.len() != n {
+        return Err(Error::param(
+            "actions",
+            format!("has {} entries for {n} robots", actions.len()),
+        ));
+    }
+    for (i, a) in actions.iter_mut().enumerate() {
+        match a {
+            Action::Heading(h) if !h.is_finite() => {
+                return Err(Error::param(
+                    "headings",
+                    format!("heading of robot {i} is {h}: not finite"),
+                ))
+            }
+            Action::Heading(h) => {
+                if !(*h > -PI && *h <= PI) {
+                    *h = wrap_heading(*h);
+                }
+            }
+            Action::Target(t) if !(t.x.is_finite() && t.y.is_finite()) => {
+                return Err(Error::param(
+                    "targets",
+                    format!("target of robot {i} is ({}, {}): not finite", t.x, t.y),
+                ))
+            }
+            Action::Target(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// The actions of `headings` (one per robot), of `targets` (one per robot), or of both
+/// with `to_target` choosing per robot (true: its target).
+pub fn actions_from(
+    headings: Option<&[f64]>,
+    targets: Option<&[Vec2]>,
+    to_target: Option<&[bool]>,
+) -> Result<Vec<Action>> {
+    match (headings, targets, to_target) {
+        (Some(h), None, None) => Ok(h.iter().map(|&d| Action::Heading(d)).collect()),
+        (None, Some(t), None) => Ok(t.iter().map(|&q| Action::Target(q)).collect()),
+        (Some(h), Some(t), Some(m)) => {
+            if h.len() != t.len() || m.len() != t.len() {
+                return Err(Error::param(
+                    "to_target",
+                    format!(
+                        "headings, targets and to_target have {}, {} and {} entries: one each \
+                         per robot",
+                        h.len(),
+                        t.len(),
+                        m.len()
+                    ),
+                ));
+            }
+            Ok((0..m.len())
+                .map(|i| match m[i] {
+                    true => Action::Target(t[i]),
+                    false => Action::Heading(h[i]),
+                })
+                .collect())
+        }
+        (Some(_), Some(_), None) => Err(Error::param(
+            "to_target",
+            "is needed with both headings and targets: which robots take their target",
+        )),
+        (_, None, Some(_)) | (None, _, Some(_)) => Err(Error::param(
+            "to_target",
+            "goes with both headings and targets",
+        )),
+        (None, None, None) => Err(Error::param(
+            "headings",
+            "give headings (n,), targets (n, 2), or both with to_target (n,)",
+        )),
+    }
+}
+
+/// The moves of robots at `positions` with `headings` for `actions`, at `speed`.
+pub fn moves(actions: &[Action], positions: &[Vec2], headings: &[f64], speed: f64) -> Vec<Move> {
+    actions
+        .iter()
+        .zip(positions.iter().zip(headings))
+        .map(|(&a, (&p, &h))| Move::new(a, p, h, speed))
+        .collect()
+}
+
+/// The positions after `moves`, each cut at its robot's motion region in `partition`.
+pub fn next_positions(
+    moves: &[Move],
+    partition: &dyn Partition,
+    limits: &MotionLimits,
+) -> Vec<Vec2> {
+    let positions = partition.positions();
+    moves
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let t = partition.step_fraction(i, m.step, limits);
+            positions[i] + t * m.step
+        })
+        .collect()
+}

@@ -1,0 +1,81 @@
+//! Who owns which part of the map: the [`Partition`] interface, and its convex Euclidean
+//! implementation (Voronoi cells of a convex region, `docs/algorithm.md` section 4).
+//!
+//! A partition answers the three questions the planners and the motion law ask of the
+//! robots' cells, so that another kind of cell (geodesic cells on a grid with walls) can
+//! replace the convex one without touching them:
+//!
+//! - ownership: which robot owns a grid cell ([`Partition::assign`]);
+//! - the motion cut: how far a robot may move along a step and stay in its motion region
+//!   ([`Partition::step_fraction`]);
+//! - the centroid of a robot's part of the map, weighted by the density
+//!   ([`Partition::centroid`]), the target of centroidal (Lloyd) coverage.
+//!
+//! [`ConvexPartition`] is exact: its cells are the clipped Voronoi polygons of
+//! [`voronoi_cells`] (module `voronoi`), and ownership is the brute-force nearest robot
+//! (ties to the lowest index), found through the bucket index [`RobotIndex`].
+
+mod convex;
+mod voronoi;
+
+pub use convex::ConvexPartition;
+pub use voronoi::{voronoi_cells, voronoi_cells_indexed, Cell, RobotIndex, PARALLEL_MIN_ROBOTS};
+
+use crate::density::Density;
+use crate::frontier::FrontierCache;
+use crate::geometry::Vec2;
+use crate::grid::{GridMap, GridSpec};
+
+/// How a robot may move within its cell: the parameters of the motion cut.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionLimits {
+    /// Keep each robot inside its own cell (the paper's collision freedom).
+    pub stay_in_cell: bool,
+    /// Robot radius, metres: the motion region is shrunk by it (0: point robots).
+    pub robot_radius: f64,
+}
+
+/// The robots' cells of the map, rebuilt for each iteration's positions.
+///
+/// Implementations are deterministic: the same belief and positions give the same answers,
+/// whatever the number of threads.
+pub trait Partition: Send + Sync {
+    /// Rebuilds the cells for robots at `positions` (finite and distinct) on the map
+    /// `belief`.
+    fn update(&mut self, belief: &GridMap, positions: &[Vec2]);
+
+    /// The positions of the last [`Partition::update`].
+    fn positions(&self) -> &[Vec2];
+
+    /// The owner of each of `cells` (linear indices of `spec`). `hints`, aligned with
+    /// `cells`, hold a likely owner of each (last iteration's, `u32::MAX` for none): a
+    /// hint only saves work, it never changes the answer.
+    fn assign(&self, spec: &GridSpec, cells: &[u32], hints: Option<&[FrontierCache]>) -> Vec<u32>;
+
+    /// The target of centroidal coverage for robot `i`: the `density`-weighted centroid of
+    /// the cells of `belief` that are not obstacles and that robot `i` owns; where it owns
+    /// none, the centroid of its cell's shape, and its own position at worst.
+    fn centroid(&self, i: usize, belief: &GridMap, density: &Density) -> Vec2;
+
+    /// The largest `t` in [0, 1] such that `p_i + t step` stays in robot `i`'s motion
+    /// region (`docs/algorithm.md` section 8).
+    fn step_fraction(&self, i: usize, step: Vec2, limits: &MotionLimits) -> f64;
+
+    /// The cells as convex polygons, one per robot, where the partition is made of them.
+    fn polygons(&self) -> Option<&[Cell]> {
+        None
+    }
+
+    /// Whether a planner may take the straight line from a robot to a cell as the path to
+    /// it (distance and direction both Euclidean). A partition with walls answers `false`
+    /// and gives the path through [`Partition::apparent_point`].
+    fn is_euclidean(&self) -> bool {
+        true
+    }
+
+    /// The point at the path's length from robot `i`, in the direction of the path's first
+    /// segment, toward the cell centre `q`: `q` itself where the straight line is the path.
+    fn apparent_point(&self, _i: usize, q: Vec2) -> Vec2 {
+        q
+    }
+}

@@ -1,0 +1,184 @@
+//! The seams of the world: a program's own planner and sensor run a whole simulation,
+//! actions given from outside go through the same motion law, and Lloyd's planner is
+//! centroidal coverage.
+
+use discoverage::grid::state;
+use discoverage::{
+    Action, EndReason, GridMap, Lloyd, Parts, Planner, Scenario, Seen, Sensor, Simulation, Truth,
+    Vec2, View,
+};
+
+/// Drives every robot along a fixed heading and counts its calls.
+struct Fixed {
+    heading: f64,
+    calls: usize,
+}
+
+impl Planner for Fixed {
+    fn plan(&mut self, view: &View<'_>, actions: &mut Vec<Action>) -> discoverage::Result<()> {
+        self.calls += 1;
+        actions.clear();
+        actions.extend(view.positions.iter().map(|_| Action::Heading(self.heading)));
+        Ok(())
+    }
+}
+
+/// Sees only the cell under the robot.
+struct Under;
+
+impl Sensor for Under {
+    fn sense(&self, truth: &Truth, belief: &mut GridMap, p: Vec2, seen: &mut Seen) {
+        let spec = *belief.spec();
+        let (ix, iy) = spec.clamped_cell_of(p);
+        let c = iy * spec.nx + ix;
+        let s = &mut belief.states_mut()[c];
+        if *s == state::UNKNOWN || *s == state::FRONTIER {
+            *s = truth.state_of_unknown(c);
+            seen.free.push(c as u32);
+        }
+    }
+}
+
+fn square(robots: &[[f64; 2]]) -> Scenario {
+    let mut s = Scenario::preset("paper-fig7").unwrap();
+    s.region = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
+    s.density = discoverage::Density::Uniform;
+    s.robots = robots
+        .iter()
+        .map(|p| discoverage::RobotStart {
+            position: Vec2::new(p[0], p[1]),
+            heading: 0.0,
+        })
+        .collect();
+    s
+}
+
+#[test]
+fn own_planner_and_sensor_drive_the_run() {
+    let s = square(&[[1.0, 5.0]]);
+    let parts = Parts {
+        planner: Some(Box::new(Fixed {
+            heading: 0.0,
+            calls: 0,
+        })),
+        sensor: Some(Box::new(Under)),
+        partition: None,
+    };
+    let mut sim = Simulation::with_parts(&s, parts).unwrap();
+    // The start senses the one cell under the robot.
+    assert_eq!(sim.history().metrics[0].newly_explored, 1);
+    sim.run_for(10).unwrap();
+    // Ten steps of 0.4 m east: x = 5.0, one new cell per 0.4 m cell crossed.
+    let p = sim.positions()[0];
+    assert!(
+        (p.x - 5.0).abs() < 1e-12 && (p.y - 5.0).abs() < 1e-12,
+        "{p}"
+    );
+    let newly: usize = sim.history().metrics.iter().map(|m| m.newly_explored).sum();
+    assert_eq!(newly, 11);
+    assert_eq!(sim.history().newly_by_robot[3], vec![1]);
+    // Cut at the region's wall: x never passes 10.
+    sim.run_for(30).unwrap();
+    assert!((sim.positions()[0].x - 10.0).abs() < 1e-12);
+}
+
+#[test]
+fn applied_actions_replay_the_planners_run_exactly() {
+    let s = Scenario::preset("paper-fig7").unwrap();
+    let mut planned = Simulation::new(&s).unwrap();
+    let mut replayed = Simulation::new(&s).unwrap();
+    let mut targets = 0;
+    loop {
+        let end = planned.step().unwrap();
+        let d = planned.last_decision().unwrap();
+        // The decision's actions: the target of a fallback robot, else its heading.
+        let actions: Vec<Action> = (0..d.headings.len())
+            .map(|i| match d.fallback[i] {
+                true => Action::Target(d.targets[i]),
+                false => Action::Heading(d.headings[i]),
+            })
+            .collect();
+        targets += d.fallback.iter().filter(|&&f| f).count();
+        replayed.apply(&actions).unwrap();
+        let k = planned.iteration();
+        assert_eq!(replayed.positions(), planned.positions(), "iteration {k}");
+        assert_eq!(replayed.headings(), planned.headings(), "iteration {k}");
+        assert_eq!(replayed.history().metrics[k], planned.history().metrics[k]);
+        if end.is_some() {
+            break;
+        }
+    }
+    assert_eq!(replayed.end_reason(), Some(EndReason::Complete));
+    assert_eq!(replayed.iteration(), 53);
+    assert!(targets > 0, "the replay covers fallback moves too");
+}
+
+#[test]
+fn applied_targets_move_at_most_speed_toward_them() {
+    let s = square(&[[2.0, 2.0], [8.0, 8.0]]);
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.apply(&[
+        Action::Target(Vec2::new(2.1, 2.0)),
+        Action::Target(Vec2::new(8.0, 4.0)),
+    ])
+    .unwrap();
+    let p = sim.positions();
+    assert!((p[0] - Vec2::new(2.1, 2.0)).norm() < 1e-12, "{}", p[0]);
+    assert!((p[1] - Vec2::new(8.0, 7.6)).norm() < 1e-12, "{}", p[1]);
+    assert!((sim.headings()[1] + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    assert_eq!(sim.history().metrics[1].fallback_robots, 2);
+}
+
+#[test]
+fn bad_actions_are_errors_naming_the_parameter_and_move_nothing() {
+    let s = square(&[[2.0, 2.0], [8.0, 8.0]]);
+    let mut sim = Simulation::new(&s).unwrap();
+    let e = sim.apply(&[Action::Heading(0.0)]).unwrap_err();
+    assert!(e.to_string().contains("actions"), "{e}");
+    let e = sim
+        .apply(&[Action::Heading(f64::NAN), Action::Heading(0.0)])
+        .unwrap_err();
+    assert!(e.to_string().contains("headings"), "{e}");
+    let e = sim
+        .apply(&[
+            Action::Heading(0.0),
+            Action::Target(Vec2::new(1.0, f64::INFINITY)),
+        ])
+        .unwrap_err();
+    assert!(e.to_string().contains("targets"), "{e}");
+    assert_eq!(sim.iteration(), 0);
+    // A heading of 2 pi + 0.1 is wrapped to 0.1.
+    sim.apply(&[
+        Action::Heading(std::f64::consts::TAU + 0.1),
+        Action::Heading(0.0),
+    ])
+    .unwrap();
+    assert!((sim.headings()[0] - 0.1).abs() < 1e-12);
+}
+
+#[test]
+fn lloyd_planner_converges_to_the_centroids_of_the_cells() {
+    // Two robots in a 10 m square, uniform density: Lloyd's fixed point puts them at the
+    // centroids of the two halves, (2.5, 5) and (7.5, 5), whatever the split direction.
+    let s = square(&[[3.0, 4.0], [6.0, 6.5]]);
+    let parts = Parts {
+        planner: Some(Box::new(Lloyd)),
+        ..Parts::default()
+    };
+    let mut sim = Simulation::with_parts(&s, parts).unwrap();
+    sim.run_for(200).unwrap();
+    let p = sim.positions().to_vec();
+    let d = (p[0] - p[1]).norm();
+    let mid = (p[0] + p[1]) / 2.0;
+    assert!((d - 5.0).abs() < 0.05, "distance {d}");
+    assert!((mid - Vec2::new(5.0, 5.0)).norm() < 0.05, "midpoint {mid}");
+    // Each robot sits at the centroid of its cell's grid cells (within a cell).
+    for (i, cell) in sim.cells().iter().enumerate() {
+        let c = cell.polygon.centroid().unwrap();
+        assert!(
+            (c - p[i]).norm() < 0.3,
+            "robot {i} at {} vs centroid {c}",
+            p[i]
+        );
+    }
+}
