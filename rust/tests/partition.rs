@@ -1,8 +1,12 @@
 //! Integration tests of `discoverage::partition`: Voronoi cells within the region and the
 //! nearest-robot ownership rule (algorithm.md section 4).
 
+use discoverage::frontier::FrontierCache;
 use discoverage::geometry::{ConvexPolygon, ConvexRegion, HalfPlane, Vec2};
-use discoverage::partition::{voronoi_cells, voronoi_cells_indexed, Cell, RobotIndex};
+use discoverage::grid::{GridMap, GridSpec};
+use discoverage::partition::{
+    voronoi_cells, voronoi_cells_indexed, Cell, ConvexPartition, Partition, RobotIndex,
+};
 use proptest::prelude::*;
 
 fn v(x: f64, y: f64) -> Vec2 {
@@ -568,6 +572,41 @@ proptest! {
                 prop_assert_eq!(index.nearest(m), brute_force_nearest(&positions, m));
             }
         }
+    }
+
+    #[test]
+    fn convex_partition_assigns_every_cell_to_its_brute_force_owner_whatever_the_hints(
+        (region, positions) in scene(1, 41),
+        stale in proptest::collection::vec(0u32..60, 0..400),
+        step in 0.02f64..0.2,
+    ) {
+        let (lo, hi) = region.bounding_box();
+        let size = (hi - lo).norm();
+        let res = step * size;
+        let nx = ((hi.x - lo.x) / res).ceil() as usize + 1;
+        let ny = ((hi.y - lo.y) / res).ceil() as usize + 1;
+        let spec = GridSpec::new(lo, res, nx, ny).unwrap();
+        let grid = GridMap::from_states(spec, vec![0; spec.len()]).unwrap();
+        let mut partition = ConvexPartition::new(region.clone());
+        partition.update(&grid, &positions);
+        // The cells of the map: their centre in the region (the others are obstacles).
+        let cells: Vec<u32> = (0..spec.len() as u32)
+            .filter(|&c| region.contains(spec.centre(c as usize)))
+            .collect();
+        // Hints that are wrong, out of range (>= N) or missing must not change the owners.
+        let hints: Vec<FrontierCache> = cells
+            .iter()
+            .map(|&c| FrontierCache {
+                log_weight: 0.0,
+                owner: stale.get(c as usize % 500).copied().unwrap_or(u32::MAX),
+            })
+            .collect();
+        let expected: Vec<u32> = cells
+            .iter()
+            .map(|&c| brute_force_nearest(&positions, spec.centre(c as usize)) as u32)
+            .collect();
+        prop_assert_eq!(&partition.assign(&spec, &cells, None), &expected);
+        prop_assert_eq!(&partition.assign(&spec, &cells, Some(&hints)), &expected);
     }
 
     #[test]

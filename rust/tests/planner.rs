@@ -182,3 +182,105 @@ fn lloyd_planner_converges_to_the_centroids_of_the_cells() {
         );
     }
 }
+
+/// Vertical strips: robot i owns the cells between the midpoints to its x-neighbours (in
+/// a square region, with robots at distinct x). Not Voronoi: it shows that the planner and
+/// the motion law only ask the partition.
+struct Strips {
+    positions: Vec<Vec2>,
+    /// Strip bounds in x, per robot.
+    bounds: Vec<(f64, f64)>,
+}
+
+impl discoverage::Partition for Strips {
+    fn update(&mut self, _belief: &GridMap, positions: &[Vec2]) {
+        self.positions = positions.to_vec();
+        let mut order: Vec<usize> = (0..positions.len()).collect();
+        order.sort_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x));
+        self.bounds = vec![(0.0, 10.0); positions.len()];
+        for w in order.windows(2) {
+            let mid = (positions[w[0]].x + positions[w[1]].x) / 2.0;
+            self.bounds[w[0]].1 = mid;
+            self.bounds[w[1]].0 = mid;
+        }
+    }
+    fn positions(&self) -> &[Vec2] {
+        &self.positions
+    }
+    fn assign(
+        &self,
+        spec: &discoverage::GridSpec,
+        cells: &[u32],
+        _hints: Option<&[discoverage::frontier::FrontierCache]>,
+    ) -> Vec<u32> {
+        cells
+            .iter()
+            .map(|&c| {
+                let x = spec.centre(c as usize).x;
+                self.bounds
+                    .iter()
+                    .position(|b| b.0 <= x && x < b.1)
+                    .unwrap_or(0) as u32
+            })
+            .collect()
+    }
+    fn centroid(&self, i: usize, _belief: &GridMap, _density: &discoverage::Density) -> Vec2 {
+        Vec2::new((self.bounds[i].0 + self.bounds[i].1) / 2.0, 5.0)
+    }
+    fn step_fraction(&self, i: usize, step: Vec2, _limits: &discoverage::MotionLimits) -> f64 {
+        let (p, (lo, hi)) = (self.positions[i], self.bounds[i]);
+        let x = p.x + step.x;
+        let t: f64 = if x > hi && step.x > 0.0 {
+            (hi - p.x) / step.x
+        } else if x < lo && step.x < 0.0 {
+            (lo - p.x) / step.x
+        } else {
+            1.0
+        };
+        let y = p.y + t * step.y;
+        let t = if !(0.0..=10.0).contains(&y) { 0.0 } else { t };
+        t.clamp(0.0, 1.0)
+    }
+}
+
+#[test]
+fn discoverage_runs_on_a_partition_of_the_programs_own() {
+    let s = square(&[[2.0, 5.0], [5.0, 2.0], [8.0, 8.0]]);
+    let parts = Parts {
+        partition: Some(Box::new(Strips {
+            positions: Vec::new(),
+            bounds: Vec::new(),
+        })),
+        ..Parts::default()
+    };
+    let mut sim = Simulation::with_parts(&s, parts).unwrap();
+    sim.run_for(300).unwrap();
+    let h = sim.history();
+    // Every move stays in its robot's strip of the iteration it was decided in.
+    for k in 1..h.positions.len() {
+        let mut xs: Vec<(f64, usize)> = h.positions[k - 1]
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.x, i))
+            .collect();
+        xs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (r, &(x, i)) in xs.iter().enumerate() {
+            let lo = if r == 0 { 0.0 } else { (xs[r - 1].0 + x) / 2.0 };
+            let hi = if r + 1 == xs.len() {
+                10.0
+            } else {
+                (xs[r + 1].0 + x) / 2.0
+            };
+            let next = h.positions[k][i].x;
+            assert!(
+                lo - 1e-9 <= next && next <= hi + 1e-9,
+                "iteration {k} robot {i}"
+            );
+        }
+    }
+    assert!(
+        sim.summary().explored_fraction > 0.9,
+        "{}",
+        sim.summary().explored_fraction
+    );
+}

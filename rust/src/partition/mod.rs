@@ -47,7 +47,8 @@ pub trait Partition: Send + Sync {
     /// The positions of the last [`Partition::update`].
     fn positions(&self) -> &[Vec2];
 
-    /// The owner of each of `cells` (linear indices of `spec`). `hints`, aligned with
+    /// The owner of each of `cells` (linear indices of `spec`, cells of the map: not
+    /// obstacles, which for the convex partition means centres inside the region). `hints`, aligned with
     /// `cells`, hold a likely owner of each (last iteration's, `u32::MAX` for none): a
     /// hint only saves work, it never changes the answer.
     fn assign(&self, spec: &GridSpec, cells: &[u32], hints: Option<&[FrontierCache]>) -> Vec<u32>;
