@@ -33,7 +33,6 @@ import numpy as np
 import numpy.typing as npt
 
 from discoverage import _core
-from discoverage import reference as _ref
 from discoverage.errors import InputError
 
 if TYPE_CHECKING:
@@ -124,6 +123,8 @@ class Snapshot:
     frontier_owners: npt.NDArray[np.uint32]
     explored_fraction: float
     trajectories: FloatArray
+    #: ``phi(q) * res²`` of each frontier cell as the engine weighs it (None: computed).
+    weights: FloatArray | None = None
 
     @staticmethod
     def of_simulation(sim: _core.Simulation) -> Snapshot:
@@ -142,10 +143,14 @@ class Snapshot:
             frontier_owners=sim.frontier_owners,
             explored_fraction=sim.explored_fraction,
             trajectories=sim.result().positions,
+            weights=sim.frontier_weights,
         )
 
     def frontier_weights(self) -> FloatArray:
-        """``w_q = phi(q) * res²`` of every frontier cell (algorithm.md section 5)."""
+        """``w_q = phi(q) * res²`` of every frontier cell (algorithm.md section 5): the
+        engine's weights where the snapshot holds them."""
+        if self.weights is not None:
+            return self.weights
         phi = density_at(self.scenario, self.frontier, self.frontier_indices)
         return phi * self.resolution**2
 
@@ -257,7 +262,7 @@ def objective_curve(
         peaks = [i for i in range(n) if ring[i] > ring[i - 1] and ring[i] >= ring[(i + 1) % n]]
         for i in peaks:
             x = _refine_maximum(p, points, weights, float(h[i] - dh), float(h[i] + dh), th, sg)
-            if all(abs(_ref.wrap(x - m)) > 1e-6 for m in maxima):
+            if all(abs(_wrap(x - m)) > 1e-6 for m in maxima):
                 maxima.append(x)
     mx = np.array(maxima, dtype=float)
     mv = _core.objective(p, mx, points, weights, th, sg) if len(mx) else np.zeros(0)
@@ -294,14 +299,25 @@ def _refine_maximum(
         return float(_core.objective_derivative(p, [x], points, weights, theta, sigma)[0])
 
     if slope(lo) <= 0.0 or slope(hi) > 0.0:  # a sampled peak on a flat stretch: take the middle
-        return float(_ref.wrap_heading(0.5 * (lo + hi)))
+        return _wrap_heading(0.5 * (lo + hi))
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         if slope(mid) > 0.0:
             lo = mid
         else:
             hi = mid
-    return float(_ref.wrap_heading(0.5 * (lo + hi)))
+    return _wrap_heading(0.5 * (lo + hi))
+
+
+def _wrap(x: float) -> float:
+    """``x`` wrapped into [-pi, pi) (eq. 3)."""
+    return x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
+
+
+def _wrap_heading(x: float) -> float:
+    """``x`` wrapped into (-pi, pi]."""
+    y = _wrap(x)
+    return math.pi if y <= -math.pi else y
 
 
 def _clusters(xs: FloatArray, gap: float) -> list[FloatArray]:
@@ -440,7 +456,7 @@ def plot_map(
 
     ax = new_axes(ax, (6.0, 5.0))
     sc = snap.scenario
-    region = _ref.normalise_region(sc.region)
+    region = np.asarray(sc.region, dtype=float)
     ny, nx = snap.states.shape
     ox, oy = snap.origin
     res = snap.resolution
@@ -542,7 +558,11 @@ def _density_contours(
         ys = np.linspace(extent[2], extent[3], 241)
         gx, gy = np.meshgrid(xs, ys)
         phi = density_at(scenario, np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
-    inside = _ref.inside_region(region, gx, gy)
+    from matplotlib.path import Path as _Path
+
+    inside = (
+        _Path(region).contains_points(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
+    )
     if not np.any(inside) or np.ptp(phi[inside]) <= 1e-12 * max(1.0, float(np.max(phi))):
         return
     masked = np.ma.masked_where(~inside, phi)
