@@ -1,0 +1,117 @@
+//! The world on a truth map of its own: sensing marks cells free or obstacle from the truth,
+//! obstacles never join the frontier, and the run is complete when every free cell is known.
+
+use discoverage::grid::{state, GridMap, GridSpec, Neighbourhood};
+use discoverage::sensing::{DiscSensor, Sensor, Truth};
+use discoverage::{Density, EndLimits, EndReason, Vec2, World};
+
+/// A 10 x 10 grid of 1 m cells with a wall at column 5, rows 0..=6.
+fn walled() -> (GridMap, GridMap) {
+    let spec = GridSpec::new(Vec2::zeros(), 1.0, 10, 10).unwrap();
+    let mut truth = vec![state::FREE; spec.len()];
+    for iy in 0..=6 {
+        truth[iy * 10 + 5] = state::OBSTACLE;
+    }
+    let truth = GridMap::from_states(spec, truth).unwrap();
+    let belief = GridMap::from_states(spec, vec![state::UNKNOWN; spec.len()]).unwrap();
+    (truth, belief)
+}
+
+fn world(sensor: &dyn Sensor, at: Vec2) -> World {
+    let (truth, belief) = walled();
+    World::new(
+        Truth::Map(truth),
+        belief,
+        Density::Uniform,
+        Neighbourhood::Eight,
+        vec![at],
+        vec![0.0],
+        EndLimits {
+            max_iterations: 100,
+            stall_iterations: 10,
+        },
+        sensor,
+    )
+    .unwrap()
+}
+
+#[test]
+fn sensing_marks_the_truths_obstacles_and_keeps_them_out_of_the_frontier() {
+    let sensor = DiscSensor { radius: 1.5 };
+    let w = world(&sensor, Vec2::new(4.5, 3.5));
+    let states = w.belief().states();
+    // Within 1.5 m of (4.5, 3.5): columns 3..=5 of rows 2..=4 (9 cells, the corners at
+    // sqrt 2); the wall cells (5, 2), (5, 3), (5, 4) among them are obstacles.
+    for iy in 2..=4 {
+        assert_eq!(states[iy * 10 + 5], state::OBSTACLE, "row {iy}");
+        assert_eq!(states[iy * 10 + 4], state::FREE, "row {iy}");
+    }
+    assert_eq!(w.history().metrics[0].newly_explored, 6);
+    assert_eq!(w.belief().count_states().obstacle, 3);
+    // The frontier: unknown cells next to the 6 free ones. The unknown wall cell (5, 1)
+    // is one (nothing tells it apart yet); the known wall cells are not.
+    let frontier = w.frontier().cells().to_vec();
+    assert!(frontier.contains(&15));
+    for c in [25, 35, 45] {
+        assert!(!frontier.contains(&c), "cell {c}");
+    }
+    // Seen, the wall cell (5, 1) turns obstacle and leaves the frontier.
+    let mut w = w;
+    w.advance(&[Vec2::new(4.5, 1.5)], &[0.0], None, 0, &sensor);
+    assert_eq!(w.belief().state(15), state::OBSTACLE);
+    assert!(!w.frontier().cells().contains(&15));
+    for &c in w.frontier().cells() {
+        assert_eq!(w.belief().state(c as usize), state::FRONTIER);
+    }
+    // The ground to explore is the truth's free cells: 100 - 7 wall cells.
+    assert_eq!(w.ground_cells(), 93);
+}
+
+#[test]
+fn a_world_is_complete_when_every_free_cell_is_known() {
+    let sensor = DiscSensor { radius: 20.0 };
+    let w = world(&sensor, Vec2::new(1.5, 1.5));
+    assert_eq!(w.end_reason(), Some(EndReason::Complete));
+    assert_eq!(w.explored_fraction(), 1.0);
+    assert_eq!(w.belief().count_states().obstacle, 7);
+    assert!(w.frontier().is_empty());
+}
+
+#[test]
+fn advance_moves_senses_and_records() {
+    let sensor = DiscSensor { radius: 0.6 };
+    let mut w = world(&sensor, Vec2::new(0.5, 9.5));
+    for k in 1..=9 {
+        let p = Vec2::new(0.5 + k as f64, 9.5);
+        w.advance(&[p], &[0.0], None, 0, &sensor);
+    }
+    // A row above the wall: 10 cells seen, one per step, none an obstacle.
+    let m = &w.history().metrics;
+    assert_eq!(m.len(), 10);
+    assert!(m.iter().all(|r| r.newly_explored == 1));
+    assert_eq!(w.history().newly_by_robot[9], vec![1]);
+    assert_eq!(w.iteration(), 9);
+    assert_eq!(m[9].explored_cells, 10);
+}
+
+#[test]
+fn a_truth_of_another_shape_is_an_error() {
+    let (_, belief) = walled();
+    let spec = GridSpec::new(Vec2::zeros(), 1.0, 9, 10).unwrap();
+    let other = GridMap::from_states(spec, vec![state::FREE; spec.len()]).unwrap();
+    let e = World::new(
+        Truth::Map(other),
+        belief,
+        Density::Uniform,
+        Neighbourhood::Eight,
+        vec![Vec2::new(1.0, 1.0)],
+        vec![0.0],
+        EndLimits {
+            max_iterations: 10,
+            stall_iterations: 1,
+        },
+        &DiscSensor { radius: 1.0 },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("truth"), "{e}");
+}
