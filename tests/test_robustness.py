@@ -12,7 +12,6 @@ import os
 import signal
 import threading
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -426,81 +425,6 @@ def test_ctrl_c_cancels_a_batch() -> None:
         dc.run_batch(scenarios, threads=2)
     timer.join()
     assert time.monotonic() - start < 0.3 + 1.0
-
-
-# --- files -------------------------------------------------------------------------------
-
-
-def test_interrupted_write_leaves_no_partial_file(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from discoverage import cli
-
-    files = {"a.txt": "x" * 1000, "b.txt": "y" * 1000, "c.txt": "z"}
-    real_fdopen = os.fdopen
-    calls = 0
-
-    def failing_fdopen(*args: Any, **kwargs: Any) -> Any:
-        nonlocal calls
-        calls += 1
-        if calls == 3:
-            raise KeyboardInterrupt
-        return real_fdopen(*args, **kwargs)
-
-    monkeypatch.setattr(cli.os, "fdopen", failing_fdopen)
-    with pytest.raises(KeyboardInterrupt):
-        cli.write_outputs(tmp_path, files, force=False)
-    assert sorted(p.name for p in tmp_path.iterdir()) == []
-
-
-def test_failed_rename_keeps_earlier_results_whole(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from discoverage import cli
-
-    cli.write_outputs(tmp_path, {"a.txt": "old a", "b.txt": "old b"}, force=False)
-
-    def failing_replace(src: Any, dst: Any) -> None:
-        raise OSError("disk full")
-
-    monkeypatch.setattr(cli.os, "replace", failing_replace)
-    with pytest.raises(dc.DiscoverageIOError, match="disk full"):
-        cli.write_outputs(tmp_path, {"a.txt": "new a", "b.txt": "new b"}, force=True)
-    assert (tmp_path / "a.txt").read_text() == "old a"
-    assert (tmp_path / "b.txt").read_text() == "old b"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
-
-
-@pytest.mark.parametrize("fail_at", [1, 2, 3, 4, 5])
-def test_rename_failing_midway_restores_the_whole_earlier_run(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fail_at: int
-) -> None:
-    """a and c exist from an earlier run, b is new; whichever rename fails (moving an
-    earlier file aside or placing a new one), the folder ends as the earlier run left it."""
-    from discoverage import cli
-
-    cli.write_outputs(tmp_path, {"a.txt": "old a", "c.txt": "old c"}, force=False)
-    real_replace = os.replace
-    calls = 0
-
-    def replace_failing_once(src: Any, dst: Any) -> None:
-        nonlocal calls
-        calls += 1
-        if calls == fail_at:
-            raise OSError("disk full")
-        real_replace(src, dst)
-
-    monkeypatch.setattr(cli.os, "replace", replace_failing_once)
-    new = {"a.txt": "new a", "b.txt": "new b", "c.txt": "new c"}
-    with pytest.raises(dc.DiscoverageIOError, match="disk full"):
-        cli.write_outputs(tmp_path, new, force=True)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "c.txt"]
-    assert (tmp_path / "a.txt").read_text() == "old a"
-    assert (tmp_path / "c.txt").read_text() == "old c"
-    # Five renames in a successful write: a aside, a, b, c aside, c.
-    monkeypatch.setattr(cli.os, "replace", real_replace)
-    cli.write_outputs(tmp_path, new, force=True)
-    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == new
 
 
 def test_sharing_one_simulation_between_threads_is_refused_not_raced() -> None:

@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from discoverage import _core, reference
-from discoverage.cli import write_outputs
+from discoverage.atomic import write_outputs
 from discoverage.errors import DiscoverageError
 
 __all__ = [

@@ -25,6 +25,7 @@ import numpy.typing as npt
 
 from discoverage import _core, plot
 from discoverage import reference as _ref
+from discoverage.atomic import refuse_overwrite, write_outputs
 from discoverage.sweep import Progress, Stats, SweepResult, run_scenarios, run_sweep
 
 if TYPE_CHECKING:
@@ -131,8 +132,6 @@ def reproduce(
 ) -> Reproduction:
     """Runs everything and writes the files of :func:`output_names` into ``out``: all or
     none (staged, then renamed into place); refuses to overwrite unless ``force``."""
-    from discoverage.cli import refuse_overwrite, write_outputs
-
     out = Path(out)
     refuse_overwrite(out, output_names(quick), force)
     rep = build(quick=quick, threads=threads, progress=progress)

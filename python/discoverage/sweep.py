@@ -27,12 +27,14 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import IO, Any, Callable, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from discoverage import _core
+from discoverage.atomic import write_outputs
 from discoverage.errors import InputError
 
 __all__ = [
@@ -224,7 +226,8 @@ class SweepResult:
 
     def to_csv(self, file: str | os.PathLike[str] | IO[str] | None = None) -> str:
         """The table as CSV (a header, one line per run; floats at full precision, empty for
-        no value); also written to ``file`` (a path or an open text file) when given."""
+        no value); also written to ``file`` (a path or an open text file) when given. A path
+        is replaced whole or not at all (:func:`discoverage.atomic.write_outputs`)."""
         buf = io.StringIO()
         cols = self.columns
         w = csv.writer(buf, lineterminator="\n")
@@ -232,12 +235,11 @@ class SweepResult:
         for row in self.rows:
             w.writerow([_cell(row.get(c)) for c in cols])
         text = buf.getvalue()
-        if file is not None:
-            if isinstance(file, (str, os.PathLike)):
-                with open(file, "w", encoding="utf-8", newline="") as f:
-                    f.write(text)
-            else:
-                file.write(text)
+        if isinstance(file, (str, os.PathLike)):
+            path = Path(file)
+            write_outputs(path.parent, {path.name: text}, force=True)  # all or nothing
+        elif file is not None:
+            file.write(text)
         return text
 
 
