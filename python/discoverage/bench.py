@@ -42,9 +42,9 @@ from typing import Any, Callable
 import numpy as np
 import numpy.typing as npt
 
-from discoverage import _core, reference
+from discoverage import _core, checks, reference
 from discoverage.atomic import write_outputs
-from discoverage.errors import DiscoverageError
+from discoverage.errors import DiscoverageError, InputError, ParameterError
 
 __all__ = [
     "PHASES",
@@ -117,6 +117,19 @@ class Settings:
     memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
     seed: int = 1
 
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            name, value = f.name, getattr(self, f.name)
+            if name == "explored_fraction":
+                if not (isinstance(value, (int, float)) and 0.0 < value < 1.0):
+                    raise ParameterError(f"{name}: must lie in (0, 1), got {value!r}", name)
+                continue
+            if isinstance(value, tuple) and not value:
+                raise ParameterError(f"{name}: needs at least one value", name)
+            domain = _SETTINGS_DOMAINS.get(name, checks.POSITIVE)
+            for v in value if isinstance(value, tuple) else (value,):
+                domain.check(v, name)
+
     @staticmethod
     def full() -> Settings:
         """The full run (about 40 s on 2 cores)."""
@@ -139,6 +152,14 @@ class Settings:
             batch_repeats=3,
             memory_grids=(1024, 4096),
         )
+
+
+#: The fields of :class:`Settings` that are not counts (>= 1); explored_fraction lies in (0, 1).
+_SETTINGS_DOMAINS = {
+    "warmup_iterations": checks.NONNEGATIVE,
+    "scipy_max": checks.NONNEGATIVE,  # 0: no scipy comparison
+    "seed": checks.SEEDS,
+}
 
 
 # ----------------------------------------------------------------------------------------
@@ -704,7 +725,7 @@ def paired_speedup(base: list[float], other: list[float]) -> float:
     taken back to back, so a slow drift of the machine (clock frequency, a neighbour's
     load) cancels in their ratio, where it would not in a ratio of separate medians."""
     if not base or len(base) != len(other):
-        raise ValueError("paired_speedup needs two equally long, non-empty lists of times")
+        raise InputError("base, other: paired_speedup needs two equally long, non-empty lists")
     return statistics.median(a / b for a, b in zip(base, other))
 
 
@@ -1174,7 +1195,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         choices=SECTIONS,
         help=f"run only this section (repeatable): {', '.join(SECTIONS)}",
     )
-    parser.add_argument("--memory-probe", type=int, metavar="GRID", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--memory-probe", type=checks.POSITIVE.argument, metavar="GRID", help=argparse.SUPPRESS
+    )
     args = parser.parse_args(argv)
     if args.memory_probe is not None:
         print(json.dumps(memory_probe(args.memory_probe)))

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from discoverage import _core
+from discoverage import _core, checks
 from discoverage.atomic import refuse_overwrite, write_outputs
 from discoverage.errors import DiscoverageError, InputError
 
@@ -191,12 +191,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             params[name.strip()] = sweep.parse_values(values)
         except ValueError as e:
             raise InputError(f"--param {name.strip()}: {e}") from e
-    seeds = None
-    if args.seeds is not None:
-        try:
-            seeds = _seed_range(args.seeds)
-        except ValueError as e:
-            raise InputError(f"--seeds: {e}") from e
+    seeds = None if args.seeds is None else checks.seed_range(args.seeds, "--seeds")
     if args.robots is not None and seeds is None:
         raise InputError("--robots: only with --seeds (random start configurations)")
     out = Path(args.out)
@@ -219,42 +214,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     ends = ", ".join(f"{v} {k}" for k, v in sorted(reasons.items()))
     print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {out}")
     return 0
-
-
-def positive_int(text: str) -> int:
-    """An argparse type: a whole number >= 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
-def nonnegative_int(text: str) -> int:
-    """An argparse type: a whole number >= 0."""
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
-    return value
-
-
-def _seed_range(spec: str) -> list[int]:
-    """``N`` (seeds 0..N-1), ``A:B`` (A..B-1) or a comma list."""
-    spec = spec.strip()
-    if ":" in spec:
-        a, _, b = spec.partition(":")
-        lo, hi = int(a), int(b)
-        if hi <= lo or lo < 0:
-            raise ValueError(f"{spec!r} is not an interval A:B of seeds with 0 <= A < B")
-        return list(range(lo, hi))
-    if "," in spec:
-        seeds = [int(x) for x in spec.split(",") if x.strip()]
-        if any(x < 0 or x >= 2**64 for x in seeds):
-            raise ValueError(f"{spec!r}: seeds are whole numbers from 0 to 2**64 - 1")
-        return seeds
-    n = int(spec)
-    if n < 1:
-        raise ValueError(f"needs at least one seed, got {n}")
-    return list(range(n))
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -285,7 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("scenario", help="a preset name (see `discoverage presets`) or a .toml file")
     run.add_argument("--out", required=True, help="output folder (created if missing)")
-    run.add_argument("--max-iterations", type=nonnegative_int, help="override the scenario's limit")
+    run.add_argument(
+        "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
+    )
     run.add_argument(
         "--heading-mode", choices=["local", "global"], help="override the heading search"
     )
@@ -295,7 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also write run.gif, an animation of the run (needs discoverage[plot])",
     )
-    run.add_argument("--fps", type=positive_int, default=6, help="frames per second of the GIF")
+    run.add_argument(
+        "--fps", type=checks.POSITIVE.argument, default=6, help="frames per second of the GIF"
+    )
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser(
@@ -312,7 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--force", action="store_true", help="overwrite files already in --out")
     rep.add_argument(
-        "--threads", type=positive_int, help="threads for the batches (default: all cores)"
+        "--threads",
+        type=checks.POSITIVE.argument,
+        help="threads for the batches (default: all cores)",
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     rep.set_defaults(func=cmd_reproduce)
@@ -339,16 +304,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="random start configurations: N (seeds 0..N-1), A:B or a comma list",
     )
     sw.add_argument(
-        "--robots", type=positive_int, help="robots per random start (default: the scenario's)"
+        "--robots",
+        type=checks.POSITIVE.argument,
+        help="robots per random start (default: the scenario's)",
     )
     sw.add_argument(
         "--min-separation", type=float, help="metres between random starts (default: one cell)"
     )
     sw.add_argument("--heading-mode", choices=["local", "global"], help="override the search")
-    sw.add_argument("--max-iterations", type=nonnegative_int, help="override the scenario's limit")
+    sw.add_argument(
+        "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
+    )
     sw.add_argument("--out", required=True, help="the CSV file to write")
     sw.add_argument("--force", action="store_true", help="overwrite --out if it exists")
-    sw.add_argument("--threads", type=positive_int, help="threads (default: all cores)")
+    sw.add_argument("--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     sw.set_defaults(func=cmd_sweep)
 

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from discoverage import _core, plot
+from discoverage import _core, checks, plot
 from discoverage import reference as _ref
 from discoverage.atomic import refuse_overwrite, write_outputs
 from discoverage.sweep import Progress, Stats, SweepResult, run_scenarios, run_sweep
@@ -76,6 +76,11 @@ class Settings:
     fig3_resolutions: tuple[float, ...] = (0.1, 0.05, 0.025, 0.0125)
     dpi: int = 110
     gif: bool = True
+
+    def __post_init__(self) -> None:
+        checks.threads(self.threads)
+        for name in ("sweep_points", "random_starts", "dpi"):
+            checks.positive_int(getattr(self, name), name)
 
     @staticmethod
     def make(
@@ -133,6 +138,7 @@ def reproduce(
     """Runs everything and writes the files of :func:`output_names` into ``out``: all or
     none (staged, then renamed into place); refuses to overwrite unless ``force``."""
     out = Path(out)
+    checks.threads(threads)  # before the check of the folder, as the command line does
     refuse_overwrite(out, output_names(quick), force)
     rep = build(quick=quick, threads=threads, progress=progress)
     write_outputs(out, rep.files, force=force)

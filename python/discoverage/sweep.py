@@ -33,7 +33,7 @@ from typing import IO, Any, Callable, Union
 import numpy as np
 import numpy.typing as npt
 
-from discoverage import _core
+from discoverage import _core, checks
 from discoverage.atomic import write_outputs
 from discoverage.errors import InputError
 
@@ -96,12 +96,13 @@ def expand(
             raise InputError(f"params.{name}: needs at least one value")
     configs: list[tuple[dict[str, Any], Callable[[_core.Scenario], _core.Scenario]]]
     if seeds is not None:
-        count = base.num_robots if robots is None else int(robots)
+        count = base.num_robots if robots is None else checks.positive_int(robots, "robots")
 
         def seeded(seed: int) -> Callable[[_core.Scenario], _core.Scenario]:
             return lambda s: s.random_starts(count, seed, min_separation)
 
-        configs = [({"seed": int(seed)}, seeded(int(seed))) for seed in seeds]
+        checked = [checks.seed(seed, "seeds") for seed in seeds]
+        configs = [({"seed": seed}, seeded(seed)) for seed in checked]
     elif starts is not None:
 
         def placed(p: npt.ArrayLike) -> Callable[[_core.Scenario], _core.Scenario]:
@@ -326,6 +327,7 @@ def run_scenarios(
 ) -> list[_core.RunResult]:
     """:func:`discoverage.run_batch` with a progress bar (``progress=True``: on stderr when
     it is a terminal; False/None: none; or a callable ``(done, total)`` of one's own)."""
+    threads = checks.threads(threads)
     if callable(progress):
         return _core.run_batch(list(scenarios), threads=threads, progress=progress)
     if not progress:
