@@ -1,8 +1,9 @@
 """`discoverage-bench`: every section runs on tiny cases and gives a well-formed report.
 
 Timings are never asserted (they are measurements, and the machine may be busy); what is
-checked is the shape of the report, the bookkeeping around the timings (fractions, frontier
-held fixed, identical batch results) and the verdicts computed from given numbers.
+checked is the shape of the report and the bookkeeping around the timings (fractions,
+frontier held fixed, identical batch results). The report holds measurements only; the
+targets they are held against are in benches/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -129,33 +130,13 @@ def test_memory_probe_reports_peak_rss() -> None:
     assert probe["peak_rss_bytes"] >= probe["rss_before_bytes"] > 0
 
 
-def test_targets_verdicts_from_given_numbers() -> None:
-    results: dict[str, Any] = {
-        "fig7": {"speedup": 301.0},
-        "scaling": [
-            {"grid": 1024, "robots": 100, "total_s": 0.0021},
-            {"grid": 2048, "robots": 1000, "total_s": 0.014},
-        ],
-        "fixed-frontier": {"from_grid": 512, "to_grid": 4096, "growth": 1.5},
-        "partition": {
-            "cases": [{"robots": 100_000, "rust_median_s": 0.2}],
-            "brute_force": {"max_vertex_difference_m": 0.0},
-        },
-        "batch": {"speedup_2_threads": 1.9},
-        "memory": {"bytes_per_cell": 1.0},
-    }
-    verdicts = [t["met"] for t in bench.evaluate_targets(results)]
-    assert verdicts == [True, False, True, True, False, True, True, True]
-    assert all(t["met"] is None for t in bench.evaluate_targets({}))
-
-
 def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> None:
     text = json.dumps(tiny_report)
     again = json.loads(text)
     assert again["command"] == ["discoverage-bench", "--test"]
     assert again["machine"]["nproc"] >= 1
     assert set(again["results"]) >= set(bench.SECTIONS)
-    assert len(again["targets"]) == 8
+    assert "targets" not in again  # measurements only: the targets are in benches/RESULTS.md
     assert json.loads(json.dumps(dataclasses.asdict(TINY))) == again["settings"]
     table = bench.render(tiny_report)
     for heading in (
@@ -165,9 +146,9 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "Voronoi partition",
         "batch of",
         "peak memory",
-        "targets",
     ):
         assert heading in table
+    assert "target" not in table and "NOT MET" not in table
     assert "skipped N=20 on 40^2" in table
     mem = again["results"]["memory"]
     assert [p["grid"] for p in mem["probes"]] == [64, 96]
@@ -191,7 +172,9 @@ def test_main_writes_json_and_prints_the_table(
     ]
     fig7 = report["results"]["fig7"]
     assert fig7["same_iterations"] and fig7["speedup"] > 0
-    assert "paper-fig7" in printed and "not measured" in printed
+    assert "paper-fig7 to completion" in printed and "speedup" in printed
+    assert "one iteration by phase" not in printed  # only the section asked for
+    assert "target" not in printed and "verdict" not in printed
 
 
 def test_main_rejects_an_unknown_section() -> None:

@@ -15,9 +15,10 @@ Sections (each a function below, so they can be run and tested on their own):
 - ``memory``: peak resident memory per grid cell, from fresh subprocesses.
 
 Every time is a median over repeats; compared things are measured in the same run, close
-together in time (interleaved where cheap), because the machine may be busy. Each target of
-the performance issue is evaluated at the end (met / not met with the number). ``--quick``
-takes well under a minute; the full run about 40 s on a 2-core machine (its budget: 15 min).
+together in time (interleaved where cheap), because the machine may be busy. The bench
+reports measurements only: the targets they are held against, and the verdicts, are in
+``benches/RESULTS.md``. ``--quick`` takes well under a minute; the full run about 40 s on a
+2-core machine.
 """
 
 from __future__ import annotations
@@ -56,7 +57,6 @@ __all__ = [
     "bench_paper_fig7",
     "bench_partition",
     "bench_scaling",
-    "evaluate_targets",
     "machine_info",
     "main",
     "make_report",
@@ -832,69 +832,8 @@ def bench_memory(grids: Sequence[int]) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------------------
-# Targets, the run, the table
+# The run, the table
 # ----------------------------------------------------------------------------------------
-
-
-def _find_case(cases: Sequence[dict[str, Any]], grid: int, robots: int) -> dict[str, Any] | None:
-    for c in cases:
-        if c["grid"] == grid and c["robots"] == robots and "skipped" not in c:
-            return c
-    return None
-
-
-def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
-    """The targets of the performance issue against the measured numbers: one row each,
-    ``met`` True / False, or None where the section did not run (or could not)."""
-    rows: list[dict[str, Any]] = []
-
-    def add(name: str, target: str, value: float | None, unit: str, ok: bool | None) -> None:
-        rows.append({"target": name, "goal": target, "measured": value, "unit": unit, "met": ok})
-
-    fig7 = results.get("fig7")
-    s = fig7["speedup"] if fig7 else None
-    add("paper-fig7 vs numpy reference", ">= 300x", s, "x", None if s is None else s >= 300)
-    for grid, robots, limit in ((1024, 100, 2.0), (2048, 1000, 15.0)):
-        case = _find_case(results.get("scaling") or [], grid, robots)
-        ms = 1e3 * case["total_s"] if case else None
-        add(
-            f"iteration, N={robots} on {grid}x{grid}",
-            f"<= {limit:g} ms",
-            ms,
-            "ms",
-            None if ms is None else ms <= limit,
-        )
-    fixed = results.get("fixed-frontier")
-    g = fixed["growth"] if fixed else None
-    name = (
-        f"iteration growth {fixed['from_grid']} -> {fixed['to_grid']}, N, frontier fixed"
-        if fixed
-        else "iteration growth 512 -> 4096, N, frontier fixed"
-    )
-    add(name, "<= 2x", g, "x", None if g is None else g <= 2.0)
-    part = results.get("partition")
-    big = None
-    if part:
-        big = next((c for c in part["cases"] if c["robots"] == 100_000), None)
-    ms = 1e3 * big["rust_median_s"] if big else None
-    add("partition of 100 000 robots", "<= 100 ms", ms, "ms", None if ms is None else ms <= 100)
-    brute = part["brute_force"]["max_vertex_difference_m"] if part else None
-    add(
-        "partition = brute-force clipping (N=60; property test in rust/tests)",
-        "<= 1e-9 m",
-        brute,
-        "m",
-        None if brute is None else brute <= 1e-9,
-    )
-    batch = results.get("batch")
-    b = batch["speedup_2_threads"] if batch else None
-    add("batch, 1 -> 2 threads", ">= 1.8x", b, "x", None if b is None else b >= 1.8)
-    mem = results.get("memory")
-    m = mem.get("bytes_per_cell") if mem else None
-    if m is not None and math.isnan(m):
-        m = None
-    add("peak memory per grid cell", "<= 2 B", m, "B", None if m is None else m <= 2.0)
-    return rows
 
 
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
@@ -1163,17 +1102,6 @@ def render(report: dict[str, Any]) -> str:
                 ],
             )
             lines.append("")
-    lines.append("targets")
-    target_rows = []
-    for t in report["targets"]:
-        value = t["measured"]
-        if value is None:
-            shown, verdict = "-", "not measured"
-        else:
-            shown = f"{value:.3g} {t['unit']}"
-            verdict = "met" if t["met"] else "NOT MET"
-        target_rows.append([t["target"], t["goal"], shown, verdict])
-    lines += _table(("target", "goal", "measured", "verdict"), target_rows)
     return "\n".join(lines) + "\n"
 
 
@@ -1183,7 +1111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         description=(
             "Measure the discoverage engine side by side in one run (medians over repeats): "
             "paper-fig7 against the numpy reference, one iteration by phase at scale, the "
-            "partition against scipy, batch threads, memory per cell; then the targets."
+            "partition against scipy, batch threads, memory per cell (the targets they are "
+            "held against are in benches/RESULTS.md)."
         ),
     )
     parser.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")
@@ -1251,12 +1180,12 @@ def make_report(
     settings: Settings, sections: Sequence[str], command: Sequence[str]
 ) -> dict[str, Any]:
     """Runs the ``sections`` and returns the whole report: the command, the machine, the
-    settings, every raw number by section, and the targets evaluated (JSON-ready)."""
+    settings and every raw number by section (JSON-ready)."""
     machine = machine_info()
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
     results = run_benchmarks(settings, sections)
-    report: dict[str, Any] = {
+    return {
         "command": list(command),
         "started": started,
         "elapsed_s": time.perf_counter() - t0,
@@ -1266,8 +1195,6 @@ def make_report(
         "sections": list(sections),
         "results": results,
     }
-    report["targets"] = evaluate_targets(results)
-    return report
 
 
 if __name__ == "__main__":  # pragma: no cover
