@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import json
 import re
+import types
+from collections import Counter
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 import discoverage as dc
 from discoverage import cli, reproduce
+from discoverage.reproduce import report
 
 pytest.importorskip("matplotlib")
 
@@ -75,6 +79,127 @@ def test_reproduce_numbers_beside_the_papers(quick_out: Path) -> None:
     assert rs["local"]["complete"] == rs["global"]["complete"] == 10
     assert n["choices"][0]["choice"] == "ours"
     assert n["choices"][0]["fig7_iterations_to_100"] == 53
+
+
+def test_report_is_rendered_from_numbers_json_alone(quick_out: Path) -> None:
+    numbers = json.loads((quick_out / "numbers.json").read_text(encoding="utf-8"))
+    assert report.render(numbers) == (quick_out / "report.md").read_text(encoding="utf-8")
+    # The report module imports nothing of discoverage: not the engine, not the experiments.
+    modules = [v for v in vars(report).values() if isinstance(v, types.ModuleType)]
+    assert not [m.__name__ for m in modules if m.__name__.startswith("discoverage")]
+
+
+def test_report_shows_altered_numbers(quick_out: Path) -> None:
+    n = json.loads((quick_out / "numbers.json").read_text(encoding="utf-8"))
+    n["fig7"]["iterations_to"]["100"] = 61
+    n["paper"]["fig7_iterations_to_100"] = 71
+    n["fig7"]["mean_newly_1_20"] = 33.21
+    n["paper"]["fig7_mean_newly_1_20"] = 37
+    n["paper"]["theta_sweep"] = [59.3, 7.01]
+    n["sweeps"]["theta_local"]["mean"] = 71.44
+    n["paper"]["fig3_maxima_theta_0.5"] = [-0.8, 2.4]
+    n["fig7"]["scene"]["vision_radius"] = 2.5
+    n["fig7"]["scene"]["robots"][0] = [8.5, 7.25]
+    n["settings"]["engine_version"] = "9.8.7"
+    n["settings"]["sweep_points"] = 7
+    text = report.render(n)
+    for expected in [
+        "| Fig. 7, iterations to 100 % | 71 | 61 | -10 (-14 %) | (D) |",
+        "| Fig. 7, mean newly explored, iterations 1-20 | about 37 | 33.21 | -3.79 | differs |",
+        "| θ over [0.5, 1]: iterations to complete | 59.3 ± 7.01 | 71.4 ± 6.65 | +12.1 (+20 %) |",
+        "| Fig. 3, maxima of H, θ = 0.5 | -0.80, 2.40 |",
+        "| iterations to 100 % | 71 | 61 | 54 | 52 |",
+        "Ours is complete after 61 iterations, the paper's after 71;",
+        "The first 20 iterations agree (33.21 against 'about 37')",
+        "robots from (8.5, 7.25), (9, 6), (10, 9), (10, 10), (11, 9) with heading 0, r = 2.5 m",
+        "the robot at (8.5, 7.25) 'only explores very few cells' (37 × 5/4 = 46.25",
+        "(discoverage 9.8.7)",
+        "**Quick run**: 7 sweep values instead of 51",
+        "| paper | | 50 | 71 | about 37 | 59.3 ± 7.01 | 57 ± 6.75 |",
+    ]:
+        assert expected in text, expected
+    for gone in ["about 36", "58.6 ± 6.68", "(8, 7)", "-π/4", "r = 2 m", "0.1.0", "| 70 |"]:
+        assert gone not in text, gone
+    assert report.console_summary(n).splitlines()[:2] == [
+        "paper-fig7: 98 % at 45 (paper 50), complete at 61 (paper 71); mean newly explored "
+        "1-20 33.21 (paper about 37)",
+        "theta sweep: 71.4 ± 6.65 iterations (paper 59.3 ± 7.01)",
+    ]
+
+
+#: What the report writes by hand: the paper's labels (figures, equations, the preset
+#: names, the venue), the files it embeds, the engine's heading-search step (theta/4, at
+#: least 16 samples a turn: a constant of the algorithm, docs/algorithm.md), the levels
+#: (keys of numbers.json), phi = 1 (the name of the uniform density), and counts the
+#: report makes of what numbers.json holds (corners, robots, numbers closer to the paper).
+_LABELS = [
+    r"paper-fig\w+",
+    r"Fig\. \d+",
+    r"fig\d+\.(?:png|gif)",
+    r"eq\. \d+",
+    r"ICRA 2010",
+    r"θ/4",
+    r"at least 16 per turn",
+    r"φ = 1",
+    r"\(n - 1\)",
+    r"2Nvr/A",
+    r"\b(?:90|95|98|100) %",
+    r"\d+-corner",
+    r"\d+ of the \d+ numbers",
+    r"× \d+/\d+",
+    r"rate × \d+",
+]
+
+
+def _affine(o: Any, a: float, b: float, key: str = "") -> Any:
+    """Every number of ``o`` through x -> a + b x (ints stay ints; the index of a robot
+    stays)."""
+    if isinstance(o, bool) or o is None or isinstance(o, str):
+        return o
+    if isinstance(o, int):
+        return o if key == "least_robot" else int(a) + int(b) * o
+    if isinstance(o, float):
+        return a + b * o
+    if isinstance(o, dict):
+        return {k: _affine(v, a, b, k) for k, v in o.items()}
+    return [_affine(v, a, b, key) for v in o]
+
+
+def _numbers_by_line(text: str, numbers: Any) -> list[Counter[str]]:
+    """The numbers written in each line of a report, without the labels and without the
+    text that numbers.json itself holds (choice names, versions)."""
+
+    def strings(o: Any) -> list[str]:
+        if isinstance(o, str):
+            return [o]
+        items = o.values() if isinstance(o, dict) else o if isinstance(o, list) else []
+        return [s for v in items for s in strings(v)]
+
+    for s in sorted(set(strings(numbers)), key=len, reverse=True):
+        text = text.replace(s, "") if len(s) > 1 else text
+    for label in _LABELS:
+        text = re.sub(label, "", text)
+    token = re.compile(r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
+    return [Counter(token.findall(line)) for line in text.splitlines()]
+
+
+def test_no_number_in_the_report_is_typed_by_hand(quick_out: Path) -> None:
+    """Every number of numbers.json moved by three different affine maps: a number of the
+    report that stays put in the same line under all three was not read from numbers.json
+    (one map alone lets a few numbers fall on their old value by chance)."""
+    n = json.loads((quick_out / "numbers.json").read_text(encoding="utf-8"))
+    ours = _numbers_by_line(report.render(n), n)
+    moved = [
+        _numbers_by_line(report.render(_affine(n, a, b)), n)
+        for a, b in ((100, 2), (7, 3), (-40, 1.5))
+    ]
+    stayed = []
+    for i, line in enumerate(ours):
+        for other in moved:
+            assert len(other) == len(ours)
+            line = line & other[i]
+        stayed += [(i, token) for token in line]
+    assert stayed == []
 
 
 def test_reproduce_refuses_to_overwrite_without_force(

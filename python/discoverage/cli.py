@@ -160,16 +160,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     _plot_backend()
     rep = reproduce.build(quick=args.quick, threads=args.threads, progress=_progress(args))
     write_outputs(out, rep.files, force=args.force)
-    n = rep.numbers
-    f7, sw = n["fig7"], n["sweeps"]
-    print(
-        f"paper-fig7: 98 % at {f7['iterations_to']['98']} (paper 50), complete at "
-        f"{f7['iterations_to']['100']} (paper 70); mean newly explored 1-20 "
-        f"{f7['mean_newly_1_20']:.2f} (paper about 36)"
-    )
-    for name, paper in (("theta", "58.6 ± 6.68"), ("sigma", "57 ± 6.75")):
-        s = sw[f"{name}_local"]
-        print(f"{name} sweep: {s['mean']:.1f} ± {s['sd']:.2f} iterations (paper {paper})")
+    print(reproduce.report.console_summary(rep.numbers))
     print(f"wrote {len(rep.files)} files to {out}; read {out / 'report.md'}")
     return 0
 
