@@ -101,6 +101,7 @@ def fig5_png(data: Fig5, st: Settings) -> bytes:
     """(a)-(b) the corridor at the end without and with the distance component, (c) H at
     the start, (d) x over the iterations, (e) explored over the iterations."""
     runs, first = data.runs, data.first
+    swing = data.numbers["runs"][0]["x_range_last_20"]
     fig = _new_figure((11, 9))
     gs = fig.add_gridspec(4, 2, height_ratios=[1, 1, 1.25, 1.25])
     ax_a = fig.add_subplot(gs[0, :])
@@ -110,8 +111,8 @@ def fig5_png(data: Fig5, st: Settings) -> bytes:
         ax=ax_a,
         voronoi=False,
         title=f"(a) without the distance component (global maximum): after {runs[0].iterations} "
-        f"iterations the robot still swings between x = {runs[0].positions[-20:, 0].min():.1f} "
-        f"and {runs[0].positions[-20:, 0].max():.1f} m, {100 * runs[0].explored[-1]:.0f}% explored",
+        f"iterations the robot still swings between x = {swing[0]:.1f} "
+        f"and {swing[1]:.1f} m, {100 * runs[0].explored[-1]:.0f}% explored",
     )
     plot.plot_map(
         runs[2].snapshot(True),
@@ -172,9 +173,11 @@ def fig6_png(data: Fig6, st: Settings) -> bytes:
         voronoi=False,
         title=f"(a) iteration {k}, {100 * snap.explored_fraction:.0f}% explored",
     )
+    low, high = PAPER["fig6_maxima"]
     plot.plot_objective(curve, ax=ax_b, maxima=2, mark_heading=True)
     ax_b.set_title(
-        f"(b) H at iteration {k}: maxima {two[1]:.2f} and {two[0]:.2f} (paper: ≈1.31 and ≈-1.99)",
+        f"(b) H at iteration {k}: maxima {two[1]:.2f} and {two[0]:.2f} "
+        f"(paper: ≈{high:g} and ≈{low:g})",
         fontsize=10,
     )
     return _png(fig, st)
