@@ -17,13 +17,13 @@ import json
 import math
 import os
 import sys
-import tempfile
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
-from discoverage import _core
-from discoverage.errors import DiscoverageError, DiscoverageIOError, InputError
+from discoverage import _core, checks
+from discoverage.atomic import refuse_overwrite, write_outputs
+from discoverage.errors import DiscoverageError, InputError
 
 OUTPUT_FILES = ("summary.json", "iterations.csv", "trajectories.csv", "scenario.toml")
 
@@ -33,88 +33,6 @@ def load_scenario(spec: str) -> _core.Scenario:
     if spec.endswith(".toml") or os.sep in spec or Path(spec).exists():
         return _core.Scenario.from_toml(spec)
     return _core.Scenario.preset(spec)
-
-
-def refuse_overwrite(out: Path, names: Iterable[str], force: bool) -> None:
-    """Raises unless ``force`` when any of ``names`` exists in ``out`` (checked before a
-    long run too, so that the run is not wasted)."""
-    clashes = [name for name in names if (out / name).exists()]
-    if clashes and not force:
-        raise DiscoverageIOError(
-            f"{out}: would overwrite {', '.join(clashes)} from an earlier run; "
-            "pass --force to replace them or choose another --out"
-        )
-
-
-def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> None:
-    """Writes every file or none: each goes to a temporary file in ``out`` first, and only
-    when all are written are they renamed into place (a rename is atomic). If a rename
-    fails or is interrupted, the files already moved are taken back and the earlier ones
-    restored, so the folder holds either the whole earlier run or the whole new one. Text
-    is written as UTF-8, bytes as they are."""
-    refuse_overwrite(out, files, force)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise DiscoverageIOError(f"{out}: cannot create the output folder: {e}") from e
-    umask = os.umask(0)
-    os.umask(umask)
-    mode = 0o666 & ~umask
-    staged: list[tuple[str, Path]] = []
-    try:
-        for name, text in files.items():
-            fd, tmp_name = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
-            staged.append((name, Path(tmp_name)))  # before writing: cleaned up if interrupted
-            try:
-                f: IO[Any] = (
-                    os.fdopen(fd, "wb")
-                    if isinstance(text, bytes)
-                    else os.fdopen(fd, "w", encoding="utf-8", newline="")
-                )
-            except BaseException:
-                os.close(fd)
-                raise
-            with f:
-                f.write(text)
-            os.chmod(tmp_name, mode)  # mkstemp makes 0600; results are files like any other
-        _rename_all_or_none(out, staged)
-    except OSError as e:
-        raise DiscoverageIOError(f"{out}: cannot write the results: {e}") from e
-    finally:
-        for _, tmp in staged:
-            if tmp.exists():
-                tmp.unlink()
-
-
-def _rename_all_or_none(out: Path, staged: list[tuple[str, Path]]) -> None:
-    """Renames each staged file to its name in ``out``; an existing file is first moved
-    aside, and put back if any rename fails (the new files placed so far are removed)."""
-    aside: list[tuple[Path, Path]] = []  # (final name, where the earlier file waits)
-    placed: list[Path] = []
-    try:
-        for name, tmp in staged:
-            final = out / name
-            if final.exists():
-                fd, spare_name = tempfile.mkstemp(prefix=f".{name}.", suffix=".old", dir=out)
-                os.close(fd)
-                try:
-                    os.replace(final, spare_name)
-                except BaseException:
-                    os.unlink(spare_name)
-                    raise
-                aside.append((final, Path(spare_name)))
-            os.replace(tmp, final)
-            placed.append(final)
-    except BaseException:
-        kept = {final for final, _ in aside}
-        for final in placed:
-            if final not in kept:
-                final.unlink(missing_ok=True)
-        for final, spare in aside:
-            os.replace(spare, final)
-        raise
-    for _, spare in aside:
-        spare.unlink(missing_ok=True)
 
 
 def result_files(result: _core.RunResult) -> dict[str, str]:
@@ -242,16 +160,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     _plot_backend()
     rep = reproduce.build(quick=args.quick, threads=args.threads, progress=_progress(args))
     write_outputs(out, rep.files, force=args.force)
-    n = rep.numbers
-    f7, sw = n["fig7"], n["sweeps"]
-    print(
-        f"paper-fig7: 98 % at {f7['iterations_to']['98']} (paper 50), complete at "
-        f"{f7['iterations_to']['100']} (paper 70); mean newly explored 1-20 "
-        f"{f7['mean_newly_1_20']:.2f} (paper about 36)"
-    )
-    for name, paper in (("theta", "58.6 ± 6.68"), ("sigma", "57 ± 6.75")):
-        s = sw[f"{name}_local"]
-        print(f"{name} sweep: {s['mean']:.1f} ± {s['sd']:.2f} iterations (paper {paper})")
+    print(reproduce.report.console_summary(rep.numbers))
     print(f"wrote {len(rep.files)} files to {out}; read {out / 'report.md'}")
     return 0
 
@@ -273,12 +182,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             params[name.strip()] = sweep.parse_values(values)
         except ValueError as e:
             raise InputError(f"--param {name.strip()}: {e}") from e
-    seeds = None
-    if args.seeds is not None:
-        try:
-            seeds = _seed_range(args.seeds)
-        except ValueError as e:
-            raise InputError(f"--seeds: {e}") from e
+    seeds = None if args.seeds is None else checks.seed_range(args.seeds, "--seeds")
     if args.robots is not None and seeds is None:
         raise InputError("--robots: only with --seeds (random start configurations)")
     out = Path(args.out)
@@ -301,42 +205,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     ends = ", ".join(f"{v} {k}" for k, v in sorted(reasons.items()))
     print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {out}")
     return 0
-
-
-def positive_int(text: str) -> int:
-    """An argparse type: a whole number >= 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
-def nonnegative_int(text: str) -> int:
-    """An argparse type: a whole number >= 0."""
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
-    return value
-
-
-def _seed_range(spec: str) -> list[int]:
-    """``N`` (seeds 0..N-1), ``A:B`` (A..B-1) or a comma list."""
-    spec = spec.strip()
-    if ":" in spec:
-        a, _, b = spec.partition(":")
-        lo, hi = int(a), int(b)
-        if hi <= lo or lo < 0:
-            raise ValueError(f"{spec!r} is not an interval A:B of seeds with 0 <= A < B")
-        return list(range(lo, hi))
-    if "," in spec:
-        seeds = [int(x) for x in spec.split(",") if x.strip()]
-        if any(x < 0 or x >= 2**64 for x in seeds):
-            raise ValueError(f"{spec!r}: seeds are whole numbers from 0 to 2**64 - 1")
-        return seeds
-    n = int(spec)
-    if n < 1:
-        raise ValueError(f"needs at least one seed, got {n}")
-    return list(range(n))
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -367,7 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("scenario", help="a preset name (see `discoverage presets`) or a .toml file")
     run.add_argument("--out", required=True, help="output folder (created if missing)")
-    run.add_argument("--max-iterations", type=nonnegative_int, help="override the scenario's limit")
+    run.add_argument(
+        "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
+    )
     run.add_argument(
         "--heading-mode", choices=["local", "global"], help="override the heading search"
     )
@@ -377,7 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also write run.gif, an animation of the run (needs discoverage[plot])",
     )
-    run.add_argument("--fps", type=positive_int, default=6, help="frames per second of the GIF")
+    run.add_argument(
+        "--fps", type=checks.POSITIVE.argument, default=6, help="frames per second of the GIF"
+    )
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser(
@@ -394,7 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--force", action="store_true", help="overwrite files already in --out")
     rep.add_argument(
-        "--threads", type=positive_int, help="threads for the batches (default: all cores)"
+        "--threads",
+        type=checks.POSITIVE.argument,
+        help="threads for the batches (default: all cores)",
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     rep.set_defaults(func=cmd_reproduce)
@@ -421,16 +295,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="random start configurations: N (seeds 0..N-1), A:B or a comma list",
     )
     sw.add_argument(
-        "--robots", type=positive_int, help="robots per random start (default: the scenario's)"
+        "--robots",
+        type=checks.POSITIVE.argument,
+        help="robots per random start (default: the scenario's)",
     )
     sw.add_argument(
         "--min-separation", type=float, help="metres between random starts (default: one cell)"
     )
     sw.add_argument("--heading-mode", choices=["local", "global"], help="override the search")
-    sw.add_argument("--max-iterations", type=nonnegative_int, help="override the scenario's limit")
+    sw.add_argument(
+        "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
+    )
     sw.add_argument("--out", required=True, help="the CSV file to write")
     sw.add_argument("--force", action="store_true", help="overwrite --out if it exists")
-    sw.add_argument("--threads", type=positive_int, help="threads (default: all cores)")
+    sw.add_argument("--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     sw.set_defaults(func=cmd_sweep)
 

@@ -27,12 +27,14 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import IO, Any, Callable, Union
 
 import numpy as np
 import numpy.typing as npt
 
-from discoverage import _core
+from discoverage import _core, checks
+from discoverage.atomic import write_outputs
 from discoverage.errors import InputError
 
 __all__ = [
@@ -94,12 +96,13 @@ def expand(
             raise InputError(f"params.{name}: needs at least one value")
     configs: list[tuple[dict[str, Any], Callable[[_core.Scenario], _core.Scenario]]]
     if seeds is not None:
-        count = base.num_robots if robots is None else int(robots)
+        count = base.num_robots if robots is None else checks.positive_int(robots, "robots")
 
         def seeded(seed: int) -> Callable[[_core.Scenario], _core.Scenario]:
             return lambda s: s.random_starts(count, seed, min_separation)
 
-        configs = [({"seed": int(seed)}, seeded(int(seed))) for seed in seeds]
+        checked = [checks.seed(seed, "seeds") for seed in seeds]
+        configs = [({"seed": seed}, seeded(seed)) for seed in checked]
     elif starts is not None:
 
         def placed(p: npt.ArrayLike) -> Callable[[_core.Scenario], _core.Scenario]:
@@ -224,7 +227,8 @@ class SweepResult:
 
     def to_csv(self, file: str | os.PathLike[str] | IO[str] | None = None) -> str:
         """The table as CSV (a header, one line per run; floats at full precision, empty for
-        no value); also written to ``file`` (a path or an open text file) when given."""
+        no value); also written to ``file`` (a path or an open text file) when given. A path
+        is replaced whole or not at all (:func:`discoverage.atomic.write_outputs`)."""
         buf = io.StringIO()
         cols = self.columns
         w = csv.writer(buf, lineterminator="\n")
@@ -232,12 +236,11 @@ class SweepResult:
         for row in self.rows:
             w.writerow([_cell(row.get(c)) for c in cols])
         text = buf.getvalue()
-        if file is not None:
-            if isinstance(file, (str, os.PathLike)):
-                with open(file, "w", encoding="utf-8", newline="") as f:
-                    f.write(text)
-            else:
-                file.write(text)
+        if isinstance(file, (str, os.PathLike)):
+            path = Path(file)
+            write_outputs(path.parent, {path.name: text}, force=True)  # all or nothing
+        elif file is not None:
+            file.write(text)
         return text
 
 
@@ -324,6 +327,7 @@ def run_scenarios(
 ) -> list[_core.RunResult]:
     """:func:`discoverage.run_batch` with a progress bar (``progress=True``: on stderr when
     it is a terminal; False/None: none; or a callable ``(done, total)`` of one's own)."""
+    threads = checks.threads(threads)
     if callable(progress):
         return _core.run_batch(list(scenarios), threads=threads, progress=progress)
     if not progress:
