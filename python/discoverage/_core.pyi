@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "EPS_SENSE",
     "ControlDecision",
     "Controller",
     "RunResult",
@@ -19,11 +20,14 @@ __all__ = [
     "objective_derivative",
     "partition",
     "presets",
+    "region_contains",
     "run_batch",
     "time_partition",
 ]
 
 __version__: str
+#: Relative tolerance on r² of the disc sensor: a cell centre at exactly r is seen.
+EPS_SENSE: float
 
 _ArrayLike = npt.ArrayLike
 _EndReason = Literal["complete", "max_iterations", "stalled"]
@@ -148,6 +152,7 @@ class Simulation:
     def run(self, max_steps: int | None = None) -> RunResult: ...
     def result(self) -> RunResult: ...
     def reveal(self, points: _ArrayLike, radius: float | None = None) -> int: ...
+    def reveal_cells(self, mask: npt.NDArray[np.bool_]) -> int: ...
     def profile(self, steps: int) -> dict[str, npt.NDArray[np.float64]]: ...
     @property
     def scenario(self) -> Scenario: ...
@@ -277,3 +282,4 @@ def run_batch(
     threads: int | None = None,
     progress: Callable[[int, int], object] | None = None,
 ) -> list[RunResult]: ...
+def region_contains(region: _ArrayLike, points: _ArrayLike) -> npt.NDArray[np.bool_]: ...

@@ -123,7 +123,8 @@ class Snapshot:
     frontier_owners: npt.NDArray[np.uint32]
     explored_fraction: float
     trajectories: FloatArray
-    #: ``phi(q) * res²`` of each frontier cell as the engine weighs it (None: computed).
+    #: ``phi(q) * res²`` of each frontier cell, where given (None: computed from the
+    #: scenario's density, as the figures of ``reproduce`` were made).
     weights: FloatArray | None = None
 
     @staticmethod
@@ -143,7 +144,6 @@ class Snapshot:
             frontier_owners=sim.frontier_owners,
             explored_fraction=sim.explored_fraction,
             trajectories=sim.result().positions,
-            weights=sim.frontier_weights,
         )
 
     def frontier_weights(self) -> FloatArray:
@@ -309,6 +309,13 @@ def _refine_maximum(
     return _wrap_heading(0.5 * (lo + hi))
 
 
+def _counter_clockwise(corners: FloatArray) -> FloatArray:
+    """The corners in counter-clockwise order (reversed when given clockwise)."""
+    x, y = corners[:, 0], corners[:, 1]
+    twice_area = float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    return corners[::-1].copy() if twice_area < 0 else corners
+
+
 def _wrap(x: float) -> float:
     """``x`` wrapped into [-pi, pi) (eq. 3)."""
     return x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
@@ -456,7 +463,7 @@ def plot_map(
 
     ax = new_axes(ax, (6.0, 5.0))
     sc = snap.scenario
-    region = np.asarray(sc.region, dtype=float)
+    region = _counter_clockwise(np.asarray(sc.region, dtype=float))
     ny, nx = snap.states.shape
     ox, oy = snap.origin
     res = snap.resolution
@@ -558,10 +565,8 @@ def _density_contours(
         ys = np.linspace(extent[2], extent[3], 241)
         gx, gy = np.meshgrid(xs, ys)
         phi = density_at(scenario, np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
-    from matplotlib.path import Path as _Path
-
-    inside = (
-        _Path(region).contains_points(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
+    inside = _core.region_contains(region, np.column_stack([gx.ravel(), gy.ravel()])).reshape(
+        gx.shape
     )
     if not np.any(inside) or np.ptp(phi[inside]) <= 1e-12 * max(1.0, float(np.max(phi))):
         return

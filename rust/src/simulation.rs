@@ -308,6 +308,12 @@ impl Simulation {
         self.world.reveal(points, radius)
     }
 
+    /// Marks the cells with linear indices `cells` (row-major) as explored: a prior map of
+    /// any shape ([`World::reveal_cells`]). Returns the number of cells newly explored.
+    pub fn reveal_cells(&mut self, cells: &[u32]) -> Result<usize> {
+        self.world.reveal_cells(cells)
+    }
+
     /// The scenario being run.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

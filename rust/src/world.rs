@@ -272,6 +272,11 @@ impl World {
         for &p in points {
             sensor.sense(&self.truth, &mut self.belief, p, &mut self.seen);
         }
+        Ok(self.absorb_prior())
+    }
+
+    /// The frontier and the current record after a prior reveal; the cells newly explored.
+    fn absorb_prior(&mut self) -> usize {
         let newly = self.seen.free.len();
         self.absorb_seen();
         if let Some(m) = self.history.metrics.last_mut() {
@@ -283,7 +288,35 @@ impl World {
         if self.end.is_none() || self.end == Some(EndReason::Complete) {
             self.end = self.check_end();
         }
-        Ok(newly)
+        newly
+    }
+
+    /// Marks the cells with linear indices `cells` as seen (each takes its state in the
+    /// truth): a prior map of any shape. Like [`World::reveal`], the cells are added to the
+    /// current iteration's record. Returns the cells newly explored.
+    pub fn reveal_cells(&mut self, cells: &[u32]) -> Result<usize> {
+        let len = self.belief.states().len();
+        if let Some(&c) = cells.iter().find(|&&c| c as usize >= len) {
+            return Err(Error::param(
+                "cells",
+                format!("index {c} is outside the grid of {len} cells"),
+            ));
+        }
+        self.seen.clear();
+        let truth = &self.truth;
+        let states = self.belief.states_mut();
+        for &c in cells {
+            let s = &mut states[c as usize];
+            if *s == crate::grid::state::UNKNOWN || *s == crate::grid::state::FRONTIER {
+                *s = truth.state_of_unknown(c as usize);
+                if *s == crate::grid::state::FREE {
+                    self.seen.free.push(c);
+                } else {
+                    self.seen.obstacle.push(c);
+                }
+            }
+        }
+        Ok(self.absorb_prior())
     }
 
     /// Each robot senses in index order; returns the cells each newly explored.

@@ -19,8 +19,16 @@ import numpy as np
 import numpy.typing as npt
 
 from discoverage import _core, checks, plot
-from discoverage import reference as _ref
 from discoverage.sweep import Progress, Stats, SweepResult, run_scenarios, run_sweep
+
+# Cell states of ``Simulation.states``.
+FREE, OBSTACLE, FRONTIER = 1, 2, 3
+
+
+def _wrap(x: float) -> float:
+    """``x`` wrapped into [-pi, pi) (eq. 3)."""
+    return x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
+
 
 __all__ = [
     "CHOICES",
@@ -193,14 +201,14 @@ def fig3(st: Settings) -> Fig3:
                 "largest_error_top": max(abs(x - PI / 4) for x in pos_top),
                 "engine_global_heading": eng,
                 # either maximum of the pair pi apart is right
-                "engine_error": min(abs(_ref.wrap(eng - PI / 4)), abs(_ref.wrap(eng + 3 * PI / 4))),
+                "engine_error": min(abs(_wrap(eng - PI / 4)), abs(_wrap(eng + 3 * PI / 4))),
             }
         )
     # The bumps of the flat top at theta = 2: the local maxima next to a highest one.
     on_top = [
         v
         for x, v in zip(c2.maxima, c2.maxima_values)
-        if any(abs(_ref.wrap(float(x - t))) <= FIG3_TOP_WIDTH for t in c2.top)
+        if any(abs(_wrap(float(x - t))) <= FIG3_TOP_WIDTH for t in c2.top)
     ]
     best = float(c2.maxima_values[0])
     engine_2 = np.array(engine[2.0])
@@ -219,7 +227,7 @@ def fig3(st: Settings) -> Fig3:
         "top_relative_spread_theta_2": (best - min(on_top)) / best,
         "engine_relative_deficit_theta_2": float(np.max(1.0 - engine_h / best)),
         "engine_distance_to_top_theta_2": max(
-            min(abs(_ref.wrap(float(e - t))) for t in c2.top) for e in engine_2
+            min(abs(_wrap(float(e - t))) for t in c2.top) for e in engine_2
         ),
     }
     return Fig3(numbers, snap, (c05, c2))
@@ -276,8 +284,12 @@ class Fig5Run:
         )
 
 
-def _corridor_grid() -> _ref.Grid:
-    return _ref.make_grid(_ref.normalise_region(FIG5_REGION), FIG5_RESOLUTION)
+def _cell_centres(sim: _core.Simulation) -> tuple[FloatArray, FloatArray]:
+    """The x and y of every cell centre of ``sim``'s grid, shape (ny, nx) each."""
+    ny, nx = sim.states.shape
+    ox, oy = sim.origin
+    res = sim.resolution
+    return np.meshgrid(ox + res * (np.arange(nx) + 0.5), oy + res * (np.arange(ny) + 0.5))
 
 
 def _corridor_snapshot(
@@ -287,22 +299,23 @@ def _corridor_snapshot(
     heading: float,
     k: int,
 ) -> plot.Snapshot:
-    g = _corridor_grid()
-    idx = np.flatnonzero(states.ravel() == _ref.FRONTIER).astype(np.uint32)
-    frontier = np.column_stack([g.cx.ravel()[idx], g.cy.ravel()[idx]])
+    sim = _core.Simulation(scenario)
+    cx, cy = _cell_centres(sim)
+    idx = np.flatnonzero(states.ravel() == FRONTIER).astype(np.uint32)
+    frontier = np.column_stack([cx.ravel()[idx], cy.ravel()[idx]])
     return plot.Snapshot(
         scenario=scenario,
         iteration=k,
         states=states.copy(),
-        origin=g.origin,
-        resolution=g.resolution,
+        origin=sim.origin,
+        resolution=sim.resolution,
         positions=trajectory[-1:].copy(),
         headings=np.array([heading]),
         cells=[FIG5_REGION.copy()],
         frontier=frontier,
         frontier_indices=idx,
         frontier_owners=np.zeros(len(idx), dtype=np.uint32),
-        explored_fraction=float(np.mean(states[g.in_q] == _ref.FREE)),
+        explored_fraction=float(np.mean(states[states != OBSTACLE] == FREE)),
         trajectories=trajectory[:, None, :].copy(),
     )
 
@@ -311,50 +324,30 @@ def fig5_run(
     sigma: float, mode: str = "global", heading: float = FIG5_HEADING, steps: int = FIG5_STEPS
 ) -> Fig5Run:
     """The corridor of Fig. 5 (a scene of our own: the paper gives none): a 20 m x 3 m
-    region explored between x = 5 and x = 15, one robot at (9, 1.5). The engine's
-    :class:`~discoverage.Controller` decides each step on that map; the sensing (the cells
-    whose centre is within the vision radius, algorithm.md section 3) is done here."""
+    region explored between x = 5 and x = 15 (a prior map: ``Simulation.reveal_cells``),
+    one robot at (9, 1.5), run by the engine for at most ``steps`` iterations or until the
+    corridor is explored (never stopped as stalled)."""
     steps = checks.nonnegative_int(steps, "steps")
-    g = _corridor_grid()
-    r = FIG5_VISION_RADIUS
-    lo, hi = FIG5_BAND
-    states = _ref.initial_states(g)
-    states[g.in_q & (g.cx > lo) & (g.cx < hi)] = _ref.FREE
-    _ref.recompute_frontier(states)
-    start_states = states.copy()
-    ctl = _core.Controller(
-        FIG5_REGION,
-        theta=FIG5_THETA,
-        sigma=sigma,
-        speed=FIG5_SPEED,
-        heading_mode="global" if mode == "global" else "local",
-    )
-    p = np.array([FIG5_START], dtype=float)
-    h = np.array([heading])
-    positions, headings = [p[0].copy()], [heading]
-    explored = [float(np.mean(states[g.in_q] == _ref.FREE))]
-    for _ in range(steps):
-        occupancy = np.where(states == _ref.FREE, 0, -1).astype(np.int8)
-        d = ctl.decide(occupancy, g.origin, g.resolution, p, h)
-        p, h = d.next_positions, d.headings
-        _ref.sense(states, g, p, r)
-        _ref.recompute_frontier(states)
-        positions.append(p[0].copy())
-        headings.append(float(h[0]))
-        explored.append(float(np.mean(states[g.in_q] == _ref.FREE)))
-        if explored[-1] >= 1.0:
-            break
     scenario = _core.Scenario(
         FIG5_REGION,
         [list(FIG5_START)],
+        headings=[heading],
         resolution=FIG5_RESOLUTION,
-        vision_radius=r,
+        vision_radius=FIG5_VISION_RADIUS,
         speed=FIG5_SPEED,
         theta=FIG5_THETA,
         sigma=sigma,
         heading_mode=mode,
         name="fig5-corridor",
+        max_iterations=steps,
+        stall_iterations=steps + 1,
     )
+    sim = _core.Simulation(scenario)
+    lo, hi = FIG5_BAND
+    cx, _ = _cell_centres(sim)
+    sim.reveal_cells((sim.states != OBSTACLE) & (cx > lo) & (cx < hi))
+    start_states = sim.states
+    result = sim.run()
     label = (
         "without distance component" if sigma >= 1e5 else f"with distance component, σ = {sigma:g}"
     )
@@ -362,11 +355,11 @@ def fig5_run(
         label=f"{label} ({mode})",
         sigma=sigma,
         mode=mode,
-        positions=np.array(positions),
-        headings=np.array(headings),
-        explored=np.array(explored),
+        positions=result.positions[:, 0, :].copy(),
+        headings=result.headings[:, 0].copy(),
+        explored=result.explored_fraction.copy(),
         start_states=start_states,
-        end_states=states,
+        end_states=sim.states,
         scenario=scenario,
     )
 
@@ -457,7 +450,7 @@ def fig6_moment(result: _core.RunResult, target: Sequence[float] = (-1.99, 1.31)
             if len(peaks) >= 2:
                 top = sorted(peaks, key=lambda i: -values[i])[:2]
                 a, b = sorted(float(h[i]) for i in top)
-                err = abs(_ref.wrap(a - target[0])) + abs(_ref.wrap(b - target[1]))
+                err = abs(_wrap(a - target[0])) + abs(_wrap(b - target[1]))
                 if err < best["error"]:
                     best = {"error": float(err), "iteration": sim.iteration}
         if sim.done:
@@ -524,8 +517,9 @@ def newly_explored_by_robot(scenario: _core.Scenario, iterations: int) -> Attrib
     """:class:`Attribution` of the first ``iterations`` iterations of a run of ``scenario``."""
     iterations = checks.nonnegative_int(iterations, "iterations")
     sim = _core.Simulation(scenario)
-    g = _ref.make_grid(_ref.normalise_region(scenario.region), scenario.resolution)
-    limit = scenario.vision_radius**2 * (1.0 + _ref.EPS_SENSE)
+    gx, gy = _cell_centres(sim)
+    # The sensing rule of algorithm.md section 3: centre within r, relative tolerance on r².
+    limit = scenario.vision_radius**2 * (1.0 + _core.EPS_SENSE)
     shares = np.zeros((iterations, scenario.num_robots))
     alone = np.zeros((iterations, scenario.num_robots))
     for k in range(iterations):
@@ -533,8 +527,8 @@ def newly_explored_by_robot(scenario: _core.Scenario, iterations: int) -> Attrib
             break
         before = sim.states
         sim.step()
-        newly = (before != _ref.FREE) & (sim.states == _ref.FREE)
-        cx, cy = g.cx[newly], g.cy[newly]
+        newly = (before != FREE) & (sim.states == FREE)
+        cx, cy = gx[newly], gy[newly]
         sees = np.array([(cx - px) ** 2 + (cy - py) ** 2 <= limit for px, py in sim.positions])
         count = sees.sum(axis=0)  # (cells,): how many robots see each new cell
         shares[k] = (sees / np.maximum(count, 1)).sum(axis=1)

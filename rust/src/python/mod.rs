@@ -7,12 +7,13 @@
 //! - `errors`: the core's errors to Python exception classes, panics to `InternalError`;
 //! - `convert`: arrays, points and densities in and out;
 //! - `scenario`, `simulation`, `controller`: the classes;
-//! - `functions`: the module-level functions.
+//! - `functions`, `geometry`: the module-level functions.
 
 mod controller;
 mod convert;
 mod errors;
 mod functions;
+mod geometry;
 mod scenario;
 mod simulation;
 
@@ -26,6 +27,7 @@ use simulation::{PyRunResult, PySimulation};
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("EPS_SENSE", crate::sensing::EPS_SENSE)?;
     m.add_class::<PyScenario>()?;
     m.add_class::<PySimulation>()?;
     m.add_class::<PyRunResult>()?;
@@ -35,6 +37,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(objective_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(best_heading, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::region_contains, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(partition, m)?)?;
     m.add_function(wrap_pyfunction!(time_partition, m)?)?;

@@ -141,6 +141,40 @@ impl PySimulation {
         guarded(py, move || sim.reveal(&pts, radius))?.or_raise(py)
     }
 
+    /// Marks as explored the cells where `mask` (a bool array of the grid's shape
+    /// (ny, nx)) is True: a prior map of any shape. Returns the number of cells newly
+    /// explored.
+    fn reveal_cells(&mut self, py: Python<'_>, mask: Bound<'_, PyAny>) -> PyResult<usize> {
+        let spec = *self.inner.spec();
+        let mask: numpy::PyReadonlyArray2<'_, bool> = mask.extract().map_err(|_| {
+            param_error(
+                py,
+                "mask",
+                "must be a 2-D bool array of the grid's shape (ny, nx)",
+            )
+        })?;
+        let view = mask.as_array();
+        if view.dim() != (spec.ny, spec.nx) {
+            return Err(param_error(
+                py,
+                "mask",
+                format!(
+                    "has shape {:?}, the grid is ({}, {})",
+                    view.dim(),
+                    spec.ny,
+                    spec.nx
+                ),
+            ));
+        }
+        let cells: Vec<u32> = view
+            .iter()
+            .enumerate()
+            .filter_map(|(k, &m)| m.then_some(k as u32))
+            .collect();
+        let sim = &mut self.inner;
+        guarded(py, move || sim.reveal_cells(&cells))?.or_raise(py)
+    }
+
     /// Runs up to `steps` iterations with each phase timed; returns a dict of arrays of
     /// seconds per iteration: partition, ownership, heading, motion, sensing, total.
     fn profile<'py>(&mut self, py: Python<'py>, steps: i64) -> PyResult<Bound<'py, PyDict>> {
