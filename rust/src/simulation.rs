@@ -95,7 +95,7 @@ impl Simulation {
     }
 
     /// [`Simulation::new`] with some parts brought by the caller.
-    pub fn with_parts(scenario: &Scenario, parts: Parts) -> Result<Simulation> {
+    pub fn with_parts(scenario: &Scenario, mut parts: Parts) -> Result<Simulation> {
         let (region, _) = scenario.validate()?;
         let belief = GridMap::for_region(&region, scenario.resolution)?;
         if belief.count_states().unknown == 0 {
@@ -107,19 +107,11 @@ impl Simulation {
                 ),
             ));
         }
-        let params = &scenario.controller;
-        let planner: Box<dyn Planner> = match parts.planner {
-            Some(p) => p,
-            None => Box::new(DisCoverage::new(params.clone())?),
-        };
-        let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| {
+        let sensor: Box<dyn Sensor> = parts.sensor.take().unwrap_or_else(|| {
             Box::new(DiscSensor {
                 radius: scenario.vision_radius,
             })
         });
-        let partition = parts
-            .partition
-            .unwrap_or_else(|| Box::new(ConvexPartition::new(region)));
         let world = World::new(
             Truth::KnownBorder,
             belief,
@@ -133,6 +125,37 @@ impl Simulation {
             },
             sensor.as_ref(),
         )?;
+        parts.sensor = Some(sensor);
+        if parts.partition.is_none() {
+            parts.partition = Some(Box::new(ConvexPartition::new(region)));
+        }
+        Simulation::with_world(scenario, world, parts)
+    }
+
+    /// A simulation of a world built by the caller (a map of its own, obstacles inside):
+    /// the scenario gives the parameters (planner settings, speed, motion limits, the vision
+    /// radius of the default sensor), `world` the truth, belief and robots. The caller's
+    /// world has already sensed its start, with the sensor it was built with; pass the same
+    /// one in `parts` (default: the ideal disc of the vision radius). The default partition
+    /// is the convex Voronoi one of the scenario's region: a world with walls brings its own.
+    pub fn with_world(scenario: &Scenario, world: World, parts: Parts) -> Result<Simulation> {
+        let params = &scenario.controller;
+        params.validate()?;
+        let planner: Box<dyn Planner> = match parts.planner {
+            Some(p) => p,
+            None => Box::new(DisCoverage::new(params.clone())?),
+        };
+        let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| {
+            Box::new(DiscSensor {
+                radius: scenario.vision_radius,
+            })
+        });
+        let partition = match parts.partition {
+            Some(p) => p,
+            None => Box::new(ConvexPartition::new(crate::geometry::ConvexRegion::new(
+                &scenario.region,
+            )?)),
+        };
         Ok(Simulation {
             scenario: scenario.clone(),
             world,

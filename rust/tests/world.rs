@@ -115,3 +115,24 @@ fn a_truth_of_another_shape_is_an_error() {
     .unwrap_err();
     assert!(e.to_string().contains("truth"), "{e}");
 }
+
+#[test]
+fn a_simulation_runs_on_a_world_of_the_callers() {
+    let mut s = discoverage::Scenario::preset("paper-fig7").unwrap();
+    s.region = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
+    s.density = Density::Uniform;
+    let sensor = DiscSensor { radius: 2.0 };
+    let w = world(&sensor, Vec2::new(8.5, 8.5));
+    let mut sim =
+        discoverage::Simulation::with_world(&s, w, discoverage::Parts::default()).unwrap();
+    sim.run_for(30).unwrap();
+    let m = &sim.history().metrics;
+    assert_eq!(m.len(), 31);
+    // Explored only grows, and counts the truth's free cells (93) as the whole.
+    assert!(m
+        .windows(2)
+        .all(|w| w[1].explored_cells >= w[0].explored_cells));
+    let last = m.last().unwrap();
+    assert!((last.explored_fraction - last.explored_cells as f64 / 93.0).abs() < 1e-15);
+    assert!(last.explored_cells > m[0].explored_cells);
+}

@@ -24,6 +24,8 @@ pub(crate) fn region_contains<'py>(
         .collect();
     let region = ConvexRegion::new(&corners).or_raise(py)?;
     let pts: Vec<Vec2> = self::points(&points, "points")?;
-    let inside = guarded(py, move || pts.iter().map(|&q| region.contains(q)).collect())?;
+    let inside = guarded(py, move || {
+        pts.iter().map(|&q| region.contains(q)).collect()
+    })?;
     Ok(PyArray1::from_vec(py, inside))
 }
