@@ -64,9 +64,13 @@ def test_scaling_case_reaches_the_fraction_and_times_every_phase() -> None:
     assert case["frontier_cells"] > 0 and case["fallback_robots_max"] == 0
     assert case["iterations"] == 3
     for name in (*bench.PHASES, "total"):
-        assert len(case["raw_s"][name]) == 3
-        assert case[f"{name}_s"] >= 0.0
-    assert case["total_s"] >= case["heading_s"]
+        raw = case["raw_s"][name]
+        assert len(raw) == 3 and all(math.isfinite(x) and x >= 0.0 for x in raw)
+        assert case[f"{name}_s"] == statistics.median(raw)
+    # Each iteration's total holds its phases (they are laps of one clock inside it).
+    for k in range(3):
+        phases = sum(case["raw_s"][name][k] for name in bench.PHASES)
+        assert case["raw_s"]["total"][k] >= phases * (1 - 1e-9)
 
 
 def test_scaling_case_too_dense_for_the_fraction_is_skipped() -> None:
@@ -109,7 +113,9 @@ def test_batch_gives_the_same_runs_on_every_thread_count() -> None:
     batch = bench.bench_batch(3, 1, seed=5)
     assert batch["same_results"]
     assert set(batch["median_s"]) >= {"1", "2"}
-    assert batch["speedup_2_threads"] > 0.0
+    times = batch["times_s"]
+    assert batch["speedup_2_threads"] == bench.paired_speedup(times["1"], times["2"])
+    assert batch["median_s"]["1"] == statistics.median(times["1"])
 
 
 def test_paired_speedup_cancels_a_drift_that_the_ratio_of_medians_keeps() -> None:

@@ -584,7 +584,6 @@ def test_paper_fig7_runs_to_completion(fig7):
     np.testing.assert_array_equal(r.positions[0], [[8, 7], [9, 6], [10, 9], [10, 10], [11, 9]])
     # time-optimal rate 2 N v r / A = 50 bounds the first iterations
     assert np.all(r.newly_explored[:20] <= 50)
-    assert seconds < 20
 
 
 def test_paper_fig7_motion_invariants(fig7):

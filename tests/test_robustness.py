@@ -375,6 +375,7 @@ def test_simulations_in_several_threads_match_sequential_runs(fig7: dc.Scenario)
         assert got[k].tobytes() == expected[k].tobytes()
 
 
+@pytest.mark.latency
 def test_run_releases_the_gil() -> None:
     sim = dc.Simulation(long_scenario())
     ticks = 0
@@ -398,17 +399,35 @@ def test_run_releases_the_gil() -> None:
     assert ticks > 20  # the counter ran while run() worked
 
 
-@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
-def test_ctrl_c_interrupts_run_and_the_simulation_stays_usable() -> None:
+def _interrupt_run_after(delay: float) -> tuple[dc.Simulation, float]:
+    """A long run interrupted by SIGINT after ``delay`` seconds: the simulation, and the
+    seconds from the start until KeyboardInterrupt came."""
     sim = dc.Simulation(long_scenario())
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer = threading.Timer(delay, lambda: os.kill(os.getpid(), signal.SIGINT))
     start = time.monotonic()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
         sim.run()
     waited = time.monotonic() - start
     timer.join()
-    assert waited < 0.3 + 1.0, f"took {waited:.2f} s to answer Ctrl-C"
+    return sim, waited
+
+
+def _interrupt_batch_after(delay: float) -> float:
+    """Seconds until a long batch interrupted by SIGINT after ``delay`` seconds raised."""
+    scenarios = [long_scenario()] * 4
+    timer = threading.Timer(delay, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        dc.run_batch(scenarios, threads=2)
+    timer.join()
+    return time.monotonic() - start
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_ctrl_c_interrupts_run_and_the_simulation_stays_usable() -> None:
+    sim, _ = _interrupt_run_after(0.3)
     k = sim.iteration
     assert k > 0 and sim.end_reason is None
     assert sim.step() is None and sim.iteration == k + 1
@@ -417,14 +436,16 @@ def test_ctrl_c_interrupts_run_and_the_simulation_stays_usable() -> None:
 
 @pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
 def test_ctrl_c_cancels_a_batch() -> None:
-    scenarios = [long_scenario()] * 4
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    start = time.monotonic()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        dc.run_batch(scenarios, threads=2)
-    timer.join()
-    assert time.monotonic() - start < 0.3 + 1.0
+    _interrupt_batch_after(0.3)
+
+
+@pytest.mark.latency
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_ctrl_c_is_answered_within_a_second() -> None:
+    _, waited = _interrupt_run_after(0.3)
+    assert waited < 0.3 + 1.0, f"run() took {waited:.2f} s to answer Ctrl-C"
+    waited = _interrupt_batch_after(0.3)
+    assert waited < 0.3 + 1.0, f"run_batch() took {waited:.2f} s to answer Ctrl-C"
 
 
 def test_sharing_one_simulation_between_threads_is_refused_not_raced() -> None:
@@ -442,9 +463,11 @@ def test_sharing_one_simulation_between_threads_is_refused_not_raced() -> None:
         t.start()
     for t in threads:
         t.join()
-    assert len(errors) <= 1
+    # Either the runs took turns (6000 iterations, no error) or the second was refused
+    # while the first held the simulation (3000 iterations, one error): never a mix.
+    assert len(errors) in (0, 1)
     assert all("borrowed" in str(e) for e in errors)
-    assert sim.iteration in (3000, 6000)
+    assert sim.iteration == 3000 * (2 - len(errors))
 
 
 # --- review fixes ------------------------------------------------------------------------
