@@ -6,6 +6,10 @@
 //! cells is not timed, as in `time_partition`); prints the median and the spread in
 //! milliseconds, and a checksum of the cells (vertex bits and neighbour lists) so that two
 //! builds can be compared bit for bit.
+//! `... -- [robots] [runs] line` puts the robots on a vertical line through a square of side
+//! 10 m instead (spacing 10 m / robots), `... grid` on a square lattice of the same square:
+//! the degenerate sets where every cell is a long strip or a square with many equidistant
+//! neighbours.
 //! Thread count: rayon's default, or `RAYON_NUM_THREADS`.
 //!
 //! `... -- fig7 [repetitions]` instead partitions the five start positions of the paper's
@@ -41,13 +45,31 @@ fn main() {
     }
     let n: usize = args.first().map_or(100_000, |s| s.parse().expect("robots"));
     let runs: usize = args.get(1).map_or(15, |s| s.parse().expect("runs"));
-    let side = 10.0 * (n as f64).sqrt();
+    let layout = args.get(2).map_or("random", String::as_str);
+    let side = match layout {
+        "line" | "grid" => 10.0,
+        _ => 10.0 * (n as f64).sqrt(),
+    };
     let region = ConvexRegion::new(&[[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]])
         .expect("a square is a convex region");
     let mut rng = SplitMix64::new(42);
-    let positions: Vec<Vec2> = (0..n)
-        .map(|_| Vec2::new(side * rng.next_f64(), side * rng.next_f64()))
-        .collect();
+    let positions: Vec<Vec2> = match layout {
+        "line" => (0..n)
+            .map(|k| Vec2::new(5.0, side * (k as f64 + 0.5) / n as f64))
+            .collect(),
+        "grid" => {
+            let m = (n as f64).sqrt().ceil() as usize;
+            (0..n)
+                .map(|k| {
+                    let (a, b) = ((k % m) as f64 + 0.5, (k / m) as f64 + 0.5);
+                    Vec2::new(side * a / m as f64, side * b / m as f64)
+                })
+                .collect()
+        }
+        _ => (0..n)
+            .map(|_| Vec2::new(side * rng.next_f64(), side * rng.next_f64()))
+            .collect(),
+    };
     let cells = voronoi_cells(&region, &positions);
     let checksum = cells.iter().fold(0u64, |h, c| {
         let words = c
@@ -72,7 +94,7 @@ fn main() {
         .collect();
     ms.sort_by(f64::total_cmp);
     println!(
-        "{n} robots, {} threads: median {:.1} ms (min {:.1}, max {:.1}, {runs} runs), \
+        "{n} robots ({layout}), {} threads: median {:.1} ms (min {:.1}, max {:.1}, {runs} runs), \
          checksum {checksum:016x}",
         rayon::current_num_threads(),
         ms[ms.len() / 2],

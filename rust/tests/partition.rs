@@ -277,6 +277,37 @@ fn collinear_robots_get_strips() {
 }
 
 #[test]
+fn long_lines_of_robots_match_brute_force() {
+    // Cells that are long thin strips (every vertex far from its robot) once took O(N) rings
+    // each; the search now stops when no robot left can reach a vertex's disc. Lines along
+    // x, along y and slanted, evenly and unevenly spaced, in a square and in the paper's
+    // region.
+    let mut rng = Lcg(11);
+    for (region, side) in [
+        (square(10.0), 10.0),
+        (ConvexRegion::new(&discoverage::scenario::PAPER_REGION).unwrap(), 14.0),
+    ] {
+        for layout in 0..4 {
+            let n = 300;
+            let positions: Vec<Vec2> = (0..n)
+                .map(|k| {
+                    let u = (k as f64 + 0.5) / n as f64;
+                    let u = if layout == 3 { u + 0.2 * rng.next() / n as f64 } else { u };
+                    match layout {
+                        0 => v(0.5 * side, 0.05 * side + 0.9 * side * u),
+                        1 => v(0.05 * side + 0.9 * side * u, 0.45 * side),
+                        _ => v(0.3 * side + 0.4 * side * u, 0.2 * side + 0.5 * side * u),
+                    }
+                })
+                .filter(|&p| region.contains(p))
+                .collect();
+            let cells = voronoi_cells(&region, &positions);
+            check_partition(&region, &positions, &cells);
+        }
+    }
+}
+
+#[test]
 fn clustered_robots_in_a_large_region_match_brute_force() {
     // 100 robots in a 1 m patch of a 1 km square: the outer cells reach the far boundary.
     let region = square(1000.0);

@@ -122,6 +122,8 @@ pub struct RobotIndex {
     positions: Vec<Vec2>,
     /// Lower-left corner of the bucket grid (the positions' bounding box minimum).
     origin: Vec2,
+    /// The positions' bounding box maximum (the grid's buckets may reach beyond it).
+    upper: Vec2,
     /// Bucket side, metres, and its inverse.
     size: f64,
     inv_size: f64,
@@ -178,6 +180,11 @@ impl RobotIndex {
         let mut index = RobotIndex {
             positions: positions.to_vec(),
             origin,
+            upper: if all_finite && n > 1 {
+                hi
+            } else {
+                Vec2::new(f64::INFINITY, f64::INFINITY)
+            },
             size,
             inv_size,
             nx,
@@ -387,6 +394,104 @@ impl RobotIndex {
         lb
     }
 
+    /// Clips `polygon` (robot at `p`, farthest vertex at squared distance `r2max`) with the
+    /// bisectors of `candidates`, in their order, `(d2, j, slot)` ascending. Returns true when
+    /// no robot left can cut: the cell is empty, or the next candidate is at `2 R` or more.
+    #[inline]
+    fn clip_all(
+        &self,
+        p: Vec2,
+        candidates: &[(u64, usize, usize)],
+        polygon: &mut LabelledClipper,
+        r2max: &mut f64,
+    ) -> bool {
+        for &(d2, j, t) in candidates {
+            let d2 = f64::from_bits(d2);
+            if d2 >= 4.0 * *r2max {
+                // This and every later candidate (pending or unsearched) is too far.
+                return true;
+            }
+            // Cheap exact pre-test: the bisector cuts only if some vertex v has
+            // (v - p) · (q - p) > |q - p|² / 2. When none does, every signed distance is
+            // <= 0 up to rounding (far below the clip tolerance), so the clip would leave
+            // the polygon unchanged: skip it.
+            let q = self.entries[t].0;
+            let (ex, ey) = (q.x - p.x, q.y - p.y);
+            let half = 0.5 * d2;
+            if !polygon
+                .vertices()
+                .iter()
+                .any(|v| (v.x - p.x) * ex + (v.y - p.y) * ey > half)
+            {
+                continue;
+            }
+            let h = HalfPlane::bisector(p, q);
+            if polygon.clip(&h, j) {
+                *r2max = polygon.max_distance_sq(p);
+                if polygon.is_empty() {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Whether no bucket outside the block of rings `0..=r` around `(bx, by)` meets the disc
+    /// about any of `vertices` through `p`. The radii are inflated by a relative 1e-12 and
+    /// an absolute 1e-12 (1 + coordinate scale + bucket side): a thousand times the rounding
+    /// of the bucket assignment and of the pre-test in [`RobotIndex::clip_all`] (about 1e-15
+    /// of the same scale), so a robot beyond could not even pass that test. (The index's
+    /// `margin`, 1e-9 of that scale, would do too, but on a line of robots 1e-4 m apart the
+    /// discs pass within 1e-8 m of the next robots: it would keep dozens of rings open.)
+    fn no_unsearched_bucket_can_cut(
+        &self,
+        p: Vec2,
+        vertices: &[Vec2],
+        bx: usize,
+        by: usize,
+        r: usize,
+    ) -> bool {
+        let (o, s) = (self.origin, self.size);
+        // Every robot lies in the bounding box of the positions, which the last buckets
+        // may overhang: a strip of those buckets is cut back to it (a line of robots makes
+        // one-bucket-wide strips whose far side would otherwise come closer to the discs).
+        let m = 1e-3 * self.margin;
+        let (gx1, gy1) = (
+            (o.x + self.nx as f64 * s).min(self.upper.x + m),
+            (o.y + self.ny as f64 * s).min(self.upper.y + m),
+        );
+        let (c0, c1) = (bx.saturating_sub(r), (bx + r).min(self.nx - 1));
+        let (r0, r1) = (by.saturating_sub(r), (by + r).min(self.ny - 1));
+        let (bx0, bx1) = (o.x + c0 as f64 * s, o.x + (c1 + 1) as f64 * s);
+        let (by0, by1) = (o.y + r0 as f64 * s, o.y + (r1 + 1) as f64 * s);
+        // The unsearched buckets: the rows below and above the block (whole width), and
+        // the columns left and right of it (the block's rows), as (x0, x1, y0, y1).
+        let mut strips = [(0.0, 0.0, 0.0, 0.0); 4];
+        let mut n = 0;
+        for (present, strip) in [
+            (r0 > 0, (o.x, gx1, o.y, by0.min(gy1))),
+            (r1 + 1 < self.ny, (o.x, gx1, by1.min(gy1), gy1)),
+            (c0 > 0, (o.x, bx0, by0, by1.min(gy1))),
+            (c1 + 1 < self.nx, (bx1.min(gx1), gx1, by0, by1.min(gy1))),
+        ] {
+            if present {
+                strips[n] = strip;
+                n += 1;
+            }
+        }
+        let strips = &strips[..n];
+        vertices.iter().all(|v| {
+            let reach = distance_sq(*v, p).sqrt() * (1.0 + 1e-12) + m;
+            let reach2 = reach * reach;
+            strips.iter().all(|&(x0, x1, y0, y1)| {
+                let dx = (x0 - v.x).max(v.x - x1).max(0.0);
+                let dy = (y0 - v.y).max(v.y - y1).max(0.0);
+                // (NaN compares false: a non-finite vertex keeps the search going.)
+                dx * dx + dy * dy > reach2
+            })
+        })
+    }
+
     /// The Voronoi cell of the robot in entry `slot`, clipping `start` (the region with edge
     /// tags) nearest robots first.
     fn cell(&self, start: &LabelledPolygon, slot: usize, scratch: &mut CellScratch) -> Cell {
@@ -450,35 +555,22 @@ impl RobotIndex {
                     }
                 }
             }
-            for &(d2, j, t) in ready.iter() {
-                let d2 = f64::from_bits(d2);
-                if d2 >= 4.0 * r2max {
-                    // This and every later candidate (pending or unsearched) is too far.
-                    break 'rings;
-                }
-                // Cheap exact pre-test: the bisector cuts only if some vertex v has
-                // (v - p) · (q - p) > |q - p|² / 2. When none does, every signed distance is
-                // <= 0 up to rounding (far below the clip tolerance), so the clip would leave
-                // the polygon unchanged: skip it.
-                let q = self.entries[t].0;
-                let (ex, ey) = (q.x - p.x, q.y - p.y);
-                let half = 0.5 * d2;
-                if !polygon
-                    .vertices()
-                    .iter()
-                    .any(|v| (v.x - p.x) * ex + (v.y - p.y) * ey > half)
-                {
-                    continue;
-                }
-                let h = HalfPlane::bisector(p, q);
-                if polygon.clip(&h, j) {
-                    r2max = polygon.max_distance_sq(p);
-                    if polygon.is_empty() {
-                        break 'rings;
-                    }
-                }
+            if self.clip_all(p, ready, polygon, &mut r2max) {
+                break 'rings;
             }
             if lb2 == f64::INFINITY || 4.0 * r2max <= lb2 {
+                break;
+            }
+            // The cell may be long and thin (robots on a line): then its farthest vertex is
+            // far, yet no robot left can cut it. A robot q cuts the cell only if it lies in
+            // the disc about some vertex v through p (|v - q| < |v - p|; over a convex cell,
+            // the union of these discs over the vertices holds that of every point of the
+            // cell, so later cuts never widen it). When no unsearched bucket meets a vertex
+            // disc, only the pending candidates can still cut: clip with them, in the same
+            // (d2, j) order as ever, and stop.
+            if self.no_unsearched_bucket_can_cut(p, polygon.vertices(), bx, by, r) {
+                pending.sort_unstable();
+                self.clip_all(p, pending, polygon, &mut r2max);
                 break;
             }
         }
@@ -532,6 +624,17 @@ impl Iterator for RingRanges<'_> {
             if self.block || Some(y) == self.top || y == self.bottom {
                 self.y += 1;
                 return Some(row(y, self.x0, self.x1));
+            }
+            if self.left.is_none() && self.right.is_none() {
+                // The rows between have no end bucket in the grid (a ring wider than the
+                // grid): go straight to the bottom row. Without this jump a grid one bucket
+                // wide (robots on a line) costs O(r) per ring, O(N^3) for the partition.
+                self.y = if self.bottom < self.y_end {
+                    self.bottom.max(y + 1)
+                } else {
+                    self.y_end
+                };
+                continue;
             }
             if !self.right_next {
                 self.right_next = true;
