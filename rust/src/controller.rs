@@ -80,13 +80,9 @@ impl ControllerParams {
     }
 }
 
-/// The smallest opening angle theta, radians: the heading search samples every theta/4,
-/// so its cost grows as 1/theta.
-pub const MIN_THETA: f64 = 1e-3;
-
-/// The smallest distance width sigma, metres (below it `d²/(2 sigma²)` overflows for
-/// every frontier).
-pub const MIN_SIGMA: f64 = 1e-6;
+/// The heading search's limits on theta and sigma, checked here too (they live with the
+/// search, so that `objective` does not depend on `controller`).
+pub use crate::objective::{MIN_SIGMA, MIN_THETA};
 
 /// Checks that `value` is positive and finite.
 pub(crate) fn positive(name: &str, value: f64) -> Result<()> {

@@ -12,6 +12,14 @@ use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::math::{atan2, exp_nonpositive, ROUND_SHIFT};
 
+/// The smallest opening angle theta, radians: the heading search samples every theta/4,
+/// so its cost grows as 1/theta.
+pub const MIN_THETA: f64 = 1e-3;
+
+/// The smallest distance width sigma, metres (below it `d²/(2 sigma²)` overflows for
+/// every frontier).
+pub const MIN_SIGMA: f64 = 1e-6;
+
 /// How the heading is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum HeadingMode {
@@ -167,22 +175,16 @@ pub fn best_heading(
     mode: HeadingMode,
 ) -> Result<f64> {
     check_objective_inputs(position, &[previous], points, weights, theta, sigma)?;
-    if sigma < crate::controller::MIN_SIGMA {
+    if sigma < MIN_SIGMA {
         return Err(Error::param(
             "sigma",
-            format!(
-                "must be at least {} m for the heading search, got {sigma}",
-                crate::controller::MIN_SIGMA
-            ),
+            format!("must be at least {MIN_SIGMA} m for the heading search, got {sigma}"),
         ));
     }
-    if theta < crate::controller::MIN_THETA {
+    if theta < MIN_THETA {
         return Err(Error::param(
             "theta",
-            format!(
-                "must be at least {} rad for the heading search, got {theta}",
-                crate::controller::MIN_THETA
-            ),
+            format!("must be at least {MIN_THETA} rad for the heading search, got {theta}"),
         ));
     }
     let mut objective = RobotObjective::default();
