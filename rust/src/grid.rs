@@ -198,6 +198,74 @@ impl GridSpec {
     }
 }
 
+impl GridSpec {
+    /// Centres of the cells with linear indices `cells` (a frontier list, say), metres.
+    pub fn centres(&self, cells: &[u32]) -> Vec<Vec2> {
+        cells.iter().map(|&c| self.centre(c as usize)).collect()
+    }
+
+    /// Which cells of row `iy` have their centre in `region`, as column ranges for a row
+    /// rasteriser: every cell of `inside` passes [`ConvexRegion::contains`], no cell outside
+    /// `candidates` does, and only the cells of `candidates` outside `inside` (a few near the
+    /// row's ends) need the test. Where the row's geometry is not finite, every cell is a
+    /// candidate and none is sure.
+    pub fn region_row(&self, region: &ConvexRegion, iy: usize) -> RegionRow {
+        let nx = self.nx;
+        let test_all = RegionRow {
+            candidates: 0..nx,
+            inside: nx..nx,
+        };
+        let y = self.centre_of(0, iy).y;
+        if !y.is_finite() {
+            return test_all;
+        }
+        let (sure, maybe) = region.row_runs(y);
+        if [sure.0, sure.1, maybe.0, maybe.1]
+            .iter()
+            .any(|v| v.is_nan())
+        {
+            return test_all;
+        }
+        // The centre's x, `origin.x + (ix + 0.5) r`, never decreases with ix (each rounding
+        // step is monotone), so each interval of x is a run of columns, found by bisection
+        // on the very values `contains` is given.
+        let x = |ix: usize| self.centre_of(ix, iy).x;
+        let first = |below: &dyn Fn(f64) -> bool| first_false(nx, |ix| below(x(ix)));
+        let c0 = first(&|v| v < maybe.0);
+        let c1 = first(&|v| v <= maybe.1).max(c0);
+        let s0 = first(&|v| v <= sure.0).clamp(c0, c1);
+        let s1 = first(&|v| v < sure.1).clamp(s0, c1);
+        RegionRow {
+            candidates: c0..c1,
+            inside: if s0 < s1 { s0..s1 } else { c1..c1 },
+        }
+    }
+}
+
+/// The columns of one grid row against a region: see [`GridSpec::region_row`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RegionRow {
+    /// The columns whose centre may lie in the region; all others lie outside.
+    pub candidates: std::ops::Range<usize>,
+    /// The columns whose centre surely lies in the region (within `candidates`; empty ranges
+    /// sit at `candidates.end`).
+    pub inside: std::ops::Range<usize>,
+}
+
+/// The first `i` in `0..n` with `pred(i)` false, for a `pred` true on a prefix (n if none).
+fn first_false(n: usize, pred: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 fn check_resolution(resolution: f64) -> Result<()> {
     if !(resolution.is_finite() && resolution > 0.0) {
         return Err(Error::param(
