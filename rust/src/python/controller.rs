@@ -1,14 +1,15 @@
 //! `Controller` and `ControlDecision`: the decision for a robot stack with its own map.
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
 use crate::controller::{Controller, ControllerParams, Decision};
 use crate::frontier::Frontier;
 use crate::geometry::{ConvexRegion, Vec2};
-use crate::grid::{state, GridMap, GridSpec, Neighbourhood};
+use crate::grid::{GridSpec, Neighbourhood};
 use crate::objective::HeadingMode;
+use crate::occupancy::OccupancyThresholds;
 
 use super::convert::*;
 use super::errors::*;
@@ -18,8 +19,7 @@ use super::errors::*;
 pub(crate) struct PyController {
     pub(crate) inner: Controller,
     neighbourhood: Neighbourhood,
-    free_threshold: i64,
-    occupied_threshold: i64,
+    thresholds: OccupancyThresholds,
 }
 
 /// What the controller decided.
@@ -73,16 +73,8 @@ impl PyController {
             .map(|p| [p.x, p.y])
             .collect();
         let region = ConvexRegion::new(&corners).or_raise(py)?;
-        if !(0..=100).contains(&free_threshold) {
-            return Err(param_error(py, "free_threshold", "must be in 0..=100"));
-        }
-        if !(free_threshold < occupied_threshold && occupied_threshold <= 100) {
-            return Err(param_error(
-                py,
-                "occupied_threshold",
-                "must be in free_threshold+1..=100",
-            ));
-        }
+        let thresholds =
+            OccupancyThresholds::new(free_threshold, occupied_threshold).or_raise(py)?;
         let params = ControllerParams {
             theta,
             sigma,
@@ -95,8 +87,7 @@ impl PyController {
         Ok(PyController {
             inner: Controller::new(region, density, params).or_raise(py)?,
             neighbourhood: Neighbourhood::from_size(neighbourhood).or_raise(py)?,
-            free_threshold,
-            occupied_threshold,
+            thresholds,
         })
     }
 
@@ -114,68 +105,25 @@ impl PyController {
         positions: Bound<'_, PyAny>,
         headings: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PyDecision> {
-        let np = py.import("numpy")?;
-        let arr = np.call_method1("asarray", (&occupancy,))?;
-        let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
-        if kind != "i" && kind != "u" {
-            return Err(param_error(
-                py,
-                "occupancy",
-                format!("must be an integer array (ROS int8 convention), got dtype kind {kind:?}"),
-            ));
-        }
-        let arr = arr.call_method1("astype", ("int64",))?;
-        let grid: PyReadonlyArray2<'_, i64> = arr.extract().map_err(|_| {
-            param_error(
-                py,
-                "occupancy",
-                "must be a 2-D array of shape (height, width)",
-            )
-        })?;
+        let occupancy = occupancy_from_py(&occupancy)?;
         let origin = point(&origin, "origin")?;
         let positions = points(&positions, "positions")?;
         let headings = match headings {
             Some(h) => values1(&h, "headings")?,
             None => vec![0.0; positions.len()],
         };
-        let view = grid.as_array();
-        let spec = GridSpec::new(origin, resolution, view.ncols(), view.nrows()).or_raise(py)?;
-        let mut states = Vec::with_capacity(spec.len());
-        for (iy, row) in view.rows().into_iter().enumerate() {
-            for (ix, &v) in row.iter().enumerate() {
-                let s = match v {
-                    _ if !self.inner.region().contains(spec.centre_of(ix, iy)) => state::OBSTACLE,
-                    -1 => state::UNKNOWN,
-                    v if (0..=self.free_threshold).contains(&v) => state::FREE,
-                    v if (self.occupied_threshold..=100).contains(&v) => state::OBSTACLE,
-                    v if (0..=100).contains(&v) => state::UNKNOWN,
-                    v => {
-                        return Err(param_error(
-                            py,
-                            "occupancy",
-                            format!(
-                                "value {v} at row {iy}, column {ix}: values must be -1 or 0..=100"
-                            ),
-                        ))
-                    }
-                };
-                states.push(s);
-            }
-        }
-        let neighbourhood = self.neighbourhood;
-        let controller = &self.inner;
+        let (rows, cols) = occupancy.shape();
+        let spec = GridSpec::new(origin, resolution, cols, rows).or_raise(py)?;
+        let view = occupancy.view();
+        let (controller, thresholds, neighbourhood) =
+            (&self.inner, self.thresholds, self.neighbourhood);
         let decided = guarded(
             py,
             move || -> crate::error::Result<(Decision, Vec<Vec2>)> {
-                let mut map = GridMap::from_states(spec, states)?;
+                let mut map = view.read(spec, controller.region(), thresholds)?;
                 let frontier = Frontier::scan(&mut map, neighbourhood);
                 let d = controller.decide(&map, frontier.cells(), &positions, &headings)?;
-                let centres = frontier
-                    .cells()
-                    .iter()
-                    .map(|&c| spec.centre(c as usize))
-                    .collect();
-                Ok((d, centres))
+                Ok((d, spec.centres(frontier.cells())))
             },
         )?;
         let (d, centres) = decided.or_raise(py)?;

@@ -1,14 +1,18 @@
 //! Array and density conversions between numpy / Python objects and the core's types.
 
-use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::ndarray::{Array2, ArrayView2, Axis};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray2, PyArrayDescrMethods, PyArrayLike1, PyArrayLike2,
+    PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
 use crate::density::Density;
-use crate::geometry::Vec2;
-use crate::grid::GridMap;
+use crate::geometry::{ConvexRegion, Vec2};
+use crate::grid::{GridMap, GridSpec};
+use crate::occupancy::{OccupancyThresholds, OccupancyValue};
 use crate::partition::Cell;
 
 use super::errors::*;
@@ -200,4 +204,148 @@ pub(crate) fn density_to_py<'py>(py: Python<'py>, d: &Density) -> PyResult<Bound
         }
     }
     Ok(out)
+}
+
+/// An integer occupancy grid borrowed from numpy in its own dtype (no copy).
+pub(crate) enum OccupancyArray<'py> {
+    I8(PyReadonlyArray2<'py, i8>),
+    I16(PyReadonlyArray2<'py, i16>),
+    I32(PyReadonlyArray2<'py, i32>),
+    I64(PyReadonlyArray2<'py, i64>),
+    U8(PyReadonlyArray2<'py, u8>),
+    U16(PyReadonlyArray2<'py, u16>),
+    U32(PyReadonlyArray2<'py, u32>),
+    U64(PyReadonlyArray2<'py, u64>),
+}
+
+/// The data of an [`OccupancyArray`], which can cross into code that runs without the GIL.
+pub(crate) enum OccupancyView<'a> {
+    I8(ArrayView2<'a, i8>),
+    I16(ArrayView2<'a, i16>),
+    I32(ArrayView2<'a, i32>),
+    I64(ArrayView2<'a, i64>),
+    U8(ArrayView2<'a, u8>),
+    U16(ArrayView2<'a, u16>),
+    U32(ArrayView2<'a, u32>),
+    U64(ArrayView2<'a, u64>),
+}
+
+/// Runs `$body` with `$a` bound to the array of whichever dtype `$e` holds.
+macro_rules! each_dtype {
+    ($t:ident, $e:expr, $a:ident => $body:expr) => {
+        match $e {
+            $t::I8($a) => $body,
+            $t::I16($a) => $body,
+            $t::I32($a) => $body,
+            $t::I64($a) => $body,
+            $t::U8($a) => $body,
+            $t::U16($a) => $body,
+            $t::U32($a) => $body,
+            $t::U64($a) => $body,
+        }
+    };
+}
+
+impl<'py> OccupancyArray<'py> {
+    /// (rows, columns).
+    pub(crate) fn shape(&self) -> (usize, usize) {
+        each_dtype!(OccupancyArray, self, a => (a.shape()[0], a.shape()[1]))
+    }
+
+    pub(crate) fn view(&self) -> OccupancyView<'_> {
+        use OccupancyView as V;
+        match self {
+            OccupancyArray::I8(a) => V::I8(a.as_array()),
+            OccupancyArray::I16(a) => V::I16(a.as_array()),
+            OccupancyArray::I32(a) => V::I32(a.as_array()),
+            OccupancyArray::I64(a) => V::I64(a.as_array()),
+            OccupancyArray::U8(a) => V::U8(a.as_array()),
+            OccupancyArray::U16(a) => V::U16(a.as_array()),
+            OccupancyArray::U32(a) => V::U32(a.as_array()),
+            OccupancyArray::U64(a) => V::U64(a.as_array()),
+        }
+    }
+
+    fn extract(arr: &Bound<'py, PyUntypedArray>) -> Option<Self> {
+        use OccupancyArray as A;
+        None.or_else(|| arr.extract().ok().map(A::I8))
+            .or_else(|| arr.extract().ok().map(A::I16))
+            .or_else(|| arr.extract().ok().map(A::I32))
+            .or_else(|| arr.extract().ok().map(A::I64))
+            .or_else(|| arr.extract().ok().map(A::U8))
+            .or_else(|| arr.extract().ok().map(A::U16))
+            .or_else(|| arr.extract().ok().map(A::U32))
+            .or_else(|| arr.extract().ok().map(A::U64))
+    }
+}
+
+impl OccupancyView<'_> {
+    /// The map of this grid (`GridMap::from_occupancy`), read where it lies when its rows
+    /// are contiguous (C order, also flipped or row-sliced); other layouts (a transposed
+    /// array, a column step) are first copied to C order in their own dtype.
+    pub(crate) fn read(
+        &self,
+        spec: GridSpec,
+        region: &ConvexRegion,
+        thresholds: OccupancyThresholds,
+    ) -> crate::error::Result<GridMap> {
+        each_dtype!(OccupancyView, self, v => read_view(*v, spec, region, thresholds))
+    }
+}
+
+fn read_view<T: OccupancyValue>(
+    view: ArrayView2<'_, T>,
+    spec: GridSpec,
+    region: &ConvexRegion,
+    thresholds: OccupancyThresholds,
+) -> crate::error::Result<GridMap> {
+    if view.strides()[1] == 1 || view.ncols() <= 1 {
+        // `to_slice` cannot fail for a row of unit stride; an empty row would be reported.
+        let row = |iy: usize| view.index_axis_move(Axis(0), iy).to_slice().unwrap_or(&[]);
+        GridMap::from_occupancy_rows(spec, region, row, thresholds)
+    } else {
+        let c_order = view.as_standard_layout();
+        GridMap::from_occupancy(spec, region, c_order.as_slice().unwrap_or(&[]), thresholds)
+    }
+}
+
+/// An occupancy grid from Python: any array-like of an integer dtype, 2-D. Native-endian
+/// arrays are borrowed as they are; a byte-swapped one is converted to native order first.
+pub(crate) fn occupancy_from_py<'py>(obj: &Bound<'py, PyAny>) -> PyResult<OccupancyArray<'py>> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np.call_method1("asarray", (obj,))?;
+    let arr = arr.cast_into::<PyUntypedArray>()?;
+    let kind = char::from(arr.dtype().kind()).to_string();
+    if kind != "i" && kind != "u" {
+        return Err(param_error(
+            py,
+            "occupancy",
+            format!("must be an integer array (ROS int8 convention), got dtype kind {kind:?}"),
+        ));
+    }
+    if arr.ndim() != 2 {
+        return Err(param_error(
+            py,
+            "occupancy",
+            "must be a 2-D array of shape (height, width)",
+        ));
+    }
+    if let Some(a) = OccupancyArray::extract(&arr) {
+        return Ok(a);
+    }
+    let native = arr.dtype().call_method1("newbyteorder", ("=",))?;
+    let arr = arr
+        .call_method1("astype", (native,))?
+        .cast_into::<PyUntypedArray>()?;
+    OccupancyArray::extract(&arr).ok_or_else(|| {
+        param_error(
+            py,
+            "occupancy",
+            format!(
+                "has the integer dtype {}, which is not one of int8..int64, uint8..uint64",
+                arr.dtype()
+            ),
+        )
+    })
 }
