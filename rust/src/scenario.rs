@@ -621,6 +621,16 @@ impl ScenarioFile {
     }
 }
 
+impl Scenario {
+    /// The paper's time-optimal exploration rate `2 N v r / A`, cells per iteration: N
+    /// robots each sweeping a fresh strip of width `2 r` (vision radius) a distance `v`
+    /// (speed) per iteration, over cells of area `A` (resolution squared). 50 for Fig. 7.
+    pub fn time_optimal_rate(&self) -> f64 {
+        2.0 * self.robots.len() as f64 * self.controller.speed * self.vision_radius
+            / (self.resolution * self.resolution)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -413,8 +413,6 @@ impl Simulation {
             m.iter()
                 .position(|r| r.explored_cells as f64 >= level * self.region_cells as f64 - 1e-9)
         };
-        let n = self.positions.len() as f64;
-        let area = self.scenario.resolution * self.scenario.resolution;
         let mut path_lengths = vec![0.0; self.positions.len()];
         for w in self.history.positions.windows(2) {
             for (i, (a, b)) in w[0].iter().zip(&w[1]).enumerate() {
@@ -437,11 +435,7 @@ impl Simulation {
             } else {
                 0.0
             },
-            time_optimal_rate: 2.0
-                * n
-                * self.scenario.controller.speed
-                * self.scenario.vision_radius
-                / area,
+            time_optimal_rate: self.scenario.time_optimal_rate(),
             path_lengths,
             min_distance: m
                 .iter()

@@ -441,9 +441,7 @@ impl PyScenario {
     /// The paper's time-optimal exploration rate 2 N v r / A, cells per iteration.
     #[getter]
     fn time_optimal_rate(&self) -> f64 {
-        let s = &self.inner;
-        2.0 * s.robots.len() as f64 * s.controller.speed * s.vision_radius
-            / (s.resolution * s.resolution)
+        self.inner.time_optimal_rate()
     }
     fn __repr__(&self) -> String {
         format!(
