@@ -3,6 +3,11 @@
 Every error raised by the library is a :class:`DiscoverageError`. Errors caused by bad input
 (a value, an array, a scenario file) are also :class:`ValueError`, so ``except ValueError``
 catches them too. ``docs/errors.md`` lists what raises each class.
+
+The Rust bindings raise these very classes: ``discoverage._core`` declares each one it raises
+(``RegionError``, ``ParameterError``, ``ScenarioFileError``, ``UnknownPresetError``,
+``DiscoverageIOError``, ``InternalError``) as a Rust type and checks, when it is imported,
+that this module defines them all. Renaming one here fails that import.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ __all__ = [
     "DiscoverageError",
     "DiscoverageIOError",
     "InputError",
+    "InternalError",
     "ParameterError",
     "RegionError",
     "ScenarioFileError",

@@ -5,7 +5,6 @@ use numpy::{
     AllowTypeChange, IntoPyArray, PyArray2, PyArrayDescrMethods, PyArrayLike1, PyArrayLike2,
     PyReadonlyArray2, PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
@@ -198,8 +197,9 @@ pub(crate) fn density_to_py<'py>(py: Python<'py>, d: &Density) -> PyResult<Bound
             out.set_item("scale", scale)?;
         }
         Density::Grid { values, ny, nx } => {
-            let a = Array2::from_shape_vec((*ny, *nx), values.clone())
-                .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            // Densities reach Python from a validated scenario or controller, whose grid
+            // holds exactly ny * nx values.
+            let a = Array2::from_shape_vec((*ny, *nx), values.clone()).map_err(internal)?;
             out.set_item("values", a.into_pyarray(py))?;
         }
     }

@@ -3,7 +3,6 @@
 use std::time::{Duration, Instant};
 
 use numpy::PyArray1;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 
@@ -119,7 +118,7 @@ pub(crate) fn run_batch(
         std::thread::Builder::new()
             .name("discoverage-batch".into())
             .spawn(move || core_run_batch(&list, threads, &control))
-            .map_err(|e| PyValueError::new_err(format!("cannot start the batch: {e}")))?
+            .map_err(|e| os_error("cannot start the batch", e))?
     };
     let mut interrupted = None;
     while !worker.is_finished() {

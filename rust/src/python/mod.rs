@@ -25,6 +25,7 @@ use simulation::{PyRunResult, PySimulation};
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::check_classes(m.py())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<PyScenario>()?;
     m.add_class::<PySimulation>()?;
