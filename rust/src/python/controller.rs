@@ -6,7 +6,7 @@ use pyo3::types::PyList;
 
 use crate::controller::{Controller, ControllerParams, Decision};
 use crate::frontier::Frontier;
-use crate::geometry::{ConvexRegion, Vec2};
+use crate::geometry::Vec2;
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::objective::HeadingMode;
 use crate::occupancy::OccupancyThresholds;
@@ -68,11 +68,7 @@ impl PyController {
         free_threshold: i64,
         occupied_threshold: i64,
     ) -> PyResult<Self> {
-        let corners: Vec<[f64; 2]> = points(&region, "region")?
-            .iter()
-            .map(|p| [p.x, p.y])
-            .collect();
-        let region = ConvexRegion::new(&corners).or_raise(py)?;
+        let region = region_from_py(&region)?;
         let thresholds =
             OccupancyThresholds::new(free_threshold, occupied_threshold).or_raise(py)?;
         let params = ControllerParams {

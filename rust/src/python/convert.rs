@@ -48,6 +48,12 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec2>> 
         .collect())
 }
 
+/// A convex region from its corners, an `(n, 2)` array-like (metres).
+pub(crate) fn region_from_py(obj: &Bound<'_, PyAny>) -> PyResult<ConvexRegion> {
+    let corners: Vec<[f64; 2]> = points(obj, "region")?.iter().map(|p| [p.x, p.y]).collect();
+    ConvexRegion::new(&corners).or_raise(obj.py())
+}
+
 pub(crate) fn values1(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let py = obj.py();
     if let Ok(x) = obj.extract::<f64>() {

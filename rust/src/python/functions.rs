@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::{PyList, PyTuple};
+use pyo3::types::PyList;
 
 use crate::batch::{run_batch as core_run_batch, BatchControl};
 use crate::geometry::{ConvexRegion, Vec2};
@@ -87,7 +87,11 @@ pub(crate) fn best_heading(
     sigma: f64,
     mode: &str,
 ) -> PyResult<f64> {
-    let (p, _, pts, w) = objective_inputs(&position, &PyTuple::empty(py), &points, &weights)?;
+    let (p, pts, w) = (
+        point(&position, "position")?,
+        self::points(&points, "points")?,
+        values1(&weights, "weights")?,
+    );
     let mode = HeadingMode::from_name(mode).or_raise(py)?;
     guarded(py, move || {
         core_objective::best_heading(p, &pts, &w, previous, theta, sigma, mode)
@@ -226,11 +230,7 @@ pub(crate) fn partition_inputs(
     region: &Bound<'_, PyAny>,
     positions: &Bound<'_, PyAny>,
 ) -> PyResult<(ConvexRegion, Vec<Vec2>)> {
-    let corners: Vec<[f64; 2]> = points(region, "region")?
-        .iter()
-        .map(|p| [p.x, p.y])
-        .collect();
-    let region = ConvexRegion::new(&corners).or_raise(py)?;
+    let region = region_from_py(region)?;
     let pts = points(positions, "positions")?;
     let headings = vec![0.0; pts.len()];
     crate::controller::validate_robots(&region, &pts, &headings).or_raise(py)?;

@@ -8,7 +8,6 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::geometry::Vec2;
 use crate::scenario::Scenario;
 use crate::simulation::{EndReason, History, Simulation, Summary};
 
@@ -196,15 +195,12 @@ impl PySimulation {
     /// Centres of the frontier cells, shape (f, 2), metres.
     #[getter]
     fn frontier<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let spec = self.inner.grid().spec();
-        let pts: Vec<Vec2> = self
+        let centres = self
             .inner
-            .frontier()
-            .cells()
-            .iter()
-            .map(|&c| spec.centre(c as usize))
-            .collect();
-        points_to_py(py, &pts)
+            .grid()
+            .spec()
+            .centres(self.inner.frontier().cells());
+        points_to_py(py, &centres)
     }
     /// The robot owning each frontier cell (order of `frontier`).
     #[getter]
