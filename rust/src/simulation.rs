@@ -427,11 +427,7 @@ impl Simulation {
 
     /// The summary figures of the run so far.
     pub fn summary(&self) -> Summary {
-        let s = &self.scenario;
-        let n = s.robots.len() as f64;
-        let area = s.resolution * s.resolution;
-        let rate = 2.0 * n * s.controller.speed * s.vision_radius / area;
-        self.world.summary(rate)
+        self.world.summary(self.scenario.time_optimal_rate())
     }
 }
 

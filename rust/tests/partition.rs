@@ -285,14 +285,21 @@ fn long_lines_of_robots_match_brute_force() {
     let mut rng = Lcg(11);
     for (region, side) in [
         (square(10.0), 10.0),
-        (ConvexRegion::new(&discoverage::scenario::PAPER_REGION).unwrap(), 14.0),
+        (
+            ConvexRegion::new(&discoverage::scenario::PAPER_REGION).unwrap(),
+            14.0,
+        ),
     ] {
         for layout in 0..4 {
             let n = 300;
             let positions: Vec<Vec2> = (0..n)
                 .map(|k| {
                     let u = (k as f64 + 0.5) / n as f64;
-                    let u = if layout == 3 { u + 0.2 * rng.next() / n as f64 } else { u };
+                    let u = if layout == 3 {
+                        u + 0.2 * rng.next() / n as f64
+                    } else {
+                        u
+                    };
                     match layout {
                         0 => v(0.5 * side, 0.05 * side + 0.9 * side * u),
                         1 => v(0.05 * side + 0.9 * side * u, 0.45 * side),
