@@ -280,12 +280,10 @@ impl Controller {
     }
 }
 
-/// Checks robot positions (finite, inside the region, distinct) and headings (finite).
+/// Checks robot positions ([`crate::partition::validate_positions`]: at least one, finite,
+/// inside the region, distinct) and headings (one per robot, finite).
 pub fn validate_robots(region: &ConvexRegion, positions: &[Vec2], headings: &[f64]) -> Result<()> {
-    if positions.is_empty() {
-        return Err(Error::param("positions", "needs at least one robot"));
-    }
-    if headings.len() != positions.len() {
+    if !positions.is_empty() && headings.len() != positions.len() {
         return Err(Error::param(
             "headings",
             format!(
@@ -295,43 +293,12 @@ pub fn validate_robots(region: &ConvexRegion, positions: &[Vec2], headings: &[f6
             ),
         ));
     }
-    for (i, p) in positions.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            return Err(Error::param(
-                "positions",
-                format!("robot {i} is at ({}, {}): not finite", p.x, p.y),
-            ));
-        }
-        if !region.contains(*p) {
-            return Err(Error::param(
-                "positions",
-                format!("robot {i} at ({}, {}) is outside the region", p.x, p.y),
-            ));
-        }
-    }
+    crate::partition::validate_positions(region, positions)?;
     if let Some(i) = headings.iter().position(|h| !h.is_finite()) {
         return Err(Error::param(
             "headings",
             format!("heading of robot {i} is {}: not finite", headings[i]),
         ));
-    }
-    let mut order: Vec<usize> = (0..positions.len()).collect();
-    order.sort_by(|&a, &b| {
-        (positions[a].x, positions[a].y)
-            .partial_cmp(&(positions[b].x, positions[b].y))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    for w in order.windows(2) {
-        if positions[w[0]] == positions[w[1]] {
-            let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
-            return Err(Error::param(
-                "positions",
-                format!(
-                    "robots {a} and {b} are both at ({}, {}): positions must be distinct",
-                    positions[a].x, positions[a].y
-                ),
-            ));
-        }
     }
     Ok(())
 }

@@ -22,9 +22,52 @@ pub use convex::ConvexPartition;
 pub use voronoi::{voronoi_cells, voronoi_cells_indexed, Cell, RobotIndex, PARALLEL_MIN_ROBOTS};
 
 use crate::density::Density;
+use crate::error::{Error, Result};
 use crate::frontier::FrontierCache;
+use crate::geometry::ConvexRegion;
 use crate::geometry::Vec2;
 use crate::grid::{GridMap, GridSpec};
+
+/// Checks robot positions for a convex partition: at least one, finite, inside `region`,
+/// distinct (errors name `positions` and the robots).
+pub fn validate_positions(region: &ConvexRegion, positions: &[Vec2]) -> Result<()> {
+    if positions.is_empty() {
+        return Err(Error::param("positions", "needs at least one robot"));
+    }
+    for (i, p) in positions.iter().enumerate() {
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return Err(Error::param(
+                "positions",
+                format!("robot {i} is at ({}, {}): not finite", p.x, p.y),
+            ));
+        }
+        if !region.contains(*p) {
+            return Err(Error::param(
+                "positions",
+                format!("robot {i} at ({}, {}) is outside the region", p.x, p.y),
+            ));
+        }
+    }
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    order.sort_by(|&a, &b| {
+        (positions[a].x, positions[a].y)
+            .partial_cmp(&(positions[b].x, positions[b].y))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    for w in order.windows(2) {
+        if positions[w[0]] == positions[w[1]] {
+            let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
+            return Err(Error::param(
+                "positions",
+                format!(
+                    "robots {a} and {b} are both at ({}, {}): positions must be distinct",
+                    positions[a].x, positions[a].y
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// How a robot may move within its cell: the parameters of the motion cut.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -232,8 +232,7 @@ pub(crate) fn partition_inputs(
 ) -> PyResult<(ConvexRegion, Vec<Vec2>)> {
     let region = region_from_py(region)?;
     let pts = points(positions, "positions")?;
-    let headings = vec![0.0; pts.len()];
-    crate::controller::validate_robots(&region, &pts, &headings).or_raise(py)?;
+    crate::partition::validate_positions(&region, &pts).or_raise(py)?;
     Ok((region, pts))
 }
 
