@@ -358,11 +358,13 @@ def test_bad_regions_raise_region_error(region: list) -> None:
 
 
 def test_scenario_file_errors_name_the_key(tmp_path: Path) -> None:
-    with pytest.raises(dc.ScenarioFileError) as e:
+    # A key missing from a file is the same mistake as from a dict: a ParameterError.
+    with pytest.raises(dc.ParameterError) as p:
         dc.Scenario.from_toml_str("region = [[0, 0], [1, 0], [0, 1]]\n")
-    assert e.value.key == "robots"
-    with pytest.raises(dc.ScenarioFileError):
+    assert p.value.parameter == "robots"
+    with pytest.raises(dc.ScenarioFileError) as e:
         dc.Scenario.from_toml_str("region = [[0, 0], [1, 0]\n")
+    assert e.value.key == "region"
     with pytest.raises(dc.UnknownPresetError, match="paper-fig7"):
         dc.Scenario.preset("paper-fig8")
     with pytest.raises(dc.DiscoverageIOError):

@@ -580,13 +580,15 @@ def test_replace_headings_and_robot_dict_keys(fig7: dc.Scenario) -> None:
 
 
 def test_toml_points_must_have_two_numbers_and_errors_name_their_key() -> None:
+    # A file that does not fit the schema raises what a dict would: a ParameterError.
     base = "region = [[0,0],[4,0],[0,4]]\n[[robots]]\n"
-    with pytest.raises(dc.ScenarioFileError) as e:
+    with pytest.raises(dc.ParameterError) as e:
         dc.Scenario.from_toml_str(base + "position = [1, 1, 99]\n")
-    assert e.value.key == "robots.position"
-    with pytest.raises(dc.ScenarioFileError) as e:
+    assert e.value.parameter == "robots.position"
+    assert "at robots[0].position, line 3" in str(e.value)
+    with pytest.raises(dc.ParameterError) as e:
         dc.Scenario.from_toml_str("max_iterations = -1\n" + base + "position = [1, 1]\n")
-    assert e.value.key == "max_iterations"
+    assert e.value.parameter == "max_iterations"
 
 
 def test_region_without_a_cell_centre_is_rejected() -> None:

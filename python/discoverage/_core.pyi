@@ -1,8 +1,8 @@
 """Type stubs for the Rust extension ``discoverage._core``."""
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from os import PathLike
-from typing import Any, Callable, Literal, final
+from typing import Any, Callable, Literal, TypedDict, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -30,19 +30,51 @@ _EndReason = Literal["complete", "max_iterations", "stalled"]
 _HeadingMode = Literal["local", "global"]
 _Density = None | str | dict[str, Any] | npt.ArrayLike
 
+_Robots = npt.ArrayLike | Sequence[_RobotTable]
+
+class _RobotTable(TypedDict, total=False):
+    position: Sequence[float]
+    heading: float
+
 @final
 class Scenario:
     """A complete description of one exploration run: region, density, robots, parameters.
 
-    ``Scenario(region, robots, headings=None, density=None, resolution=0.4,
-    vision_radius=2.0, speed=0.4, theta=0.5, sigma=2.0, heading_mode="local",
-    neighbourhood=8, stay_in_cell=True, robot_radius=0.0, max_iterations=1000,
-    stall_iterations=100, name="")``: region corners (k, 2) in metres, robot start
-    positions (n, 2); density None/"uniform", a dict with "kind" ("gaussian_mixture" with
-    "centres", "sigma", "scale"; "grid" with "values"), or a (ny, nx) array.
+    ``Scenario(region, robots, **keys)`` takes the keys of a scenario file (one schema for
+    TOML, ``from_dict``, keywords and ``replace``); every key left out, or given as None,
+    takes its default, the paper's (``Scenario.defaults()``). ``region``: corners (k, 2),
+    metres. ``robots``: start positions (n, 2), or a list of ``{"position", "heading"}``
+    dicts; ``headings`` (n,) replaces every robot's heading. ``density``: "uniform", a dict
+    with "kind" ("gaussian_mixture" with "centres", "sigma", "scale"; "grid" with "values"),
+    or a (ny, nx) array. A mistake raises ``ParameterError`` naming the key path
+    (``"density.sigma"``, ``"robots.position"``) whichever way the scenario came in. The
+    second signature of ``Scenario(...)`` and ``replace(...)`` takes keys unpacked from a
+    dict (``**changes``), checked when called.
     """
 
-    def __new__(cls, region: _ArrayLike, robots: _ArrayLike, **kwargs: Any) -> Scenario: ...
+    @overload
+    def __new__(
+        cls,
+        region: _ArrayLike,
+        robots: _Robots,
+        *,
+        headings: _ArrayLike | None = ...,
+        density: _Density = ...,
+        resolution: float | None = ...,
+        vision_radius: float | None = ...,
+        speed: float | None = ...,
+        theta: float | None = ...,
+        sigma: float | None = ...,
+        heading_mode: _HeadingMode | None = ...,
+        neighbourhood: int | None = ...,
+        stay_in_cell: bool | None = ...,
+        robot_radius: float | None = ...,
+        max_iterations: int | None = ...,
+        stall_iterations: int | None = ...,
+        name: str | None = ...,
+    ) -> Scenario: ...
+    @overload
+    def __new__(cls, region: _ArrayLike, robots: _Robots, **keys: Any) -> Scenario: ...
     @staticmethod
     def preset(name: str) -> Scenario: ...
     @staticmethod
@@ -50,13 +82,38 @@ class Scenario:
     @staticmethod
     def from_toml_str(text: str) -> Scenario: ...
     @staticmethod
-    def from_dict(d: dict[str, Any]) -> Scenario: ...
+    def from_dict(d: Mapping[str, Any]) -> Scenario: ...
+    @staticmethod
+    def defaults() -> dict[str, Any]: ...
     def to_toml(self) -> str: ...
     def to_dict(self) -> dict[str, Any]: ...
+    @overload
+    def replace(
+        self,
+        *,
+        region: _ArrayLike = ...,
+        robots: _Robots = ...,
+        headings: _ArrayLike | None = ...,
+        density: _Density = ...,
+        resolution: float | None = ...,
+        vision_radius: float | None = ...,
+        speed: float | None = ...,
+        theta: float | None = ...,
+        sigma: float | None = ...,
+        heading_mode: _HeadingMode | None = ...,
+        neighbourhood: int | None = ...,
+        stay_in_cell: bool | None = ...,
+        robot_radius: float | None = ...,
+        max_iterations: int | None = ...,
+        stall_iterations: int | None = ...,
+        name: str | None = ...,
+    ) -> Scenario: ...
+    @overload
     def replace(self, **changes: Any) -> Scenario: ...
     def random_starts(
         self, count: int, seed: int, min_separation: float | None = None
     ) -> Scenario: ...
+    def density_at(self, points: _ArrayLike) -> npt.NDArray[np.float64]: ...
     @property
     def name(self) -> str: ...
     @property
@@ -199,13 +256,13 @@ class Controller:
         region: _ArrayLike,
         *,
         density: _Density = None,
-        theta: float = 0.5,
-        sigma: float = 2.0,
-        speed: float = 0.4,
-        heading_mode: _HeadingMode = "local",
-        neighbourhood: int = 8,
-        stay_in_cell: bool = True,
-        robot_radius: float = 0.0,
+        theta: float = ...,
+        sigma: float = ...,
+        speed: float = ...,
+        heading_mode: _HeadingMode = ...,
+        neighbourhood: int = ...,
+        stay_in_cell: bool = ...,
+        robot_radius: float = ...,
         free_threshold: int = 25,
         occupied_threshold: int = 65,
     ) -> Controller: ...

@@ -28,15 +28,17 @@
 //! position = [8, 7]
 //! heading = 0.0
 //! ```
+//!
+//! [`schema`] is the one definition of that document, read from TOML here and from Python
+//! dicts and keywords by the bindings.
 
-use serde::{Deserialize, Serialize};
+pub mod schema;
 
 use crate::controller::{positive, validate_robots, ControllerParams};
 use crate::density::Density;
 use crate::error::{Error, Result};
 use crate::geometry::{ConvexRegion, Vec2};
 use crate::grid::{GridSpec, Neighbourhood};
-use crate::objective::HeadingMode;
 use crate::random::SplitMix64;
 
 /// Where a robot starts.
@@ -90,6 +92,12 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("paper-fig7f", "Fig. 7(f): the five-robot run with phi = 1"),
 ];
 
+/// A robot's start heading when a document gives none, radians (the paper's runs start at 0).
+pub const DEFAULT_HEADING: f64 = 0.0;
+
+/// The factor in front of a Gaussian mixture density when a document gives none.
+pub const DEFAULT_DENSITY_SCALE: f64 = 1.0;
+
 /// The most robots [`Scenario::with_random_starts`] places.
 pub const MAX_RANDOM_ROBOTS: usize = 1_000_000;
 
@@ -117,7 +125,10 @@ pub const PAPER_STARTS: [[f64; 2]; 5] = [
 ];
 
 impl Scenario {
-    /// A scenario with the paper's parameters (Section IV) and no robots yet.
+    /// A scenario with the paper's parameters (Section IV) and no robots yet: the one home of
+    /// every scenario default (the decision parameters are [`ControllerParams::default`]'s,
+    /// the frontier rule [`Neighbourhood::default`]'s),
+    /// which scenario files, dicts and keywords fill in through [`schema`].
     pub fn paper_defaults(name: &str, region: &[[f64; 2]], density: Density) -> Scenario {
         Scenario {
             name: name.to_string(),
@@ -127,7 +138,7 @@ impl Scenario {
             resolution: 0.4,
             vision_radius: 2.0,
             controller: ControllerParams::default(),
-            neighbourhood: Neighbourhood::Eight,
+            neighbourhood: Neighbourhood::default(),
             max_iterations: 1000,
             stall_iterations: 100,
         }
@@ -148,7 +159,7 @@ impl Scenario {
                 .iter()
                 .map(|p| RobotStart {
                     position: Vec2::new(p[0], p[1]),
-                    heading: 0.0,
+                    heading: DEFAULT_HEADING,
                 })
                 .collect()
         };
@@ -221,7 +232,64 @@ impl Scenario {
         if self.stall_iterations == 0 {
             return Err(Error::param("stall_iterations", "must be at least 1"));
         }
+        // A document stores counts as TOML integers (i64).
+        for (name, value) in [
+            ("max_iterations", self.max_iterations),
+            ("stall_iterations", self.stall_iterations),
+        ] {
+            if i64::try_from(value).is_err() {
+                return Err(Error::param(
+                    name,
+                    format!("must be at most 2**63 - 1, got {value}"),
+                ));
+            }
+        }
         Ok((region, spec))
+    }
+
+    /// The density phi at each of `points` (metres), exactly as the engine weighs a frontier
+    /// cell whose centre is that point. A grid density answers with the value of the map
+    /// cell containing the point (a point on the grid's far edge belongs to the last cell);
+    /// a point outside the map grid, or not finite, is an error naming `points`.
+    pub fn density_at(&self, points: &[Vec2]) -> Result<Vec<f64>> {
+        if let Some(k) = points
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            return Err(Error::param("points", format!("point {k} is not finite")));
+        }
+        let Density::Grid { .. } = self.density else {
+            return Ok(points.iter().map(|&q| self.density.at_point(q)).collect());
+        };
+        let (_, spec) = self.validate()?;
+        let cell = |v: f64, n: usize| -> Option<usize> {
+            // The far edge (v == n) belongs to the last cell.
+            (v >= 0.0 && v <= n as f64).then(|| (v as usize).min(n - 1))
+        };
+        points
+            .iter()
+            .enumerate()
+            .map(|(k, &q)| {
+                let ix = cell((q.x - spec.origin.x) / spec.resolution, spec.nx);
+                let iy = cell((q.y - spec.origin.y) / spec.resolution, spec.ny);
+                match (ix, iy) {
+                    (Some(ix), Some(iy)) => Ok(self.density.at_cell(q, iy * spec.nx + ix)),
+                    _ => Err(Error::param(
+                        "points",
+                        format!(
+                            "point {k} ({}, {}) lies outside the map grid [{}, {}] x [{}, {}] \
+                             of the grid density",
+                            q.x,
+                            q.y,
+                            spec.origin.x,
+                            spec.origin.x + spec.nx as f64 * spec.resolution,
+                            spec.origin.y,
+                            spec.origin.y + spec.ny as f64 * spec.resolution
+                        ),
+                    )),
+                }
+            })
+            .collect()
     }
 
     /// The same scenario with `count` robots at random start positions drawn from `seed`:
@@ -307,11 +375,16 @@ impl Scenario {
     }
 
     /// Reads a scenario from TOML text and validates it.
+    ///
+    /// Text that is not TOML is [`Error::InvalidScenario`]; a document that does not fit the
+    /// schema, or a value out of its domain, is [`Error::InvalidParameter`] named by its key
+    /// path (`robots.position`), as from every other entry point (see [`schema`]).
     pub fn from_toml_str(text: &str) -> Result<Scenario> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| scenario_error(&e, text))?;
-        let scenario = file.into_scenario()?;
-        scenario.validate()?;
-        Ok(scenario)
+        let document = toml::Deserializer::parse(text).map_err(|e| scenario_error(&e, text))?;
+        schema::read(document, |e: &toml::de::Error| {
+            let line = e.span().map(|s| format!("line {}", line_of(text, s.start)));
+            (e.message().to_string(), line)
+        })
     }
 
     /// Reads and validates the scenario file at `path`.
@@ -325,28 +398,32 @@ impl Scenario {
 
     /// The scenario as TOML text; [`Scenario::from_toml_str`] reads it back identical.
     pub fn to_toml_string(&self) -> String {
-        // Serialising plain numbers, strings and arrays cannot fail.
-        toml::to_string(&ScenarioFile::from_scenario(self))
-            .unwrap_or_else(|e| format!("# scenario could not be written: {e}\n"))
+        schema::to_toml_string(self)
     }
 }
 
+/// The 1-based line of byte `at` of `text`.
+fn line_of(text: &str, at: usize) -> usize {
+    text.get(..at)
+        .map_or(1, |before| before.matches('\n').count() + 1)
+}
+
+/// A TOML syntax error: text that is not a TOML document at all.
 fn scenario_error(e: &toml::de::Error, text: &str) -> Error {
-    let message = e.message().to_string();
     let reason = match e.span() {
-        Some(span) => format!("{message} (at byte {})", span.start),
-        None => message.clone(),
+        Some(span) => format!("{} (line {})", e.message(), line_of(text, span.start)),
+        None => e.message().to_string(),
     };
     Error::InvalidScenario {
-        key: error_key(&message, e.span().map(|s| s.start), text),
+        key: error_key(e.span().map(|s| s.start), text),
         reason,
     }
 }
 
-/// The key an error is about: the field serde names for a missing or unknown field, else
-/// the key of the line the error points at, prefixed with its table (`robots.position`).
-fn error_key(message: &str, at: Option<usize>, text: &str) -> String {
-    let key = error_key_raw(message, at, text);
+/// The key a TOML syntax error is about: the key of the line the error points at, prefixed
+/// with its table (`robots.position`).
+fn error_key(at: Option<usize>, text: &str) -> String {
+    let key = error_key_raw(at, text);
     if key.is_empty() {
         "<document>".to_string()
     } else {
@@ -354,7 +431,7 @@ fn error_key(message: &str, at: Option<usize>, text: &str) -> String {
     }
 }
 
-fn error_key_raw(message: &str, at: Option<usize>, text: &str) -> String {
+fn error_key_raw(at: Option<usize>, text: &str) -> String {
     let table_and_line = at.filter(|&a| a <= text.len()).map(|a| {
         let before = &text[..a];
         let line_start = before.rfind('\n').map_or(0, |k| k + 1);
@@ -372,11 +449,6 @@ fn error_key_raw(message: &str, at: Option<usize>, text: &str) -> String {
         Some(table) if !table.is_empty() => format!("{table}.{key}"),
         _ => key.to_string(),
     };
-    if message.starts_with("missing field") || message.starts_with("unknown field") {
-        if let Some(field) = message.split('`').nth(1) {
-            return prefixed(field);
-        }
-    }
     match &table_and_line {
         Some((_, line)) if line.contains('=') && !line.starts_with('=') => {
             let key = line
@@ -395,232 +467,6 @@ fn error_key_raw(message: &str, at: Option<usize>, text: &str) -> String {
     }
 }
 
-fn default_resolution() -> f64 {
-    0.4
-}
-fn default_vision_radius() -> f64 {
-    2.0
-}
-fn default_speed() -> f64 {
-    0.4
-}
-fn default_theta() -> f64 {
-    0.5
-}
-fn default_sigma() -> f64 {
-    2.0
-}
-fn default_heading_mode() -> String {
-    "local".into()
-}
-fn default_neighbourhood() -> i64 {
-    8
-}
-fn default_true() -> bool {
-    true
-}
-fn default_max_iterations() -> u64 {
-    1000
-}
-fn default_stall_iterations() -> u64 {
-    100
-}
-fn default_scale() -> f64 {
-    1.0
-}
-
-/// The file form of a scenario (serde), kept apart from [`Scenario`] so the file format
-/// can name things as users do.
-/// A point `[x, y]` of a scenario file: exactly two numbers (serde's `[f64; 2]` would accept
-/// and drop extra elements).
-#[derive(Clone, Copy)]
-struct Pair([f64; 2]);
-
-impl Serialize for Pair {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for Pair {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        let v = Vec::<f64>::deserialize(d)?;
-        match v.as_slice() {
-            [x, y] => Ok(Pair([*x, *y])),
-            _ => Err(serde::de::Error::invalid_length(
-                v.len(),
-                &"a point [x, y] of two numbers",
-            )),
-        }
-    }
-}
-
-fn pairs(v: &[Pair]) -> Vec<[f64; 2]> {
-    v.iter().map(|p| p.0).collect()
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ScenarioFile {
-    #[serde(default)]
-    name: String,
-    region: Vec<Pair>,
-    #[serde(default = "default_resolution")]
-    resolution: f64,
-    #[serde(default = "default_vision_radius")]
-    vision_radius: f64,
-    #[serde(default = "default_speed")]
-    speed: f64,
-    #[serde(default = "default_theta")]
-    theta: f64,
-    #[serde(default = "default_sigma")]
-    sigma: f64,
-    #[serde(default = "default_heading_mode")]
-    heading_mode: String,
-    #[serde(default = "default_neighbourhood")]
-    neighbourhood: i64,
-    #[serde(default = "default_true")]
-    stay_in_cell: bool,
-    #[serde(default)]
-    robot_radius: f64,
-    #[serde(default = "default_max_iterations")]
-    max_iterations: u64,
-    #[serde(default = "default_stall_iterations")]
-    stall_iterations: u64,
-    #[serde(default)]
-    density: DensityFile,
-    robots: Vec<RobotFile>,
-}
-
-#[derive(Serialize, Deserialize, Default)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-enum DensityFile {
-    #[default]
-    Uniform,
-    GaussianMixture {
-        centres: Vec<Pair>,
-        sigma: f64,
-        #[serde(default = "default_scale")]
-        scale: f64,
-    },
-    Grid {
-        /// Rows of values, row 0 at the bottom (y = origin), shape (ny, nx).
-        values: Vec<Vec<f64>>,
-    },
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RobotFile {
-    position: Pair,
-    #[serde(default)]
-    heading: f64,
-}
-
-impl ScenarioFile {
-    fn into_scenario(self) -> Result<Scenario> {
-        let density = match self.density {
-            DensityFile::Uniform => Density::Uniform,
-            DensityFile::GaussianMixture {
-                centres,
-                sigma,
-                scale,
-            } => Density::GaussianMixture {
-                centres: centres.iter().map(|c| Vec2::new(c.0[0], c.0[1])).collect(),
-                sigma,
-                scale,
-            },
-            DensityFile::Grid { values } => {
-                let ny = values.len();
-                let nx = values.first().map_or(0, Vec::len);
-                if let Some(r) = values.iter().position(|row| row.len() != nx) {
-                    return Err(Error::InvalidScenario {
-                        key: "density.values".into(),
-                        reason: format!(
-                            "row {r} has {} values, row 0 has {nx}: rows must be equally long",
-                            values[r].len()
-                        ),
-                    });
-                }
-                Density::Grid {
-                    values: values.into_iter().flatten().collect(),
-                    ny,
-                    nx,
-                }
-            }
-        };
-        Ok(Scenario {
-            name: self.name,
-            region: pairs(&self.region),
-            density,
-            robots: self
-                .robots
-                .iter()
-                .map(|r| RobotStart {
-                    position: Vec2::new(r.position.0[0], r.position.0[1]),
-                    heading: r.heading,
-                })
-                .collect(),
-            resolution: self.resolution,
-            vision_radius: self.vision_radius,
-            controller: ControllerParams {
-                theta: self.theta,
-                sigma: self.sigma,
-                speed: self.speed,
-                heading_mode: HeadingMode::from_name(&self.heading_mode)?,
-                stay_in_cell: self.stay_in_cell,
-                robot_radius: self.robot_radius,
-            },
-            neighbourhood: Neighbourhood::from_size(self.neighbourhood)?,
-            max_iterations: self.max_iterations,
-            stall_iterations: self.stall_iterations,
-        })
-    }
-
-    fn from_scenario(s: &Scenario) -> ScenarioFile {
-        let density = match &s.density {
-            Density::Uniform => DensityFile::Uniform,
-            Density::GaussianMixture {
-                centres,
-                sigma,
-                scale,
-            } => DensityFile::GaussianMixture {
-                centres: centres.iter().map(|c| Pair([c.x, c.y])).collect(),
-                sigma: *sigma,
-                scale: *scale,
-            },
-            Density::Grid { values, nx, .. } => DensityFile::Grid {
-                values: values.chunks((*nx).max(1)).map(<[f64]>::to_vec).collect(),
-            },
-        };
-        let c = &s.controller;
-        ScenarioFile {
-            name: s.name.clone(),
-            region: s.region.iter().map(|&c| Pair(c)).collect(),
-            resolution: s.resolution,
-            vision_radius: s.vision_radius,
-            speed: c.speed,
-            theta: c.theta,
-            sigma: c.sigma,
-            heading_mode: c.heading_mode.name().into(),
-            neighbourhood: s.neighbourhood.size() as i64,
-            stay_in_cell: c.stay_in_cell,
-            robot_radius: c.robot_radius,
-            max_iterations: s.max_iterations,
-            stall_iterations: s.stall_iterations,
-            density,
-            robots: s
-                .robots
-                .iter()
-                .map(|r| RobotFile {
-                    position: Pair([r.position.x, r.position.y]),
-                    heading: r.heading,
-                })
-                .collect(),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -636,13 +482,147 @@ mod tests {
         }
     }
 
-    #[test]
-    fn missing_key_is_named() {
-        let err = Scenario::from_toml_str("region = [[0,0],[1,0],[0,1]]\n").unwrap_err();
-        match err {
-            Error::InvalidScenario { key, .. } => assert_eq!(key, "robots"),
+    /// The key path of a schema error (a parameter error) or of a syntax error.
+    fn key_of(text: &str) -> String {
+        match Scenario::from_toml_str(text).unwrap_err() {
+            Error::InvalidParameter { name, .. } => name,
+            Error::InvalidScenario { key, .. } => format!("syntax: {key}"),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn missing_key_is_a_parameter_error_named_by_the_key() {
+        let err = Scenario::from_toml_str("region = [[0,0],[1,0],[0,1]]\n").unwrap_err();
+        assert_eq!(
+            err,
+            Error::param("robots", "is required"),
+            "the same error as a dict without robots"
+        );
+    }
+
+    #[test]
+    fn text_that_is_not_toml_is_a_scenario_error_naming_its_line_key() {
+        assert_eq!(key_of("theta = \nregion = []\n"), "syntax: theta");
+        assert_eq!(key_of("region = [[0, 0], [1, 0]\n"), "syntax: region");
+    }
+
+    #[test]
+    fn omitted_keys_take_the_paper_defaults() {
+        let s =
+            Scenario::from_toml_str("region = [[0,0],[4,0],[0,4]]\nrobots = [[1, 1]]\n").unwrap();
+        let mut expected =
+            Scenario::paper_defaults("", &[[0.0, 0.0], [4.0, 0.0], [0.0, 4.0]], Density::Uniform);
+        expected.robots = vec![RobotStart {
+            position: Vec2::new(1.0, 1.0),
+            heading: DEFAULT_HEADING,
+        }];
+        assert_eq!(s, expected);
+        assert_eq!(s.controller, ControllerParams::default());
+        let d = schema::defaults();
+        assert_eq!(d["theta"].as_float(), Some(0.5));
+        assert_eq!(d["max_iterations"].as_integer(), Some(1000));
+        assert_eq!(d["density"]["kind"].as_str(), Some("uniform"));
+        assert!(d.get("region").is_none() && d.get("robots").is_none());
+    }
+
+    #[test]
+    fn robots_as_points_headings_and_density_shorthands_are_read() {
+        let text = "region = [[0,0],[4,0],[4,4],[0,4]]\nrobots = [[1, 1], [3, 3]]\n\
+                    headings = [0.5, -0.5]\nresolution = 2.0\ndensity = [[1, 2], [3, 4]]\n";
+        let s = Scenario::from_toml_str(text).unwrap();
+        assert_eq!(s.robots[1].position, Vec2::new(3.0, 3.0));
+        assert_eq!((s.robots[0].heading, s.robots[1].heading), (0.5, -0.5));
+        assert_eq!(
+            s.density,
+            Density::Grid {
+                values: vec![1.0, 2.0, 3.0, 4.0],
+                ny: 2,
+                nx: 2
+            }
+        );
+        let back = Scenario::from_toml_str(&s.to_toml_string()).unwrap();
+        assert_eq!(back, s);
+        let uniform = text.replace("density = [[1, 2], [3, 4]]", "density = \"uniform\"");
+        assert_eq!(
+            Scenario::from_toml_str(&uniform).unwrap().density,
+            Density::Uniform
+        );
+        assert_eq!(
+            key_of(&text.replace("[0.5, -0.5]", "[0.5]")),
+            "headings",
+            "one heading for two robots"
+        );
+        assert_eq!(
+            key_of(&text.replace("[[1, 2], [3, 4]]", "[[1, 2], [3]]")),
+            "density.values",
+            "ragged rows"
+        );
+    }
+
+    #[test]
+    fn density_keys_are_checked_per_kind() {
+        let base = "region = [[0,0],[4,0],[0,4]]\nrobots = [[1, 1]]\n[density]\n";
+        let mixture = format!("{base}kind = \"gaussian_mixture\"\ncentres = [[1, 1]]\n");
+        assert_eq!(key_of(&mixture), "density.sigma");
+        assert_eq!(
+            key_of(&format!("{mixture}sigma = 1\nvalues = [[1]]\n")),
+            "density.values"
+        );
+        assert_eq!(
+            key_of(&format!("{base}kind = \"uniform\"\nsigma = 1\n")),
+            "density.sigma"
+        );
+        assert_eq!(key_of(&format!("{base}sigma = 1\n")), "density.kind");
+        assert_eq!(
+            key_of(&format!("{base}kind = \"grid\"\n")),
+            "density.values"
+        );
+        let s = Scenario::from_toml_str(&format!("{mixture}sigma = 2\n")).unwrap();
+        assert_eq!(
+            s.density,
+            Density::GaussianMixture {
+                centres: vec![Vec2::new(1.0, 1.0)],
+                sigma: 2.0,
+                scale: DEFAULT_DENSITY_SCALE
+            }
+        );
+    }
+
+    #[test]
+    fn density_at_is_the_engines_weight_of_a_cell_centre() {
+        let s = Scenario::preset("paper-fig7").unwrap();
+        let (_, spec) = s.validate().unwrap();
+        let cells = [0, 17, 600, spec.len() - 1];
+        let centres: Vec<Vec2> = cells.iter().map(|&c| spec.centre(c)).collect();
+        let phi = s.density_at(&centres).unwrap();
+        for (k, &c) in cells.iter().enumerate() {
+            assert_eq!(phi[k].to_bits(), s.density.at_cell(centres[k], c).to_bits());
+        }
+        let values: Vec<f64> = (0..spec.len()).map(|k| k as f64).collect();
+        let mut grid = s.clone();
+        grid.density = Density::Grid {
+            values,
+            ny: spec.ny,
+            nx: spec.nx,
+        };
+        let phi = grid.density_at(&centres).unwrap();
+        assert_eq!(phi, cells.iter().map(|&c| c as f64).collect::<Vec<_>>());
+        let far = spec.origin + Vec2::new(spec.nx as f64, spec.ny as f64) * spec.resolution;
+        assert_eq!(grid.density_at(&[far]).unwrap(), [(spec.len() - 1) as f64]);
+        let outside = grid.density_at(&[far + Vec2::new(0.1, 0.0)]).unwrap_err();
+        assert!(matches!(outside, Error::InvalidParameter { ref name, .. } if name == "points"));
+        let nan = s.density_at(&[Vec2::new(f64::NAN, 0.0)]).unwrap_err();
+        assert!(matches!(nan, Error::InvalidParameter { ref name, .. } if name == "points"));
+    }
+
+    #[test]
+    fn counts_beyond_a_toml_integer_are_rejected() {
+        let mut s = Scenario::preset("paper-fig6").unwrap();
+        s.max_iterations = u64::MAX;
+        assert!(
+            matches!(s.validate(), Err(Error::InvalidParameter { ref name, .. }) if name == "max_iterations")
+        );
     }
 
     #[test]
@@ -679,10 +659,7 @@ mod tests {
     #[test]
     fn scenario_file_errors_name_the_key_they_are_about() {
         let base = "region = [[0,0],[4,0],[0,4]]\n[[robots]]\nposition = [1, 1]\n";
-        let key = |text: &str| match Scenario::from_toml_str(text).unwrap_err() {
-            Error::InvalidScenario { key, .. } => key,
-            other => panic!("{other:?}"),
-        };
+        let key = key_of;
         assert_eq!(
             key(&format!("max_iterations = -1\n{base}")),
             "max_iterations"

@@ -12,6 +12,7 @@ use crate::objective::HeadingMode;
 
 use super::convert::*;
 use super::errors::*;
+use super::schema::density_from_py;
 
 /// DisCoverage's decision for a robot stack that brings its own occupancy grid.
 #[pyclass(name = "Controller", module = "discoverage._core", frozen)]
@@ -50,8 +51,13 @@ pub(crate) struct PyDecision {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (region, *, density=None, theta=0.5, sigma=2.0, speed=0.4,
-        heading_mode="local", neighbourhood=8, stay_in_cell=true, robot_radius=0.0,
+    // The decision parameters default to the scenario's defaults, from their one home.
+    #[pyo3(signature = (region, *, density=None, theta=ControllerParams::default().theta,
+        sigma=ControllerParams::default().sigma, speed=ControllerParams::default().speed,
+        heading_mode=ControllerParams::default().heading_mode.name(),
+        neighbourhood=i64::from(Neighbourhood::default().size()),
+        stay_in_cell=ControllerParams::default().stay_in_cell,
+        robot_radius=ControllerParams::default().robot_radius,
         free_threshold=25, occupied_threshold=65))]
     #[allow(clippy::too_many_arguments)]
     fn new(

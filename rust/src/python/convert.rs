@@ -1,12 +1,10 @@
-//! Array and density conversions between numpy / Python objects and the core's types.
+//! Array and point conversions between numpy / Python objects and the core's types.
 
 use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLike1, PyArrayLike2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::PyList;
 
-use crate::density::Density;
 use crate::geometry::Vec2;
 use crate::grid::GridMap;
 use crate::partition::Cell;
@@ -88,116 +86,4 @@ pub(crate) fn states_to_py<'py>(py: Python<'py>, grid: &GridMap) -> Bound<'py, P
     Array2::from_shape_vec((spec.ny, spec.nx), grid.states().to_vec())
         .map(|a| a.into_pyarray(py))
         .unwrap_or_else(|_| PyArray2::zeros(py, [0, 0], false))
-}
-
-/// The density from Python: None / "uniform", a dict with `kind`, or a 2-D array (grid).
-pub(crate) fn density_from_py(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Density> {
-    let Some(obj) = obj else {
-        return Ok(Density::Uniform);
-    };
-    let py = obj.py();
-    if obj.is_none() {
-        return Ok(Density::Uniform);
-    }
-    if let Ok(s) = obj.cast::<PyString>() {
-        return match s.to_str()? {
-            "uniform" => Ok(Density::Uniform),
-            other => Err(param_error(
-                py,
-                "density",
-                format!("a string density must be \"uniform\", got {other:?}"),
-            )),
-        };
-    }
-    if let Ok(d) = obj.cast::<PyDict>() {
-        let kind: String = match d.get_item("kind")? {
-            Some(k) => k
-                .extract()
-                .map_err(|_| param_error(py, "density.kind", "must be a string"))?,
-            None => return Err(param_error(py, "density.kind", "is missing")),
-        };
-        let known: &[&str] = match kind.as_str() {
-            "uniform" => &["kind"],
-            "gaussian_mixture" => &["kind", "centres", "sigma", "scale"],
-            "grid" => &["kind", "values"],
-            other => {
-                return Err(param_error(
-                    py,
-                    "density.kind",
-                    format!("must be \"uniform\", \"gaussian_mixture\" or \"grid\", got {other:?}"),
-                ))
-            }
-        };
-        for key in d.keys() {
-            let key: String = key.extract()?;
-            if !known.contains(&key.as_str()) {
-                return Err(param_error(
-                    py,
-                    &format!("density.{key}"),
-                    format!("is not a key of a {kind} density"),
-                ));
-            }
-        }
-        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
-            d.get_item(k)?
-                .ok_or_else(|| param_error(py, &format!("density.{k}"), "is missing"))
-        };
-        return match kind.as_str() {
-            "uniform" => Ok(Density::Uniform),
-            "gaussian_mixture" => Ok(Density::GaussianMixture {
-                centres: points(&get("centres")?, "density.centres")?,
-                sigma: get("sigma")?
-                    .extract()
-                    .map_err(|_| param_error(py, "density.sigma", "must be a number"))?,
-                scale: match d.get_item("scale")? {
-                    Some(s) => s
-                        .extract()
-                        .map_err(|_| param_error(py, "density.scale", "must be a number"))?,
-                    None => 1.0,
-                },
-            }),
-            _ => grid_density(&get("values")?),
-        };
-    }
-    grid_density(obj)
-}
-
-pub(crate) fn grid_density(obj: &Bound<'_, PyAny>) -> PyResult<Density> {
-    let py = obj.py();
-    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
-        param_error(
-            py,
-            "density",
-            "must be None, \"uniform\", a dict with \"kind\", or a 2-D array of shape (ny, nx)",
-        )
-    })?;
-    let view = arr.as_array();
-    Ok(Density::Grid {
-        values: view.iter().copied().collect(),
-        ny: view.nrows(),
-        nx: view.ncols(),
-    })
-}
-
-pub(crate) fn density_to_py<'py>(py: Python<'py>, d: &Density) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    out.set_item("kind", d.kind())?;
-    match d {
-        Density::Uniform => {}
-        Density::GaussianMixture {
-            centres,
-            sigma,
-            scale,
-        } => {
-            out.set_item("centres", points_to_py(py, centres))?;
-            out.set_item("sigma", sigma)?;
-            out.set_item("scale", scale)?;
-        }
-        Density::Grid { values, ny, nx } => {
-            let a = Array2::from_shape_vec((*ny, *nx), values.clone())
-                .map_err(|e| PyValueError::new_err(e.to_string()))?;
-            out.set_item("values", a.into_pyarray(py))?;
-        }
-    }
-    Ok(out)
 }

@@ -5,7 +5,8 @@
 //! Heavy calls release the GIL. One module per concern:
 //!
 //! - `errors`: the core's errors to Python exception classes, panics to `InternalError`;
-//! - `convert`: arrays, points and densities in and out;
+//! - `convert`: arrays and points in and out;
+//! - `schema`: Python objects in and out of the one scenario schema;
 //! - `scenario`, `simulation`, `controller`: the classes;
 //! - `functions`: the module-level functions.
 
@@ -14,6 +15,7 @@ mod convert;
 mod errors;
 mod functions;
 mod scenario;
+mod schema;
 mod simulation;
 
 use pyo3::prelude::*;
