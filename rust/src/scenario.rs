@@ -34,6 +34,8 @@
 
 pub mod schema;
 
+use std::hash::{Hash, Hasher};
+
 use crate::controller::{positive, validate_robots, ControllerParams};
 use crate::density::Density;
 use crate::error::{Error, Result};
@@ -400,6 +402,77 @@ impl Scenario {
     pub fn to_toml_string(&self) -> String {
         schema::to_toml_string(self)
     }
+
+    /// Feeds every field to `state`, consistently with `==`: equal scenarios hash alike (the
+    /// two zeros of a float hash as one, as they compare equal).
+    pub fn hash_into<H: Hasher>(&self, state: &mut H) {
+        // Destructured, so that a new field cannot be forgotten here.
+        let Scenario {
+            name,
+            region,
+            density,
+            robots,
+            resolution,
+            vision_radius,
+            controller,
+            neighbourhood,
+            max_iterations,
+            stall_iterations,
+        } = self;
+        let ControllerParams {
+            theta,
+            sigma,
+            speed,
+            heading_mode,
+            stay_in_cell,
+            robot_radius,
+        } = controller;
+        let f = |x: f64| if x == 0.0 { 0u64 } else { x.to_bits() };
+        name.hash(state);
+        region.len().hash(state);
+        for c in region {
+            (f(c[0]), f(c[1])).hash(state);
+        }
+        density.kind().hash(state);
+        match density {
+            Density::Uniform => {}
+            Density::GaussianMixture {
+                centres,
+                sigma,
+                scale,
+            } => {
+                centres.len().hash(state);
+                for c in centres {
+                    (f(c.x), f(c.y)).hash(state);
+                }
+                (f(*sigma), f(*scale)).hash(state);
+            }
+            Density::Grid { values, ny, nx } => {
+                (ny, nx).hash(state);
+                for &v in values {
+                    f(v).hash(state);
+                }
+            }
+        }
+        robots.len().hash(state);
+        for r in robots {
+            (f(r.position.x), f(r.position.y), f(r.heading)).hash(state);
+        }
+        for x in [
+            *resolution,
+            *vision_radius,
+            *theta,
+            *sigma,
+            *speed,
+            *robot_radius,
+        ] {
+            f(x).hash(state);
+        }
+        heading_mode.name().hash(state);
+        stay_in_cell.hash(state);
+        neighbourhood.size().hash(state);
+        (max_iterations, stall_iterations).hash(state);
+    }
 }
 
 /// The 1-based line of byte `at` of `text`.
@@ -614,6 +687,24 @@ mod tests {
         assert!(matches!(outside, Error::InvalidParameter { ref name, .. } if name == "points"));
         let nan = s.density_at(&[Vec2::new(f64::NAN, 0.0)]).unwrap_err();
         assert!(matches!(nan, Error::InvalidParameter { ref name, .. } if name == "points"));
+    }
+
+    #[test]
+    fn equal_scenarios_hash_alike_including_signed_zeros() {
+        use std::collections::hash_map::DefaultHasher;
+        let hash = |s: &Scenario| {
+            let mut h = DefaultHasher::new();
+            s.hash_into(&mut h);
+            h.finish()
+        };
+        let a = Scenario::preset("paper-fig7").unwrap();
+        let mut b = a.clone();
+        b.robots[0].heading = -0.0;
+        assert_eq!(a, b);
+        assert_eq!(hash(&a), hash(&b));
+        let mut c = a.clone();
+        c.controller.theta = 0.6;
+        assert_ne!(hash(&a), hash(&c));
     }
 
     #[test]

@@ -12,7 +12,7 @@ use crate::objective::HeadingMode;
 
 use super::convert::*;
 use super::errors::*;
-use super::schema::density_from_py;
+use super::schema::{density_from_py, density_to_py};
 
 /// DisCoverage's decision for a robot stack that brings its own occupancy grid.
 #[pyclass(name = "Controller", module = "discoverage._core", frozen)]
@@ -211,6 +211,46 @@ impl PyController {
     #[getter]
     fn heading_mode(&self) -> &'static str {
         self.inner.params().heading_mode.name()
+    }
+
+    /// Pickles and copies through its settings: `Controller(region, **settings)`.
+    #[allow(clippy::type_complexity)]
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        (Bound<'py, PyArray2<f64>>,),
+        Bound<'py, pyo3::types::PyDict>,
+    )> {
+        let p = self.inner.params();
+        let settings = pyo3::types::PyDict::new(py);
+        settings.set_item("density", density_to_py(py, self.inner.density(), true)?)?;
+        settings.set_item("theta", p.theta)?;
+        settings.set_item("sigma", p.sigma)?;
+        settings.set_item("speed", p.speed)?;
+        settings.set_item("heading_mode", p.heading_mode.name())?;
+        settings.set_item("neighbourhood", self.neighbourhood.size())?;
+        settings.set_item("stay_in_cell", p.stay_in_cell)?;
+        settings.set_item("robot_radius", p.robot_radius)?;
+        settings.set_item("free_threshold", self.free_threshold)?;
+        settings.set_item("occupied_threshold", self.occupied_threshold)?;
+        let region = points_to_py(py, self.inner.region().corners());
+        Ok(((region,), settings))
+    }
+
+    /// Equal when every setting is (the region compared counter-clockwise).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyController>().is_ok_and(|o| {
+            let o = o.get();
+            self.inner.region().corners() == o.inner.region().corners()
+                && self.inner.params() == o.inner.params()
+                && self.inner.density() == o.inner.density()
+                && (
+                    self.neighbourhood,
+                    self.free_threshold,
+                    self.occupied_threshold,
+                ) == (o.neighbourhood, o.free_threshold, o.occupied_threshold)
+        })
     }
 }
 

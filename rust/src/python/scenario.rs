@@ -1,5 +1,7 @@
-//! `Scenario`: the dict and keyword forms, TOML, presets. Every form goes through
+//! `Scenario`: the dict and keyword forms, TOML, presets, pickling. Every form goes through
 //! the one schema (`crate::scenario::schema`, read from Python by `super::schema`).
+
+use std::hash::{Hash, Hasher};
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -18,11 +20,18 @@ use super::schema::{density_to_py, scenario_from_py, scenario_to_py, value_to_py
     module = "discoverage._core",
     frozen,
     eq,
+    hash,
     skip_from_py_object
 )]
 #[derive(Clone, PartialEq)]
 pub(crate) struct PyScenario {
     pub(crate) inner: Scenario,
+}
+
+impl Hash for PyScenario {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.inner.hash_into(state);
+    }
 }
 
 #[pymethods]
@@ -143,6 +152,22 @@ impl PyScenario {
         let s = &self.inner;
         let phi = guarded(py, move || s.density_at(&pts))?.or_raise(py)?;
         Ok(PyArray1::from_vec(py, phi))
+    }
+
+    /// Pickles through the dict form (bulky arrays as numpy arrays).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let from_dict = slf.get_type().getattr("from_dict")?;
+        let state = scenario_to_py(slf.py(), &slf.get().inner, true)?;
+        Ok((from_dict, (state,)))
+    }
+    /// A scenario is immutable: its copy is itself.
+    fn __copy__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
+        slf
+    }
+    fn __deepcopy__<'py>(slf: Bound<'py, Self>, _memo: Bound<'py, PyAny>) -> Bound<'py, Self> {
+        slf
     }
 
     #[getter]

@@ -370,4 +370,138 @@ impl PyRunResult {
             self.iterations, self.end_reason
         )
     }
+
+    /// Pickles through its arrays, figures and scenario (`_from_state` reads them back).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let py = slf.py();
+        let r = slf.get();
+        let state = PyDict::new(py);
+        for (key, array) in r.arrays(py) {
+            state.set_item(key, array)?;
+        }
+        state.set_item("iterations", r.iterations)?;
+        state.set_item("end_reason", r.end_reason)?;
+        state.set_item("cells_in_region", r.cells_in_region)?;
+        state.set_item("scenario", r.scenario.bind(py))?;
+        state.set_item("summary", r.summary(py)?)?;
+        Ok((slf.get_type().getattr("_from_state")?, (state,)))
+    }
+
+    /// A result from the state `__reduce__` gives (for pickle and copy).
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let py = state.py();
+        let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
+            state
+                .get_item(key)?
+                .ok_or_else(|| param_error(py, &format!("state.{key}"), "is missing"))
+        };
+        fn typed<'py, T: pyo3::PyTypeCheck>(
+            value: Bound<'py, PyAny>,
+            key: &str,
+        ) -> PyResult<Py<T>> {
+            let py = value.py();
+            Ok(value
+                .cast_into::<T>()
+                .map_err(|_| param_error(py, &format!("state.{key}"), "has the wrong type"))?
+                .unbind())
+        }
+        let end_reason = match get("end_reason")?.extract::<Option<String>>()? {
+            None => None,
+            Some(name) => Some(
+                [
+                    crate::EndReason::Complete,
+                    crate::EndReason::MaxIterations,
+                    crate::EndReason::Stalled,
+                ]
+                .into_iter()
+                .map(crate::EndReason::name)
+                .find(|n| *n == name)
+                .ok_or_else(|| param_error(py, "state.end_reason", "is not an end reason"))?,
+            ),
+        };
+        let summary: Bound<'_, PyDict> = get("summary")?
+            .cast_into()
+            .map_err(|_| param_error(py, "state.summary", "must be a dict"))?;
+        Ok(PyRunResult {
+            explored_fraction: typed(get("explored_fraction")?, "explored_fraction")?,
+            explored_cells: typed(get("explored_cells")?, "explored_cells")?,
+            newly_explored: typed(get("newly_explored")?, "newly_explored")?,
+            frontier_cells: typed(get("frontier_cells")?, "frontier_cells")?,
+            fallback_robots: typed(get("fallback_robots")?, "fallback_robots")?,
+            min_distance: typed(get("min_distance")?, "min_distance")?,
+            positions: typed(get("positions")?, "positions")?,
+            headings: typed(get("headings")?, "headings")?,
+            iterations: get("iterations")?.extract()?,
+            end_reason,
+            cells_in_region: get("cells_in_region")?.extract()?,
+            scenario: typed(get("scenario")?, "scenario")?,
+            summary: summary.copy()?.unbind(),
+        })
+    }
+
+    /// Equal when every array holds the same numbers (NaN equal to NaN), and the figures
+    /// and the scenario are equal.
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let Ok(other) = other.cast::<PyRunResult>() else {
+            return Ok(false);
+        };
+        let o = other.get();
+        if (self.iterations, self.end_reason, self.cells_in_region)
+            != (o.iterations, o.end_reason, o.cells_in_region)
+            || self.scenario.get().inner != o.scenario.get().inner
+            || !self.summary.bind(py).eq(o.summary.bind(py))?
+        {
+            return Ok(false);
+        }
+        let np = py.import("numpy")?;
+        for ((_, a), (_, b)) in self.arrays(py).into_iter().zip(o.arrays(py)) {
+            let same_kind = a.getattr("dtype")?.eq(b.getattr("dtype")?)?;
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("equal_nan", a.getattr("dtype")?.getattr("kind")?.eq("f")?)?;
+            let same = np
+                .call_method("array_equal", (&a, &b), Some(&kwargs))?
+                .is_truthy()?;
+            if !(same_kind && same) {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+}
+
+impl PyRunResult {
+    /// The arrays by attribute name.
+    fn arrays<'py>(&self, py: Python<'py>) -> [(&'static str, Bound<'py, PyAny>); 8] {
+        [
+            (
+                "explored_fraction",
+                self.explored_fraction.bind(py).clone().into_any(),
+            ),
+            (
+                "explored_cells",
+                self.explored_cells.bind(py).clone().into_any(),
+            ),
+            (
+                "newly_explored",
+                self.newly_explored.bind(py).clone().into_any(),
+            ),
+            (
+                "frontier_cells",
+                self.frontier_cells.bind(py).clone().into_any(),
+            ),
+            (
+                "fallback_robots",
+                self.fallback_robots.bind(py).clone().into_any(),
+            ),
+            (
+                "min_distance",
+                self.min_distance.bind(py).clone().into_any(),
+            ),
+            ("positions", self.positions.bind(py).clone().into_any()),
+            ("headings", self.headings.bind(py).clone().into_any()),
+        ]
+    }
 }

@@ -1,0 +1,137 @@
+"""Pickle, copy, hash and processes: Scenario, RunResult and Controller travel between
+processes through the one schema, and the engine works in a forked child."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import copy
+import multiprocessing
+import os
+import pickle
+import sys
+from typing import Any
+
+import numpy as np
+import pytest
+
+import discoverage as dc
+
+SQUARE = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
+PROTOCOLS = range(pickle.HIGHEST_PROTOCOL + 1)
+# Python 3.12+ warns when forking a process that runs threads (rayon's, here): that is
+# what these tests do on purpose.
+FORK_WARNING = "ignore:This process .* is multi-threaded:DeprecationWarning"
+
+
+def scenarios() -> list[dc.Scenario]:
+    grid = dc.Scenario(SQUARE, [[2.0, 3.0], [7.5, 8.25]], resolution=0.5, headings=[0.25, -3.0])
+    values = np.linspace(0.0, 2.0, grid.grid_shape[0] * grid.grid_shape[1])
+    return [
+        *(dc.Scenario.preset(name) for name, _ in dc.presets()),
+        grid.replace(density=values.reshape(grid.grid_shape), neighbourhood=4, name="grid"),
+        dc.Scenario.preset("paper-fig7").random_starts(9, 3),
+    ]
+
+
+def test_scenario_round_trips_through_pickle_and_copy_equal_and_hashing_alike() -> None:
+    for s in scenarios():
+        for protocol in PROTOCOLS:
+            back = pickle.loads(pickle.dumps(s, protocol=protocol))
+            assert back == s and hash(back) == hash(s), (s.name, protocol)
+        assert copy.copy(s) == s and copy.deepcopy(s) == s
+    assert len(set(scenarios() + scenarios())) == len(scenarios())
+
+
+def test_equal_scenarios_from_different_entry_points_hash_alike() -> None:
+    fig7 = dc.Scenario.preset("paper-fig7")
+    same = [
+        dc.Scenario.from_toml_str(fig7.to_toml()),
+        dc.Scenario.from_dict(fig7.to_dict()),
+        fig7.replace(headings=[-0.0] * 5),  # -0.0 == 0.0, so it must hash as 0.0
+        fig7.replace(theta=0.5),
+    ]
+    assert all(s == fig7 and hash(s) == hash(fig7) for s in same)
+    assert {fig7: "a"}[same[2]] == "a"
+    assert fig7.replace(theta=0.6) != fig7 and hash(fig7.replace(theta=0.6)) != hash(fig7)
+
+
+def test_run_result_round_trips_through_pickle_and_copy_equal() -> None:
+    result = dc.Simulation(dc.Scenario.preset("paper-fig7")).run()
+    for protocol in PROTOCOLS:
+        back = pickle.loads(pickle.dumps(result, protocol=protocol))
+        assert back == result, protocol
+    back = pickle.loads(pickle.dumps(result))
+    assert back.positions.tobytes() == result.positions.tobytes()
+    assert back.positions.dtype == result.positions.dtype
+    assert back.newly_explored.dtype == np.uint64
+    assert (back.iterations, back.end_reason, back.summary) == (53, "complete", result.summary)
+    assert back.scenario == result.scenario
+    deep = copy.deepcopy(result)
+    assert deep == result and deep.positions is not result.positions
+    assert copy.copy(result) == result
+    other = dc.Simulation(dc.Scenario.preset("paper-fig7f")).run()
+    assert other != result and result != "a result"
+    with pytest.raises(TypeError):
+        hash(result)
+
+
+def test_a_single_robot_result_with_infinite_distances_round_trips() -> None:
+    result = dc.Simulation(dc.Scenario.preset("paper-fig6").replace(max_iterations=4)).run()
+    assert pickle.loads(pickle.dumps(result)) == result
+
+
+def test_controller_round_trips_through_pickle_and_copy_and_decides_the_same() -> None:
+    controller = dc.Controller(
+        [[0, 0], [0, 8], [10, 8], [10, 0]],  # clockwise
+        density={"kind": "gaussian_mixture", "centres": [[2, 2], [8, 6]], "sigma": 1.5},
+        theta=0.7,
+        heading_mode="global",
+        neighbourhood=4,
+        robot_radius=0.1,
+        free_threshold=20,
+        occupied_threshold=70,
+    )
+    occupancy = np.full((40, 50), -1, dtype=np.int8)
+    occupancy[15:25, 5:15] = 0
+    args = dict(origin=(0.0, 0.0), resolution=0.2, positions=[[2.0, 4.0], [2.6, 4.2]])
+    expected = controller.decide(occupancy, **args)
+    for protocol in range(2, pickle.HIGHEST_PROTOCOL + 1):
+        back = pickle.loads(pickle.dumps(controller, protocol=protocol))
+        assert back == controller, protocol
+        d = back.decide(occupancy, **args)
+        assert d.headings.tobytes() == expected.headings.tobytes()
+        assert d.next_positions.tobytes() == expected.next_positions.tobytes()
+    assert copy.copy(controller) == controller and copy.deepcopy(controller) == controller
+    assert controller != dc.Controller([[0, 0], [0, 8], [10, 8], [10, 0]])
+    grid = dc.Controller(SQUARE, density=np.ones((4, 5)))
+    assert pickle.loads(pickle.dumps(grid)) == grid
+
+
+def summary_of(scenario: dc.Scenario) -> dict[str, Any]:
+    """What a worker process sends back (module level, so a spawned process finds it)."""
+    return dc.Simulation(scenario).run().summary
+
+
+def result_of(scenario: dc.Scenario) -> dc.RunResult:
+    return dc.Simulation(scenario).run()
+
+
+@pytest.mark.filterwarnings(FORK_WARNING)
+@pytest.mark.parametrize("method", ["spawn", "fork"])
+def test_a_process_pool_maps_runs_over_scenarios(method: str) -> None:
+    if method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"no {method} on this platform")
+    base = dc.Scenario.preset("paper-fig7")
+    plan = [base, *(base.random_starts(5, seed) for seed in range(3))]
+    expected = [summary_of(s) for s in plan]
+    # The parent has used rayon's pool (a partition of many robots) before forking.
+    dc.partition(SQUARE, np.random.default_rng(0).uniform(0.1, 9.9, size=(400, 2)))
+    context = multiprocessing.get_context(method)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
+        assert list(pool.map(summary_of, plan, timeout=120)) == expected
+        assert list(pool.map(result_of, plan[:2], timeout=120)) == [result_of(s) for s in plan[:2]]
+
+
+def test_fork_hook_is_registered_only_where_fork_exists() -> None:
+    # Nothing to assert on platforms without fork, beyond the import having worked.
+    assert dc.__version__ and (hasattr(os, "register_at_fork") or sys.platform == "win32")
