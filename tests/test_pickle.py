@@ -8,7 +8,9 @@ import copy
 import multiprocessing
 import os
 import pickle
+import select
 import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -130,6 +132,66 @@ def test_a_process_pool_maps_runs_over_scenarios(method: str) -> None:
     with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
         assert list(pool.map(summary_of, plan, timeout=120)) == expected
         assert list(pool.map(result_of, plan[:2], timeout=120)) == [result_of(s) for s in plan[:2]]
+
+
+def many_robots() -> dc.Scenario:
+    """Enough robots that the partition and the heading search run on rayon's pool."""
+    big = dc.Scenario([[0, 0], [60, 0], [60, 60], [0, 60]], [[1, 1]], vision_radius=1.0)
+    return big.random_starts(90, 11).replace(max_iterations=6)
+
+
+def engine_work() -> dict[str, Any]:
+    s = many_robots()
+    batch = dc.run_batch([s, s.replace(theta=0.7), s.replace(heading_mode="global")], threads=2)
+    cells = dc.partition(s.region, s.robot_positions)
+    return {
+        "run": dc.Simulation(s).run(),
+        "batch": batch,
+        "cells": [c.tobytes() for c in cells],
+    }
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this platform")
+@pytest.mark.filterwarnings(FORK_WARNING)
+def test_engine_in_a_forked_child_after_the_parent_used_rayon_gives_the_parents_results() -> None:
+    # The parent's global pool is up (many robots), and a batch has run on its own pool.
+    expected = engine_work()
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: no test framework from here on, only os._exit
+        status = 1
+        try:
+            os.close(read_end)
+            data = pickle.dumps(engine_work())
+            with os.fdopen(write_end, "wb") as out:
+                out.write(data)
+            status = 0
+        finally:
+            os._exit(status)
+    os.close(write_end)
+    chunks: list[bytes] = []
+    deadline = time.monotonic() + 120
+    try:
+        with os.fdopen(read_end, "rb") as pipe:
+            while time.monotonic() < deadline:
+                ready, _, _ = select.select([pipe], [], [], 1.0)
+                if ready:
+                    chunk = os.read(pipe.fileno(), 1 << 20)
+                    if not chunk:
+                        break
+                    chunks.append(chunk)
+            else:
+                pytest.fail("the forked child hung (rayon's pool after fork)")
+    finally:
+        if time.monotonic() >= deadline:
+            os.kill(pid, 9)
+        _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, status
+    got = pickle.loads(b"".join(chunks))
+    assert got["run"] == expected["run"]
+    assert got["batch"] == expected["batch"]
+    assert got["cells"] == expected["cells"]
+    assert got["run"].iterations == 6 and got["run"].scenario.num_robots == 90
 
 
 def test_fork_hook_is_registered_only_where_fork_exists() -> None:

@@ -8,11 +8,13 @@
 //! - `convert`: arrays and points in and out;
 //! - `schema`: Python objects in and out of the one scenario schema;
 //! - `scenario`, `simulation`, `controller`: the classes;
-//! - `functions`: the module-level functions.
+//! - `functions`: the module-level functions;
+//! - `fork`: rayon made safe in a forked child.
 
 mod controller;
 mod convert;
 mod errors;
+mod fork;
 mod functions;
 mod scenario;
 mod schema;
@@ -40,5 +42,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(partition, m)?)?;
     m.add_function(wrap_pyfunction!(time_partition, m)?)?;
+    fork::register(m)?;
     Ok(())
 }
