@@ -30,7 +30,7 @@ SQUARE = [[0, 0], [4, 0], [4, 4], [0, 4]]
             (errors.InputError, ValueError),
         ),
         (
-            lambda _: dc.Scenario.from_toml_str("regions = 1\n"),
+            lambda _: dc.Scenario.from_toml_str("region = [[0, 0]\n"),  # not TOML
             errors.ScenarioFileError,
             (errors.InputError, ValueError),
         ),
@@ -62,9 +62,12 @@ def test_parameter_and_key_travel_as_attributes() -> None:
         dc.Controller(SQUARE, occupied_threshold=10)
     assert p.value.parameter == "occupied_threshold"
     assert p.value.args[0].startswith("invalid parameter `occupied_threshold`")
-    with pytest.raises(errors.ScenarioFileError) as s:
+    with pytest.raises(errors.ParameterError) as m:
         dc.Scenario.from_toml_str("region = [[0, 0], [1, 0], [0, 1]]\n")
-    assert s.value.key == "robots"
+    assert m.value.parameter == "robots"
+    with pytest.raises(errors.ScenarioFileError) as s:
+        dc.Scenario.from_toml_str('name = "x"\nregion = [[0, 0]\n')  # not TOML
+    assert s.value.key == "region"
 
 
 @pytest.mark.parametrize(

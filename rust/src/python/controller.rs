@@ -13,6 +13,7 @@ use crate::occupancy::OccupancyThresholds;
 
 use super::convert::*;
 use super::errors::*;
+use super::schema::{density_from_py, density_to_py};
 
 /// DisCoverage's decision for a robot stack that brings its own occupancy grid.
 #[pyclass(name = "Controller", module = "discoverage._core", frozen)]
@@ -50,8 +51,13 @@ pub(crate) struct PyDecision {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (region, *, density=None, theta=0.5, sigma=2.0, speed=0.4,
-        heading_mode="local", neighbourhood=8, stay_in_cell=true, robot_radius=0.0,
+    // The decision parameters default to the scenario's defaults, from their one home.
+    #[pyo3(signature = (region, *, density=None, theta=ControllerParams::default().theta,
+        sigma=ControllerParams::default().sigma, speed=ControllerParams::default().speed,
+        heading_mode=ControllerParams::default().heading_mode.name(),
+        neighbourhood=i64::from(Neighbourhood::default().size()),
+        stay_in_cell=ControllerParams::default().stay_in_cell,
+        robot_radius=ControllerParams::default().robot_radius,
         free_threshold=25, occupied_threshold=65))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -149,6 +155,44 @@ impl PyController {
     #[getter]
     fn heading_mode(&self) -> &'static str {
         self.inner.params().heading_mode.name()
+    }
+
+    /// Pickles and copies through its settings: `Controller(region, **settings)`.
+    #[allow(clippy::type_complexity)]
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        (Bound<'py, PyArray2<f64>>,),
+        Bound<'py, pyo3::types::PyDict>,
+    )> {
+        let p = self.inner.params();
+        let settings = pyo3::types::PyDict::new(py);
+        settings.set_item("density", density_to_py(py, self.inner.density(), true)?)?;
+        settings.set_item("theta", p.theta)?;
+        settings.set_item("sigma", p.sigma)?;
+        settings.set_item("speed", p.speed)?;
+        settings.set_item("heading_mode", p.heading_mode.name())?;
+        settings.set_item("neighbourhood", self.neighbourhood.size())?;
+        settings.set_item("stay_in_cell", p.stay_in_cell)?;
+        settings.set_item("robot_radius", p.robot_radius)?;
+        settings.set_item("free_threshold", self.thresholds.free())?;
+        settings.set_item("occupied_threshold", self.thresholds.occupied())?;
+        let region = points_to_py(py, self.inner.region().corners());
+        Ok(((region,), settings))
+    }
+
+    /// Equal when every setting is (the region compared counter-clockwise).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyController>().is_ok_and(|o| {
+            let o = o.get();
+            self.inner.region().corners() == o.inner.region().corners()
+                && self.inner.params() == o.inner.params()
+                && self.inner.density() == o.inner.density()
+                && self.neighbourhood == o.neighbourhood
+                && (self.thresholds.free(), self.thresholds.occupied())
+                    == (o.thresholds.free(), o.thresholds.occupied())
+        })
     }
 }
 

@@ -5,16 +5,20 @@
 //! Heavy calls release the GIL. One module per concern:
 //!
 //! - `errors`: the core's errors to Python exception classes, panics to `InternalError`;
-//! - `convert`: arrays, points and densities in and out;
+//! - `convert`: arrays and points in and out;
+//! - `schema`: Python objects in and out of the one scenario schema;
 //! - `scenario`, `simulation`, `controller`: the classes;
-//! - `functions`, `geometry`: the module-level functions.
+//! - `functions`, `geometry`: the module-level functions;
+//! - `fork`: rayon made safe in a forked child.
 
 mod controller;
 mod convert;
 mod errors;
+mod fork;
 mod functions;
 mod geometry;
 mod scenario;
+mod schema;
 mod simulation;
 
 use pyo3::prelude::*;
@@ -42,5 +46,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(partition, m)?)?;
     m.add_function(wrap_pyfunction!(time_partition, m)?)?;
+    fork::register(m)?;
     Ok(())
 }
