@@ -322,6 +322,31 @@ impl Simulation {
         self.last_times
     }
 
+    /// Runs up to `steps` iterations (fewer if the run ends) with each phase timed; returns
+    /// per iteration the phase times and the whole iteration's seconds. Profiling is off
+    /// again afterwards, as it was before.
+    pub fn profile(&mut self, steps: usize) -> Result<Vec<(PhaseTimes, f64)>> {
+        let was = self.profiling;
+        self.profiling = true;
+        let mut rows = Vec::new();
+        for _ in 0..steps {
+            if self.end_reason().is_some() {
+                break;
+            }
+            let start = std::time::Instant::now();
+            if let Err(e) = self.step() {
+                self.profiling = was;
+                return Err(e);
+            }
+            let total = start.elapsed().as_secs_f64();
+            if let Some(t) = self.last_times {
+                rows.push((t, total));
+            }
+        }
+        self.profiling = was;
+        Ok(rows)
+    }
+
     /// Marks as explored every cell within `radius` metres (the vision radius when `None`)
     /// of each of `points`: prior knowledge of the map, e.g. a benchmark's explored fraction
     /// or a map handed over from an earlier run. The explored cells are added to the current
@@ -381,6 +406,14 @@ impl Simulation {
     /// The record so far.
     pub fn history(&self) -> &History {
         self.world.history()
+    }
+    /// Which robots were sent toward a target in the last iteration (DisCoverage: fell back
+    /// to centroidal search); all false before the first iteration.
+    pub fn fallback(&self) -> Vec<bool> {
+        self.last_decision.as_ref().map_or_else(
+            || vec![false; self.world.positions().len()],
+            |d| d.fallback.clone(),
+        )
     }
 
     /// The cells of the robots at their current positions (for the convex partition, the

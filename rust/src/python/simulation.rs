@@ -179,34 +179,20 @@ impl PySimulation {
     fn profile<'py>(&mut self, py: Python<'py>, steps: i64) -> PyResult<Bound<'py, PyDict>> {
         let steps = non_negative(py, steps, "steps")?;
         let sim = &mut self.inner;
-        let rows = guarded(py, move || {
-            sim.set_profiling(true);
-            let mut rows = Vec::new();
-            for _ in 0..steps {
-                if sim.end_reason().is_some() {
-                    break;
-                }
-                let start = Instant::now();
-                if let Err(e) = sim.step() {
-                    sim.set_profiling(false);
-                    return Err(e);
-                }
-                let total = start.elapsed().as_secs_f64();
-                if let Some(t) = sim.last_phase_times() {
-                    rows.push([
-                        t.partition,
-                        t.ownership,
-                        t.heading,
-                        t.motion,
-                        t.sensing,
-                        total,
-                    ]);
-                }
-            }
-            sim.set_profiling(false);
-            Ok(rows)
-        })?
-        .or_raise(py)?;
+        let rows: Vec<[f64; 6]> = guarded(py, move || sim.profile(steps as usize))?
+            .or_raise(py)?
+            .into_iter()
+            .map(|(t, total)| {
+                [
+                    t.partition,
+                    t.ownership,
+                    t.heading,
+                    t.motion,
+                    t.sensing,
+                    total,
+                ]
+            })
+            .collect();
         let out = PyDict::new(py);
         let names = [
             "partition",
@@ -310,11 +296,7 @@ impl PySimulation {
     /// Which robots fell back to centroidal search in the last iteration, shape (n,).
     #[getter]
     fn fallback<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        let f = self.inner.last_decision().map_or_else(
-            || vec![false; self.inner.positions().len()],
-            |d| d.fallback.clone(),
-        );
-        PyArray1::from_vec(py, f)
+        PyArray1::from_vec(py, self.inner.fallback())
     }
     #[getter]
     fn explored_fraction(&self) -> f64 {
