@@ -186,7 +186,9 @@ impl GridSpec {
         let (x0, x1) = (first(lo.x, self.origin.x), last(hi.x, self.origin.x));
         let (y0, y1) = (first(lo.y, self.origin.y), last(hi.y, self.origin.y));
         let (nx, ny) = (self.nx as f64, self.ny as f64);
-        if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
+        // An infinite bound clamps to the grid's edge (a sensor whose reach overflows to
+        // infinity, a vision radius of f64::MAX, covers the whole grid); NaN covers nothing.
+        if x0.is_nan() || x1.is_nan() || y0.is_nan() || y1.is_nan() {
             return None;
         }
         let (x0, x1) = (x0.max(0.0), x1.min(nx - 1.0));

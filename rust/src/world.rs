@@ -251,7 +251,11 @@ impl World {
     /// Marks as seen every cell within `radius` metres of each of `points` (an ideal disc
     /// sensor against the truth): prior knowledge of the map. The cells are added to the
     /// current iteration's record; no iteration is run. Returns the cells newly explored.
+    ///
+    /// A run that has ended takes no reveal (its end reason and last record would no longer
+    /// describe it): an error.
     pub fn reveal(&mut self, points: &[Vec2], radius: f64) -> Result<usize> {
+        self.check_not_ended("points")?;
         if let Some(p) = points
             .iter()
             .find(|p| !(p.x.is_finite() && p.y.is_finite()))
@@ -275,6 +279,19 @@ impl World {
         Ok(self.absorb_prior())
     }
 
+    fn check_not_ended(&self, name: &str) -> Result<()> {
+        match self.end {
+            Some(end) => Err(Error::param(
+                name,
+                format!(
+                    "the run has ended ({}): a prior map is revealed before the run ends",
+                    end.name()
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// The frontier and the current record after a prior reveal; the cells newly explored.
     fn absorb_prior(&mut self) -> usize {
         let newly = self.seen.free.len();
@@ -285,9 +302,7 @@ impl World {
             m.frontier_cells = self.frontier.len();
             m.newly_explored += newly;
         }
-        if self.end.is_none() || self.end == Some(EndReason::Complete) {
-            self.end = self.check_end();
-        }
+        self.end = self.check_end();
         newly
     }
 
@@ -295,6 +310,7 @@ impl World {
     /// truth): a prior map of any shape. Like [`World::reveal`], the cells are added to the
     /// current iteration's record. Returns the cells newly explored.
     pub fn reveal_cells(&mut self, cells: &[u32]) -> Result<usize> {
+        self.check_not_ended("cells")?;
         let len = self.belief.states().len();
         if let Some(&c) = cells.iter().find(|&&c| c as usize >= len) {
             return Err(Error::param(

@@ -425,7 +425,7 @@ impl PyRunResult {
             "min_distance",
             s.min_distance.is_finite().then_some(s.min_distance),
         )?;
-        Ok(PyRunResult {
+        let result = PyRunResult {
             explored_fraction: col_f(|r| r.explored_fraction),
             explored_cells: col_u(|r| r.explored_cells),
             newly_explored: col_u(|r| r.newly_explored),
@@ -445,7 +445,9 @@ impl PyRunResult {
                 },
             )?,
             summary: summary.unbind(),
-        })
+        };
+        result.freeze(py)?;
+        Ok(result)
     }
 }
 
@@ -517,7 +519,7 @@ impl PyRunResult {
         let summary: Bound<'_, PyDict> = get("summary")?
             .cast_into()
             .map_err(|_| param_error(py, "state.summary", "must be a dict"))?;
-        Ok(PyRunResult {
+        let result = PyRunResult {
             explored_fraction: typed(get("explored_fraction")?, "explored_fraction")?,
             explored_cells: typed(get("explored_cells")?, "explored_cells")?,
             newly_explored: typed(get("newly_explored")?, "newly_explored")?,
@@ -535,7 +537,9 @@ impl PyRunResult {
             cells_in_region: get("cells_in_region")?.extract()?,
             scenario: typed(get("scenario")?, "scenario")?,
             summary: summary.copy()?.unbind(),
-        })
+        };
+        result.freeze(py)?;
+        Ok(result)
     }
 
     /// Equal when every array holds the same numbers (NaN equal to NaN), and the figures
@@ -570,6 +574,15 @@ impl PyRunResult {
 
 impl PyRunResult {
     /// The arrays by attribute name.
+    /// Makes every array read-only: a result records a run, and an edit would flow into
+    /// everything later made of it (figures, files).
+    fn freeze(&self, py: Python<'_>) -> PyResult<()> {
+        for (_, array) in self.arrays(py) {
+            array.getattr("flags")?.setattr("writeable", false)?;
+        }
+        Ok(())
+    }
+
     fn arrays<'py>(&self, py: Python<'py>) -> [(&'static str, Bound<'py, PyAny>); 9] {
         [
             (

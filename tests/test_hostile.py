@@ -1,0 +1,87 @@
+"""Hostile input that once gave silently wrong results or hung (issue 16): each test is
+built from its reproduction and stays in the suite."""
+
+from __future__ import annotations
+
+import pickle
+import sys
+
+import numpy as np
+import pytest
+
+import discoverage as dc
+
+SQUARE = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
+
+
+def test_result_arrays_are_read_only_so_edits_cannot_flow_into_outputs() -> None:
+    result = dc.Simulation(dc.Scenario.preset("paper-fig7")).run(max_steps=5)
+    for name in (
+        "explored_fraction",
+        "explored_cells",
+        "newly_explored",
+        "newly_explored_by_robot",
+        "frontier_cells",
+        "fallback_robots",
+        "min_distance",
+        "positions",
+        "headings",
+    ):
+        array = getattr(result, name)
+        assert not array.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 0
+    again = pickle.loads(pickle.dumps(result))
+    assert again == result
+    assert not again.positions.flags.writeable
+
+
+def test_reveal_after_the_run_ended_is_refused_and_changes_nothing() -> None:
+    s = dc.Scenario(SQUARE, [[5.0, 5.0]], max_iterations=3)
+    sim = dc.Simulation(s)
+    result = sim.run()
+    assert result.end_reason == "max_iterations"
+    with pytest.raises(dc.ParameterError, match="has ended") as err:
+        sim.reveal([[1.0, 1.0]], radius=3.0)
+    assert err.value.parameter == "points"
+    with pytest.raises(dc.ParameterError) as err:
+        sim.reveal_cells(np.ones(sim.states.shape, dtype=bool))
+    assert err.value.parameter == "cells"
+    assert sim.end_reason == "max_iterations"
+    assert sim.result() == result
+
+
+def test_a_reveal_that_completes_the_map_ends_the_run() -> None:
+    sim = dc.Simulation(dc.Scenario(SQUARE, [[5.0, 5.0]]))
+    assert sim.reveal_cells(sim.states != dc.OBSTACLE) == 625 - 81
+    assert sim.end_reason == "complete"
+    assert sim.result().explored_fraction[-1] == 1.0
+
+
+@pytest.mark.parametrize("radius", [1e300, sys.float_info.max, float("inf")])
+def test_a_vision_radius_beyond_the_map_sees_all_of_it(radius: float) -> None:
+    # f64::MAX once sensed nothing (its reach overflowed to infinity) while 1e300 sensed
+    # everything.
+    if radius == float("inf"):
+        with pytest.raises(dc.ParameterError):
+            dc.Scenario(SQUARE, [[5.0, 5.0]], vision_radius=radius)
+        return
+    sim = dc.Simulation(dc.Scenario(SQUARE, [[5.0, 5.0]], vision_radius=radius))
+    assert sim.end_reason == "complete"
+    assert sim.explored_fraction == 1.0
+
+
+def test_robots_on_a_line_partition_like_brute_force() -> None:
+    # 3000 robots on a vertical line took seconds (cubic in N); every cell is a strip.
+    n = 3000
+    y = 10.0 * (np.arange(n) + 0.5) / n
+    positions = np.column_stack([np.full(n, 5.0), y])
+    cells = dc.partition(SQUARE, positions)
+    assert len(cells) == n
+    for k in (0, 1, n // 2, n - 2, n - 1):
+        lo = 0.0 if k == 0 else (y[k - 1] + y[k]) / 2
+        hi = 10.0 if k == n - 1 else (y[k] + y[k + 1]) / 2
+        cell = cells[k]
+        np.testing.assert_allclose(cell[:, 1].min(), lo, atol=1e-12)
+        np.testing.assert_allclose(cell[:, 1].max(), hi, atol=1e-12)
+        np.testing.assert_allclose([cell[:, 0].min(), cell[:, 0].max()], [0.0, 10.0])
