@@ -85,3 +85,33 @@ def test_robots_on_a_line_partition_like_brute_force() -> None:
         np.testing.assert_allclose(cell[:, 1].min(), lo, atol=1e-12)
         np.testing.assert_allclose(cell[:, 1].max(), hi, atol=1e-12)
         np.testing.assert_allclose([cell[:, 0].min(), cell[:, 0].max()], [0.0, 10.0])
+
+
+HUGE_POINTS = np.broadcast_to(np.array([1.0, 1.0]), (2_000_000_000, 2))  # no memory, 32 GB
+HUGE_VALUES = np.broadcast_to(1.0, (3_000_000_000,))
+
+
+@pytest.mark.parametrize(
+    ("call", "parameter"),
+    [
+        (lambda s: dc.Scenario(SQUARE, HUGE_POINTS), "robots"),
+        (lambda s: dc.Scenario(HUGE_POINTS, [[1.0, 1.0]]), "region"),
+        (lambda s: s.replace(density=np.broadcast_to(1.0, (100_000, 100_000))), "density.values"),
+        (
+            lambda s: s.replace(
+                density={"kind": "gaussian_mixture", "centres": HUGE_POINTS, "sigma": 1.0}
+            ),
+            "density.centres",
+        ),
+        (lambda s: s.replace(headings=HUGE_VALUES), "headings"),
+        (lambda s: dc.objective([0.0, 0.0], [0.0], HUGE_POINTS, HUGE_VALUES), "points"),
+        (lambda s: dc.Simulation(s).reveal(HUGE_POINTS), "points"),
+    ],
+    ids=["robots", "region", "grid-density", "centres", "headings", "objective", "reveal"],
+)
+def test_a_huge_view_is_an_input_error_not_an_abort(call: object, parameter: str) -> None:
+    # numpy.broadcast_to makes arrays of any size without memory; converting one once
+    # aborted the interpreter with Rust's "memory allocation failed".
+    with pytest.raises(dc.ParameterError) as err:
+        call(dc.Scenario.preset("paper-fig7"))  # type: ignore[operator]
+    assert err.value.parameter == parameter

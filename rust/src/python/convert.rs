@@ -40,11 +40,44 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec2>> 
             ),
         ));
     }
-    Ok(view
-        .rows()
-        .into_iter()
-        .map(|r| Vec2::new(r[0], r[1]))
-        .collect())
+    let mut out = try_vec(py, name, view.nrows())?;
+    out.extend(view.rows().into_iter().map(|r| Vec2::new(r[0], r[1])));
+    Ok(out)
+}
+
+/// An empty vector with room for `n` items, or an `InputError` naming `name` when the
+/// memory cannot be had: a huge view (`numpy.broadcast_to` makes one of any size without
+/// memory) must not abort the interpreter.
+pub(crate) fn try_vec<T>(py: Python<'_>, name: &str, n: usize) -> PyResult<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| too_large(py, name, n, std::mem::size_of::<T>()))?;
+    Ok(v)
+}
+
+/// Whether `n` items of `size` bytes can be had now: a probe allocation, given back at once,
+/// before a conversion that grows its buffers step by step (serde's). The error says why.
+pub(crate) fn room_for(n: usize, size: usize) -> Result<(), String> {
+    let message = || {
+        format!(
+            "has {n} entries: {:.1} GB of memory that cannot be had",
+            n as f64 * size as f64 / 1e9
+        )
+    };
+    let bytes = n.checked_mul(size).ok_or_else(message)?;
+    let mut probe: Vec<u8> = Vec::new();
+    probe.try_reserve_exact(bytes).map_err(|_| message())
+}
+
+fn too_large(py: Python<'_>, name: &str, n: usize, size: usize) -> PyErr {
+    param_error(
+        py,
+        name,
+        format!(
+            "has {n} entries: {:.1} GB of memory that cannot be had",
+            n as f64 * size as f64 / 1e9
+        ),
+    )
 }
 
 /// A convex region from its corners, an `(n, 2)` array-like (metres).
@@ -61,7 +94,10 @@ pub(crate) fn values1(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> 
     let arr: PyArrayLike1<'_, f64, AllowTypeChange> = obj
         .extract()
         .map_err(|_| param_error(py, name, "must be a 1-D array of numbers"))?;
-    Ok(arr.as_array().iter().copied().collect())
+    let view = arr.as_array();
+    let mut out = try_vec(py, name, view.len())?;
+    out.extend(view.iter().copied());
+    Ok(out)
 }
 
 pub(crate) fn point(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec2> {

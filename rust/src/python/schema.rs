@@ -275,6 +275,10 @@ fn visit_array<'de, V: Visitor<'de>>(obj: &Bound<'_, PyAny>, v: V) -> Result<V::
     if !matches!(kind.as_str(), "i" | "u" | "f") {
         return PyDe(&obj.call_method0("tolist")?).deserialize_any(v);
     }
+    // The conversion below grows buffers of about 16 bytes per number (values, or points of
+    // two): make sure that memory is there, so a huge view fails with an error, not abort.
+    let size: usize = obj.getattr("size")?.extract()?;
+    super::convert::room_for(size, 16).map_err(DeError)?;
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract()?;
     let view = arr.as_array();
     match view.clone().into_dimensionality::<Ix1>() {
