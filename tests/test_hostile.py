@@ -115,3 +115,45 @@ def test_a_huge_view_is_an_input_error_not_an_abort(call: object, parameter: str
     with pytest.raises(dc.ParameterError) as err:
         call(dc.Scenario.preset("paper-fig7"))  # type: ignore[operator]
     assert err.value.parameter == parameter
+
+
+@pytest.mark.parametrize("heading", [1.7e308, 1e300, 1e10, -2e9])
+def test_a_heading_beyond_the_bound_is_refused_not_run_as_nan(heading: float) -> None:
+    # 1.7e308 made that robot NaN for a run that still ended "complete"; 1e10..1e300 gave
+    # wrong decisions; best_heading(previous=1e300) returned 0.0.
+    with pytest.raises(dc.ParameterError, match="1e9") as err:
+        dc.Scenario(SQUARE, [[5.0, 5.0]], headings=[heading])
+    assert err.value.parameter == "robots.heading"
+    with pytest.raises(dc.ParameterError) as err:
+        dc.best_heading([5.0, 5.0], [[6.0, 5.0]], [1.0], previous=heading)
+    assert err.value.parameter == "previous"
+    sim = dc.Simulation(dc.Scenario(SQUARE, [[5.0, 5.0]]))
+    with pytest.raises(dc.ParameterError) as err:
+        sim.apply(headings=[heading])
+    assert err.value.parameter == "headings" and sim.iteration == 0
+
+
+def test_a_heading_within_the_bound_is_wrapped() -> None:
+    sim = dc.Simulation(dc.Scenario(SQUARE, [[5.0, 5.0]], headings=[1e9]))
+    sim.apply(headings=[4 * np.pi + 0.25])
+    assert sim.headings[0] == pytest.approx(0.25, abs=1e-12)
+    assert np.isfinite(dc.Simulation(sim.scenario).run(max_steps=5).positions).all()
+
+
+@pytest.mark.parametrize(
+    ("offset", "side"), [(1e12, 1.0), (1e8, 1e-3), (-1e15, 10.0)], ids=["1m@1e12", "1mm@1e8", "neg"]
+)
+def test_a_region_tiny_against_its_coordinates_is_refused(offset: float, side: float) -> None:
+    # Once: overlapping or vanished cells, silently.
+    corners = [[offset, offset], [offset + side, offset], [offset, offset + side]]
+    with pytest.raises(dc.RegionError, match="from the origin"):
+        dc.Scenario(corners, [[offset + side / 4, offset + side / 4]])
+
+
+def test_a_huge_region_is_refused_in_short_numbers() -> None:
+    # Once: a 301-digit number and "collinear" from an overflowing cross product.
+    with pytest.raises(dc.RegionError) as err:
+        dc.Scenario([[0.0, 0.0], [1e300, 0.0], [0.0, 1e300]], [[1.0, 1.0]])
+    message = str(err.value)
+    assert "overflow" in message and "1.000e300 m from the origin" in message
+    assert len(max(message.split(), key=len)) < 40

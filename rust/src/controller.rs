@@ -294,11 +294,14 @@ pub fn validate_robots(region: &ConvexRegion, positions: &[Vec2], headings: &[f6
         ));
     }
     crate::partition::validate_positions(region, positions)?;
-    if let Some(i) = headings.iter().position(|h| !h.is_finite()) {
-        return Err(Error::param(
-            "headings",
-            format!("heading of robot {i} is {}: not finite", headings[i]),
-        ));
+    for (i, &h) in headings.iter().enumerate() {
+        crate::objective::check_heading("headings", h).map_err(|e| match e {
+            Error::InvalidParameter { name, reason } => Error::InvalidParameter {
+                name,
+                reason: format!("robot {i}: {reason}"),
+            },
+            other => other,
+        })?;
     }
     Ok(())
 }

@@ -190,7 +190,20 @@ pub struct ConvexRegion {
 }
 
 fn fmt_corner(k: usize, c: [f64; 2]) -> String {
-    format!("corner {k} ({}, {})", c[0], c[1])
+    format!("corner {k} ({}, {})", short(c[0]), short(c[1]))
+}
+
+/// The smallest region, across (its bounding-box diagonal), relative to its largest
+/// coordinate: below it the coordinates' rounding would deform the cells.
+pub const MIN_RELATIVE_SIZE: f64 = 1e-7;
+
+/// A number in short form for messages (`1e300`, not 301 digits).
+fn short(x: f64) -> String {
+    if x != 0.0 && (x.abs() >= 1e6 || x.abs() < 1e-4) {
+        format!("{x:.3e}")
+    } else {
+        format!("{}", (x * 1e6).round() / 1e6)
+    }
 }
 
 impl ConvexRegion {
@@ -258,6 +271,26 @@ impl ConvexRegion {
             hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
         }
         let scale = (hi - lo).norm();
+        // Far from the origin a small region loses its shape to rounding (16 digits of the
+        // coordinates, and tolerances relative to them): refuse it rather than give cells
+        // that overlap or vanish.
+        let reach = lo.x.abs().max(lo.y.abs()).max(hi.x.abs()).max(hi.y.abs());
+        if !(scale * scale).is_finite() {
+            return Err(Error::InvalidRegion(format!(
+                "reaches {} m from the origin: the cross products of its corners overflow (a \
+                 region must span less than 1e150 m)",
+                short(reach)
+            )));
+        }
+        if scale < MIN_RELATIVE_SIZE * reach {
+            return Err(Error::InvalidRegion(format!(
+                "is {} m across at {} m from the origin: a region must be at least {} of its \
+                 distance from the origin across (shift its coordinates toward the origin)",
+                short(scale),
+                short(reach),
+                short(MIN_RELATIVE_SIZE)
+            )));
+        }
         let turn_min = EPS_TURN * scale * scale;
 
         // Turn at CCW corner m (between edges m-1 -> m and m -> m+1); report the failing

@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::objective::wrap_heading;
+use crate::objective::{wrap_heading, MAX_HEADING};
 use crate::partition::{MotionLimits, Partition};
 use crate::planner::Action;
 
@@ -72,10 +72,12 @@ pub fn check_actions(actions: &mut [Action], n: usize) -> Result<()> {
     }
     for (i, a) in actions.iter_mut().enumerate() {
         match a {
-            Action::Heading(h) if !h.is_finite() => {
+            Action::Heading(h) if !(h.is_finite() && h.abs() <= MAX_HEADING) => {
                 return Err(Error::param(
                     "headings",
-                    format!("heading of robot {i} is {h}: not finite"),
+                    format!(
+                        "heading of robot {i} is {h:e}: not finite or beyond +-{MAX_HEADING:e} rad"
+                    ),
                 ))
             }
             Action::Heading(h) => {

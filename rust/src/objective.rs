@@ -91,6 +91,24 @@ const LANES: usize = 4;
 /// `|delta|` up to which [`wrap_near`] is exact for every frontier direction in [-π, π].
 const WRAP_NEAR_LIMIT: f64 = 1.0e9;
 
+/// The largest `|heading|` taken as input, radians: beyond it a heading has lost its digits
+/// after the point (1e9 rad keeps about 7) and wrapping it means nothing.
+pub const MAX_HEADING: f64 = WRAP_NEAR_LIMIT;
+
+/// Checks that `heading` (named `name`) is finite and within [`MAX_HEADING`].
+pub fn check_heading(name: &str, heading: f64) -> Result<()> {
+    if !heading.is_finite() {
+        return Err(Error::param(name, format!("is {heading}: not finite")));
+    }
+    if heading.abs() > MAX_HEADING {
+        return Err(Error::param(
+            name,
+            format!("is {heading:.3e} rad: headings must be within +-{MAX_HEADING:e} rad"),
+        ));
+    }
+    Ok(())
+}
+
 /// [`wrap_angle`], bit for bit, for `|x| < 2^51` (so `|x| <= WRAP_NEAR_LIMIT + π` is
 /// well inside), without branches: the floor is a round-to-nearest corrected by one.
 #[inline(always)]
@@ -175,6 +193,7 @@ pub fn best_heading(
     mode: HeadingMode,
 ) -> Result<f64> {
     check_objective_inputs(position, &[previous], points, weights, theta, sigma)?;
+    check_heading("previous", previous)?;
     if sigma < MIN_SIGMA {
         return Err(Error::param(
             "sigma",
