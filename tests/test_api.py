@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 
@@ -156,7 +157,7 @@ def test_run_result_arrays_and_summary(fig7: dc.Scenario, fig7_result: dc.RunRes
     assert r.explored_fraction[-1] == 1.0
     assert np.all(np.diff(r.explored_cells.astype(np.int64)) >= 0)
     np.testing.assert_array_equal(np.cumsum(r.newly_explored), r.explored_cells)
-    assert r.explored_cells[-1] == r.cells_in_region == 1364
+    assert r.explored_cells[-1] == r.cells_in_region == GOLDEN["paper-fig7"]["cells_in_region"]
     s = r.summary
     assert s["iterations"] == k and s["iterations_to_100"] == k
     assert s["iterations_to_90"] <= s["iterations_to_95"] <= s["iterations_to_98"] <= k

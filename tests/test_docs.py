@@ -31,6 +31,20 @@ def test_readme_fig7_numbers_are_what_the_engine_gives() -> None:
     assert f"98 % at iteration {s['iterations_to_98']}, complete at {s['iterations']}" in README
 
 
+def test_reproduction_docs_quote_the_golden_numbers() -> None:
+    from conftest import GOLDEN
+
+    g = GOLDEN["paper-fig7"]
+    text = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    assert f"| Fig. 7, iterations to 98 % | 50 | {g['iterations_to_98']} |" in text
+    assert f"| Fig. 7, iterations to 100 % | 70 | {g['iterations']} |" in text
+    assert (
+        f"| Fig. 7, mean newly explored, iterations 1-20 | about 36 | {g['mean_newly_1_20']} |"
+        in (text)
+    )
+    assert f"98 % at iteration {g['iterations_to_98']}, complete at {g['iterations']}" in README
+
+
 def test_ci_runs_exactly_the_readme_test_command() -> None:
     shell = code_blocks("sh")
     test_command = shell[1].strip()

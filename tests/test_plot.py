@@ -17,6 +17,7 @@ from discoverage import reference
 matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from conftest import GOLDEN  # noqa: E402
 
 from discoverage import plot  # noqa: E402
 
@@ -118,7 +119,8 @@ def test_snapshot_of_a_result_is_the_state_of_that_iteration(fig7_result: dc.Run
     assert snap.trajectories.shape == (21, 5, 2)
     assert np.array_equal(snap.frontier, sim.frontier)
     last = plot.snapshot(fig7_result)
-    assert last.iteration == 53 and last.explored_fraction == 1.0 and len(last.frontier) == 0
+    assert last.iteration == GOLDEN["paper-fig7"]["iterations"]
+    assert last.explored_fraction == 1.0 and len(last.frontier) == 0
     with pytest.raises(dc.InputError, match="iteration"):
         plot.snapshot(fig7_result, 54)
     with pytest.raises(dc.InputError, match="iteration"):
@@ -154,7 +156,8 @@ def test_time_optimal_line_starts_at_the_initial_map(fig7_result: dc.RunResult) 
     assert line[-1] == 100.0
     ax = plot.plot_coverage([fig7_result, fig7_result], labels=["a", "b"])
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert legend[0] == "a: 98% at 45, 100% at 53"
+    g = GOLDEN["paper-fig7"]
+    assert legend[0] == f"a: 98% at {g['iterations_to_98']}, 100% at {g['iterations']}"
     assert legend[-1] == "time-optimal (50 cells/iteration)"
 
 

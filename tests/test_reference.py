@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 _PATH = Path(__file__).resolve().parents[1] / "python" / "discoverage" / "reference.py"
 _spec = importlib.util.spec_from_file_location("discoverage_reference_under_test", _PATH)
@@ -100,10 +101,15 @@ def test_paper_grid_shape_and_cells_in_region():
         for iy in range(38)
         for ix in range(50)
     )
-    assert int(g.in_q.sum()) == exact == 1364
+    assert int(g.in_q.sum()) == exact == GOLDEN["paper-fig7"]["cells_in_region"]
     r = ref.run(paper_scenario(), max_iterations=0)
-    assert r.cells_in_region == 1364 and r.end_reason == "max_iterations"
-    assert int((r.states == ref.OBSTACLE).sum()) == 38 * 50 - 1364
+    assert (
+        r.cells_in_region == GOLDEN["paper-fig7"]["cells_in_region"]
+        and r.end_reason == "max_iterations"
+    )
+    assert (
+        int((r.states == ref.OBSTACLE).sum()) == 38 * 50 - GOLDEN["paper-fig7"]["cells_in_region"]
+    )
 
 
 def test_grid_extent_not_padded_by_rounding():
@@ -578,7 +584,7 @@ def test_paper_fig7_runs_to_completion(fig7):
     assert r.fallback.shape == (K,)
     assert np.all(np.diff(r.explored_cells) >= 0)
     assert np.array_equal(np.diff(r.explored_cells), r.newly_explored)
-    assert r.explored_cells[-1] == r.cells_in_region == 1364
+    assert r.explored_cells[-1] == r.cells_in_region == GOLDEN["paper-fig7"]["cells_in_region"]
     assert r.frontier_cells[-1] == 0
     assert not np.any((r.states == ref.UNKNOWN) | (r.states == ref.FRONTIER))
     np.testing.assert_array_equal(r.positions[0], [[8, 7], [9, 6], [10, 9], [10, 10], [11, 9]])

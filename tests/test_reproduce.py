@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 from discoverage import cli, reproduce
@@ -34,7 +35,11 @@ def test_every_preset_runs_to_completion() -> None:
     results = dc.run_batch([dc.Scenario.preset(n) for n in names])
     assert [r.end_reason for r in results] == ["complete"] * 4
     assert [r.explored_fraction[-1] for r in results] == [1.0] * 4
-    assert [r.iterations for r in results][2:] == [53, 52]
+    g = GOLDEN
+    assert [r.iterations for r in results][2:] == [
+        g["paper-fig7"]["iterations"],
+        g["paper-fig7f"]["iterations"],
+    ]
 
 
 def test_reproduce_writes_every_file(quick_out: Path) -> None:
@@ -46,18 +51,26 @@ def test_reproduce_writes_every_file(quick_out: Path) -> None:
     report = (quick_out / "report.md").read_text()
     embedded = set(re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", report))
     assert embedded == {n for n in names if n.endswith(".png")}
-    assert "| Fig. 7, iterations to 100 % | 70 | 53 | -17 (-24 %) |" in report
+    k = GOLDEN["paper-fig7"]["iterations"]
+    change = f"{k - 70:+d} ({round(100 * (k - 70) / 70):+d} %)"
+    assert f"| Fig. 7, iterations to 100 % | 70 | {k} | {change} |" in report
     assert "**Quick run**" in report
 
 
 def test_reproduce_numbers_beside_the_papers(quick_out: Path) -> None:
     n = json.loads((quick_out / "numbers.json").read_text())
     f7 = n["fig7"]
-    assert f7["iterations_to"] == {"90": 34, "95": 40, "98": 45, "100": 53}
-    assert f7["global_iterations_to"]["100"] == 54
-    assert f7["fig7f_iterations_to"]["100"] == 52
-    assert f7["mean_newly_1_20"] == pytest.approx(36.55)
-    assert sum(f7["mean_newly_1_20_by_robot"]) == pytest.approx(36.55)
+    g = GOLDEN["paper-fig7"]
+    assert f7["iterations_to"] == {
+        "90": g["iterations_to_90"],
+        "95": g["iterations_to_95"],
+        "98": g["iterations_to_98"],
+        "100": g["iterations"],
+    }
+    assert f7["global_iterations_to"]["100"] == g["global_iterations"]
+    assert f7["fig7f_iterations_to"]["100"] == GOLDEN["paper-fig7f"]["iterations"]
+    assert f7["mean_newly_1_20"] == pytest.approx(g["mean_newly_1_20"])
+    assert sum(f7["mean_newly_1_20_by_robot"]) == pytest.approx(g["mean_newly_1_20"])
     assert f7["time_optimal_rate"] == pytest.approx(50.0)
     np.testing.assert_allclose(
         n["fig3"]["maxima_theta_0.5"], [-np.pi / 4, 3 * np.pi / 4], atol=1e-6
@@ -78,7 +91,7 @@ def test_reproduce_numbers_beside_the_papers(quick_out: Path) -> None:
     rs = n["random_starts"]
     assert rs["local"]["complete"] == rs["global"]["complete"] == 10
     assert n["choices"][0]["choice"] == "ours"
-    assert n["choices"][0]["fig7_iterations_to_100"] == 53
+    assert n["choices"][0]["fig7_iterations_to_100"] == GOLDEN["paper-fig7"]["iterations"]
 
 
 def test_report_is_rendered_from_numbers_json_alone(quick_out: Path) -> None:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 from discoverage import cli
@@ -85,8 +86,10 @@ def test_sweep_table_holds_each_runs_numbers(fig7: dc.Scenario, fig7_result: dc.
     table = run_sweep(fig7, {"theta": [0.5, 1.0]}, progress=False)
     first = table.rows[0]
     assert first["run"] == 0 and first["theta"] == 0.5
-    assert first["iterations"] == 53 and first["iterations_to_98"] == 45
-    assert first["mean_newly_explored_1_20"] == pytest.approx(36.55)
+    g = GOLDEN["paper-fig7"]
+    assert first["iterations"] == g["iterations"]
+    assert first["iterations_to_98"] == g["iterations_to_98"]
+    assert first["mean_newly_explored_1_20"] == pytest.approx(g["mean_newly_1_20"])
     assert first == {"run": 0, "theta": 0.5, **metrics(fig7_result)}
     iterations = [r.iterations for r in table.results]
     s = table.stats("iterations")

@@ -39,6 +39,13 @@ impl Sensor for Under {
     }
 }
 
+/// A number of `tests/golden.toml`, the one home of the engine's numbers for the presets.
+fn golden(preset: &str, key: &str) -> i64 {
+    let text = include_str!("../../tests/golden.toml");
+    let table: toml::Table = text.parse().expect("tests/golden.toml is TOML");
+    table[preset][key].as_integer().expect("an integer")
+}
+
 fn square(robots: &[[f64; 2]]) -> Scenario {
     let mut s = Scenario::preset("paper-fig7").unwrap();
     s.region = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
@@ -109,7 +116,10 @@ fn applied_actions_replay_the_planners_run_exactly() {
         }
     }
     assert_eq!(replayed.end_reason(), Some(EndReason::Complete));
-    assert_eq!(replayed.iteration(), 53);
+    assert_eq!(
+        replayed.iteration() as i64,
+        golden("paper-fig7", "iterations")
+    );
     assert!(targets > 0, "the replay covers fallback moves too");
 }
 
