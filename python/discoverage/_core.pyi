@@ -11,11 +11,14 @@ __all__ = [
     "EPS_SENSE",
     "ControlDecision",
     "Controller",
+    "Map",
     "RunResult",
     "Scenario",
     "Simulation",
     "__version__",
     "best_heading",
+    "map_generators",
+    "maps",
     "objective",
     "objective_derivative",
     "partition",
@@ -283,3 +286,72 @@ def run_batch(
     progress: Callable[[int, int], object] | None = None,
 ) -> list[RunResult]: ...
 def region_contains(region: _ArrayLike, points: _ArrayLike) -> npt.NDArray[np.bool_]: ...
+
+_ImageFormat = Literal["pgm", "png"]
+_MapMode = Literal["trinary", "scale", "raw"]
+
+@final
+class Map:
+    """An occupancy map: free, obstacle and unknown cells with their geometry.
+
+    ``states`` is (ny, nx) uint8, row 0 the lowest y: 0 unknown, 1 free, 2 obstacle.
+    ``origin`` is the lower-left corner of cell (0, 0), metres; ``resolution`` the cell side.
+    """
+
+    @staticmethod
+    def builtin(name: str) -> Map: ...
+    @staticmethod
+    def from_file(
+        path: str | PathLike[str],
+        *,
+        resolution: float | None = None,
+        origin: _ArrayLike | None = None,
+        negate: bool = False,
+        occupied_thresh: float = 0.65,
+        free_thresh: float = 0.196,
+        mode: _MapMode = "trinary",
+    ) -> Map: ...
+    @staticmethod
+    def from_array(
+        array: _ArrayLike,
+        resolution: float,
+        origin: _ArrayLike | None = None,
+        *,
+        free_threshold: int = 25,
+        occupied_threshold: int = 65,
+    ) -> Map: ...
+    @staticmethod
+    def from_polygon(
+        region: _ArrayLike,
+        resolution: float,
+        obstacles: Sequence[_ArrayLike] | None = None,
+    ) -> Map: ...
+    @staticmethod
+    def generate(kind: str, seed: int | None = None, **params: float) -> Map: ...
+    @property
+    def states(self) -> npt.NDArray[np.uint8]: ...
+    @property
+    def origin(self) -> tuple[float, float]: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def shape(self) -> tuple[int, int]: ...
+    @property
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]: ...
+    @property
+    def counts(self) -> dict[str, int]: ...
+    @property
+    def checksum(self) -> int: ...
+    def reachable(self, starts: _ArrayLike, connectivity: int = 4) -> npt.NDArray[np.bool_]: ...
+    def world_states(
+        self, starts: _ArrayLike, connectivity: int = 4
+    ) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]: ...
+    def downsample(self, factor: int) -> Map: ...
+    def encode(self, name: str, image_format: _ImageFormat | None = None) -> dict[str, bytes]: ...
+    def to_file(
+        self, path: str | PathLike[str], image_format: _ImageFormat | None = None
+    ) -> None: ...
+    def __eq__(self, other: object, /) -> bool: ...
+
+def maps() -> list[tuple[str, str]]: ...
+def map_generators() -> list[tuple[str, str, list[tuple[str, float, str]]]]: ...

@@ -14,6 +14,7 @@ mod convert;
 mod errors;
 mod functions;
 mod geometry;
+mod maps;
 mod scenario;
 mod simulation;
 
@@ -21,6 +22,7 @@ use pyo3::prelude::*;
 
 use controller::{PyController, PyDecision};
 use functions::*;
+use maps::PyMap;
 use scenario::PyScenario;
 use simulation::{PyRunResult, PySimulation};
 
@@ -41,5 +43,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(partition, m)?)?;
     m.add_function(wrap_pyfunction!(time_partition, m)?)?;
+    m.add_class::<PyMap>()?;
+    m.add_function(wrap_pyfunction!(maps::maps, m)?)?;
+    m.add_function(wrap_pyfunction!(maps::map_generators, m)?)?;
     Ok(())
 }
