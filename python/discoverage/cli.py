@@ -6,6 +6,9 @@
 TOML, a starting point for a scenario file of one's own. ``discoverage sweep`` runs a
 scenario over parameter values and random starts in parallel and writes a CSV table;
 ``discoverage reproduce --out DIR`` reproduces the paper's figures and numbers.
+``discoverage maps`` lists the built-in maps; ``discoverage map generate KIND --seed S --out
+office.yaml`` writes a generated map as a ROS map_server file; ``discoverage map show
+FILE_OR_NAME --out map.png`` draws a map.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from typing import Any
 
 from discoverage import _core, checks
 from discoverage.atomic import refuse_overwrite, write_outputs
-from discoverage.errors import DiscoverageError, InputError
+from discoverage.errors import DiscoverageError, DiscoverageIOError, InputError
 
 OUTPUT_FILES = ("summary.json", "iterations.csv", "trajectories.csv", "scenario.toml")
 
@@ -218,6 +221,106 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+MAP_SUFFIXES = (".yaml", ".yml", ".pgm", ".png")
+
+
+def cmd_maps(args: argparse.Namespace) -> int:
+    for name, description in _core.maps():
+        print(f"{name:<12} {description}")
+    kinds = ", ".join(kind for kind, _, _ in _core.map_generators())
+    print(f"\ngenerators (discoverage map generate KIND): {kinds}")
+    return 0
+
+
+def _map_params(specs: Sequence[str] | None) -> dict[str, float]:
+    params: dict[str, float] = {}
+    for spec in specs or []:
+        name, sep, value = spec.partition("=")
+        if not sep or not name.strip():
+            raise InputError(f"--param: expected NAME=VALUE, got {spec!r}")
+        try:
+            params[name.strip()] = float(value)
+        except ValueError as e:
+            raise InputError(f"--param {name.strip()}: {value!r} is not a number") from e
+    return params
+
+
+def _describe(m: _core.Map) -> str:
+    ny, nx = m.shape
+    c = m.counts
+    return (
+        f"{ny} x {nx} cells of {m.resolution:g} m ({nx * m.resolution:g} x "
+        f"{ny * m.resolution:g} m): {c['free']} free, {c['obstacle']} obstacle, "
+        f"{c['unknown']} unknown"
+    )
+
+
+def _map_out(text: str) -> Path:
+    out = Path(text)
+    if out.suffix.lower() not in MAP_SUFFIXES:
+        raise InputError(
+            f"--out {text}: a map is written as {', '.join(MAP_SUFFIXES)} "
+            "(.yaml: a ROS map_server file and its image)"
+        )
+    return out
+
+
+def cmd_map_generate(args: argparse.Namespace) -> int:
+    out = _map_out(args.out)
+    image_format = args.image_format
+    if image_format is not None and out.suffix.lower() in (".pgm", ".png"):
+        if out.suffix.lower() != "." + image_format:
+            raise InputError(f"--image-format {image_format}: does not match --out {out.name}")
+    m = _core.Map.generate(args.kind, args.seed, **_map_params(args.param))
+    files = m.encode(out.name, image_format)
+    refuse_overwrite(out.parent, files, args.force)
+    write_outputs(out.parent, files, force=args.force)
+    print(f"{args.kind} seed {args.seed}: {_describe(m)}")
+    print(f"  wrote {', '.join(files)} to {out.parent}")
+    return 0
+
+
+def load_map(spec: str, resolution: float | None = None) -> _core.Map:
+    """A built-in map's name, or the path of a map file (.yaml, or an image with a
+    ``resolution``)."""
+    path = Path(spec)
+    if path.suffix.lower() in MAP_SUFFIXES or os.sep in spec or path.exists():
+        if not path.exists():
+            raise DiscoverageIOError(f"{spec}: no such map file")
+        return _core.Map.from_file(path, resolution=resolution)
+    if resolution is not None:
+        raise InputError(f"--resolution: {spec} is a built-in map with its own resolution")
+    return _core.Map.builtin(spec)
+
+
+def cmd_map_show(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise InputError(f"--out {args.out}: the figure is written as .png")
+    refuse_overwrite(out.parent, [out.name], args.force)
+    m = load_map(args.map, args.resolution)
+    _plot_backend()
+    from matplotlib.figure import Figure
+
+    from discoverage import plot
+
+    fig = plot.plot_occupancy(m, title=f"{args.map}: {_describe(m)}").figure
+    assert isinstance(fig, Figure)  # the axes of a new figure of their own
+    write_outputs(out.parent, {out.name: plot.figure_png(fig)}, force=args.force)
+    print(f"{args.map}: {_describe(m)}")
+    print(f"  wrote {out}")
+    return 0
+
+
+def _generators_help() -> str:
+    lines = ["kinds and their parameters (--param NAME=VALUE; defaults in brackets):"]
+    for kind, description, params in _core.map_generators():
+        lines.append(f"  {kind}: {description}")
+        for name, default, help_text in params:
+            lines.append(f"    {name} [{default:g}]: {help_text}")
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="discoverage",
@@ -322,6 +425,57 @@ def build_parser() -> argparse.ArgumentParser:
     )
     scen.add_argument("scenario", help="a preset name or a .toml file")
     scen.set_defaults(func=cmd_scenario)
+    maps = sub.add_parser(
+        "maps",
+        help="list the built-in maps",
+        description="List the built-in maps (names for `discoverage map show`) and the kinds "
+        "of generated maps.",
+    )
+    maps.set_defaults(func=cmd_maps)
+
+    mp = sub.add_parser(
+        "map",
+        help="generate or draw an occupancy map",
+        description="Generate a map as a ROS map_server file, or draw one.",
+    )
+    msub = mp.add_subparsers(dest="map_command", metavar="MAP_COMMAND", required=True)
+    gen = msub.add_parser(
+        "generate",
+        help="write a seeded generated map",
+        description="Generate a map (the same one on every machine for the same seed) and "
+        "write it: .yaml gives a ROS map_server YAML file and its image beside it (PGM, or "
+        "PNG with --image-format png); .pgm or .png the image alone.",
+        epilog=_generators_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    gen.add_argument("kind", help="office, cave, maze or random_obstacles")
+    gen.add_argument("--seed", type=checks.SEEDS.argument, default=0, help="the seed (default 0)")
+    gen.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a parameter of the kind (see below); repeat for several",
+    )
+    gen.add_argument("--out", required=True, help="the file to write (.yaml, .pgm or .png)")
+    gen.add_argument(
+        "--image-format", choices=["pgm", "png"], help="the image of a .yaml map (default pgm)"
+    )
+    gen.add_argument("--force", action="store_true", help="overwrite files that exist")
+    gen.set_defaults(func=cmd_map_generate)
+
+    show = msub.add_parser(
+        "show",
+        help="draw a map as PNG",
+        description="Draw a map (a built-in map's name, a .yaml map file, or an image with "
+        "--resolution): free white, obstacle black, unknown grey. Needs discoverage[plot].",
+    )
+    show.add_argument("map", help="a built-in map (see `discoverage maps`) or a map file")
+    show.add_argument("--out", required=True, help="the PNG file to write")
+    show.add_argument(
+        "--resolution", type=float, help="metres per pixel of an image file (not a .yaml)"
+    )
+    show.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    show.set_defaults(func=cmd_map_show)
     return parser
 
 

@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "MAP_COLOURS",
     "STATE_COLOURS",
     "ObjectiveCurve",
     "Snapshot",
@@ -53,6 +54,7 @@ __all__ = [
     "plot_coverage",
     "plot_map",
     "plot_objective",
+    "plot_occupancy",
     "require_matplotlib",
     "snapshot",
     "time_optimal_curve",
@@ -63,6 +65,8 @@ Source = Union[_core.Simulation, _core.RunResult]
 
 #: Colours of the cell states 0 unknown, 1 free, 2 obstacle (outside Q), 3 frontier.
 STATE_COLOURS = ("#c8c8c8", "#ffffff", "#ffffff", "#e6550d")
+#: Colours of a map's cell states 0 unknown, 1 free, 2 obstacle (:func:`plot_occupancy`).
+MAP_COLOURS = ("#9a9a9a", "#ffffff", "#000000")
 ROBOT_COLOURS = (
     "#1f77b4",
     "#2ca02c",
@@ -537,6 +541,50 @@ def plot_map(
             f"{100 * snap.explored_fraction:.1f}% explored"
         )
     ax.set_title(title, fontsize=10)
+    return ax
+
+
+def plot_occupancy(
+    source: _core.Map | npt.ArrayLike,
+    *,
+    origin: tuple[float, float] | None = None,
+    resolution: float | None = None,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Axes:
+    """An occupancy map as a plain figure: free white, obstacle black, unknown grey, in
+    metres. ``source`` is a :class:`~discoverage.Map`, or a (ny, nx) array of states (row 0
+    the lowest y) with its ``origin`` and ``resolution`` (default (0, 0) and 1)."""
+    require_matplotlib()
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    if isinstance(source, _core.Map):
+        states = source.states
+        ox, oy = source.origin if origin is None else origin
+        res = source.resolution if resolution is None else resolution
+    else:
+        states = np.asarray(source)
+        ox, oy = (0.0, 0.0) if origin is None else origin
+        res = 1.0 if resolution is None else resolution
+    if states.ndim != 2:
+        raise InputError(f"plot_occupancy: states must be a 2-D array, got shape {states.shape}")
+    ny, nx = states.shape
+    ax = new_axes(ax, (6.0, 6.0 * max(ny, 1) / max(nx, 1) + 0.6))
+    cmap = ListedColormap(list(MAP_COLOURS))
+    norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5], cmap.N)
+    ax.imshow(
+        states,
+        origin="lower",
+        extent=(ox, ox + nx * res, oy, oy + ny * res),
+        cmap=cmap,
+        norm=norm,
+        interpolation="nearest",
+    )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title is not None:
+        ax.set_title(title, fontsize=10)
     return ax
 
 
