@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import discoverage as dc
 from discoverage import cli
@@ -159,6 +161,9 @@ def test_from_polygon_puts_obstacles_where_their_polygons_hold_cell_centres() ->
     with pytest.raises(dc.ParameterError) as e:
         dc.Map.from_polygon(region, 1.0, [box, [[0, 0], [1, 1]]])
     assert e.value.parameter == "obstacles[1]"
+    with pytest.raises(dc.ParameterError) as e:
+        dc.Map.from_polygon(region, 1.0, 3)  # type: ignore[arg-type]
+    assert e.value.parameter == "obstacles"
 
 
 # ------------------------------------------------------------------------------------------
@@ -292,6 +297,28 @@ def test_map_file_errors_name_the_key_the_file_or_the_missing_image(tmp_path: Pa
     with pytest.raises(dc.ParameterError) as e:
         dc.Map.from_file(bad, resolution=0.1)
     assert e.value.parameter == "resolution"
+
+
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    head=st.sampled_from([b"", b"P5", b"P2", b"P5 3 2 255\n", b"\x89PNG\r\n\x1a\n", b"image: "]),
+    body=st.binary(max_size=200),
+    yaml=st.booleans(),
+)
+def test_any_bytes_as_a_map_file_raise_a_discoverage_error_or_read(
+    tmp_path: Path, head: bytes, body: bytes, yaml: bool
+) -> None:
+    path = tmp_path / ("fuzz.yaml" if yaml else "fuzz.png")
+    path.write_bytes(head + body)
+    try:
+        m = dc.Map.from_file(path) if yaml else dc.Map.from_file(path, resolution=0.1)
+    except dc.InternalError:  # a panic caught at the boundary: a bug
+        raise
+    except dc.DiscoverageError:
+        return
+    assert m.states.ndim == 2
 
 
 def test_encode_gives_the_files_a_writer_stages() -> None:

@@ -971,3 +971,57 @@ fn generator_parameters_are_checked_by_name() {
         "{e}"
     );
 }
+
+/// CRC-32 (IEEE) of PNG chunks, bit by bit.
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in data {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// A PNG whose header claims `width` x `height` grey pixels, with almost no data.
+fn png_header_only(width: u32, height: u32) -> Vec<u8> {
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(width.to_be_bytes());
+    ihdr.extend(height.to_be_bytes());
+    ihdr.extend([8, 0, 0, 0, 0]);
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    out.extend(13u32.to_be_bytes());
+    out.extend(&ihdr);
+    out.extend(crc32(&ihdr).to_be_bytes());
+    let idat = b"IDAT\x78\x9c\x03\x00";
+    out.extend(4u32.to_be_bytes());
+    out.extend(idat);
+    out.extend(crc32(idat).to_be_bytes());
+    out
+}
+
+#[test]
+fn a_header_that_claims_a_huge_image_fails_without_allocating_it() {
+    let start = std::time::Instant::now();
+    let cases: Vec<(Vec<u8>, &str)> = vec![
+        (
+            b"P2 40000 40000 255\n1 2 3".to_vec(),
+            "expected 1600000000 numbers",
+        ),
+        (b"P5 40000 40000 255\n\x00".to_vec(), "truncated"),
+        (b"P5 50000 50000 255\n\x00".to_vec(), "more than the limit"),
+        (png_header_only(46000, 46000), "too large"),
+        (png_header_only(100000, 100000), "more than the limit"),
+        (png_header_only(3, 2), "bad PNG"),
+    ];
+    for (bytes, words) in cases {
+        let e = decode_image(&bytes, "huge").unwrap_err();
+        assert!(reason(&e).contains(words), "{words}: {e}");
+    }
+    assert!(start.elapsed().as_secs_f64() < 5.0);
+}

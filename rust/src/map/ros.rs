@@ -614,21 +614,22 @@ fn decode_pgm(bytes: &[u8], file: &str) -> Result<Image> {
         ));
     }
     let count = (width * height) as usize;
-    let mut data = Vec::with_capacity(count);
-    if ascii {
+    let samples: Vec<u64> = if ascii {
+        // No more numbers than bytes: a header's claim allocates nothing the file lacks.
+        let mut v = Vec::with_capacity(count.min(bytes.len()));
         for _ in 0..count {
-            let v = r
-                .number()
-                .ok_or_else(|| bad("image", file, format!("PGM data: expected {count} numbers")))?;
-            data.push(v);
+            v.push(r.number().ok_or_else(|| {
+                bad("image", file, format!("PGM data: expected {count} numbers"))
+            })?);
         }
+        v
     } else {
         // Exactly one whitespace byte separates maxval from the samples.
         if !bytes.get(r.at).is_some_and(|b| b.is_ascii_whitespace()) {
             return Err(header("whitespace after maxval"));
         }
         let start = r.at + 1;
-        let samples = bytes.get(start..start + count).ok_or_else(|| {
+        let raw = bytes.get(start..start + count).ok_or_else(|| {
             bad(
                 "image",
                 file,
@@ -638,9 +639,9 @@ fn decode_pgm(bytes: &[u8], file: &str) -> Result<Image> {
                 ),
             )
         })?;
-        data.extend(samples.iter().map(|&b| b as u64));
-    }
-    if let Some(k) = data.iter().position(|&v| v > maxval) {
+        raw.iter().map(|&b| b as u64).collect()
+    };
+    if let Some(k) = samples.iter().position(|&v| v > maxval) {
         return Err(bad(
             "image",
             file,
@@ -648,11 +649,14 @@ fn decode_pgm(bytes: &[u8], file: &str) -> Result<Image> {
                 "PGM pixel (column {}, row {} from the top) is {}, above maxval {maxval}",
                 k % width as usize,
                 k / width as usize,
-                data[k]
+                samples[k]
             ),
         ));
     }
-    let data = data.into_iter().map(|v| (v * 255 / maxval) as u8).collect();
+    let data = samples
+        .into_iter()
+        .map(|v| (v * 255 / maxval) as u8)
+        .collect();
     Ok(Image {
         width: width as usize,
         height: height as usize,
@@ -660,6 +664,9 @@ fn decode_pgm(bytes: &[u8], file: &str) -> Result<Image> {
         data,
     })
 }
+
+/// The most bytes a decoded PNG may take (a 32768 x 32768 grey map).
+const PNG_LIMIT: usize = 1 << 30;
 
 fn decode_png(bytes: &[u8], file: &str) -> Result<Image> {
     let png_error = |e: png::DecodingError| bad("image", file, format!("bad PNG: {e}"));
@@ -695,7 +702,8 @@ fn decode_png(bytes: &[u8], file: &str) -> Result<Image> {
     };
     let size = reader
         .output_buffer_size()
-        .ok_or_else(|| bad("image", file, "is too large to decode"))?;
+        .filter(|&n| n <= PNG_LIMIT)
+        .ok_or_else(|| bad("image", file, "is too large to decode (more than 1 GiB)"))?;
     let mut buf = vec![0u8; size];
     let out = reader.next_frame(&mut buf).map_err(png_error)?;
     let row = width as usize * channels;

@@ -308,7 +308,10 @@ impl PyMap {
         let region = ConvexRegion::new(&corners).or_raise(py)?;
         let mut polygons = Vec::new();
         if let Some(obs) = obstacles {
-            for (k, item) in obs.try_iter()?.enumerate() {
+            let items = obs.try_iter().map_err(|_| {
+                param_error(py, "obstacles", "must be a list of polygons, each (m, 2)")
+            })?;
+            for (k, item) in items.enumerate() {
                 let name = format!("obstacles[{k}]");
                 let c: Vec<[f64; 2]> = points(&item?, &name)?.iter().map(|p| [p.x, p.y]).collect();
                 polygons.push(Polygon::new(&c, &name).or_raise(py)?);
