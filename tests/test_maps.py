@@ -73,6 +73,9 @@ def test_generate_is_deterministic_and_takes_the_kinds_parameters() -> None:
     assert a == dc.Map.builtin("office-1")
     assert a.checksum == 0x6EEC3009F8859ED6
     assert a.shape == (150, 200) and a.resolution == 0.2 and a.origin == (0.0, 0.0)
+    assert repr(a) == (
+        "Map(nx=200, ny=150, resolution=0.2, origin=(0, 0); free 27029, obstacle 2971, unknown 0)"
+    )
     small = dc.Map.generate("maze", 3, width=10.0, height=6, corridor_width=1.0)
     assert small.shape == (30, 50)
     assert small != dc.Map.generate("maze", 4, width=10.0, height=6, corridor_width=1.0)
@@ -356,7 +359,9 @@ def test_map_generate_writes_a_ros_map_and_refuses_to_overwrite(
     args = ["map", "generate", "office", "--seed", "1", "--out", str(out)]
     assert cli.main(args) == 0
     printed = capsys.readouterr().out
-    assert "150 x 200 cells of 0.2 m" in printed and "office.yaml, office.pgm" in printed
+    assert (
+        "200 x 150 cells of 0.2 m (40 x 30 m)" in printed and "office.yaml, office.pgm" in printed
+    )
     assert dc.Map.from_file(out) == dc.Map.builtin("office-1")
     before = (tmp_path / "office.pgm").read_bytes()
     assert cli.main([*args[:4], "2", "--out", str(out)]) == 2

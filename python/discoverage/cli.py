@@ -249,7 +249,7 @@ def _describe(m: _core.Map) -> str:
     ny, nx = m.shape
     c = m.counts
     return (
-        f"{ny} x {nx} cells of {m.resolution:g} m ({nx * m.resolution:g} x "
+        f"{nx} x {ny} cells of {m.resolution:g} m ({nx * m.resolution:g} x "
         f"{ny * m.resolution:g} m): {c['free']} free, {c['obstacle']} obstacle, "
         f"{c['unknown']} unknown"
     )

@@ -533,8 +533,8 @@ impl PyMap {
         let s = self.inner.spec();
         let c = self.inner.counts();
         format!(
-            "Map({} x {} cells of {} m at ({}, {}); free {}, obstacle {}, unknown {})",
-            s.ny, s.nx, s.resolution, s.origin.x, s.origin.y, c.free, c.obstacle, c.unknown
+            "Map(nx={}, ny={}, resolution={}, origin=({}, {}); free {}, obstacle {}, unknown {})",
+            s.nx, s.ny, s.resolution, s.origin.x, s.origin.y, c.free, c.obstacle, c.unknown
         )
     }
 }
