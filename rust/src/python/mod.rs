@@ -17,6 +17,7 @@ mod errors;
 mod fork;
 mod functions;
 mod geometry;
+mod maps;
 mod scenario;
 mod schema;
 mod simulation;
@@ -25,6 +26,7 @@ use pyo3::prelude::*;
 
 use controller::{PyController, PyDecision};
 use functions::*;
+use maps::PyMap;
 use scenario::PyScenario;
 use simulation::{PyRunResult, PySimulation};
 
@@ -46,6 +48,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(partition, m)?)?;
     m.add_function(wrap_pyfunction!(time_partition, m)?)?;
+    m.add_class::<PyMap>()?;
+    m.add_function(wrap_pyfunction!(maps::maps, m)?)?;
+    m.add_function(wrap_pyfunction!(maps::map_generators, m)?)?;
     fork::register(m)?;
     Ok(())
 }
