@@ -156,6 +156,52 @@ impl PyController {
     fn heading_mode(&self) -> &'static str {
         self.inner.params().heading_mode.name()
     }
+    /// 4 or 8: the neighbourhood of the frontier rule.
+    #[getter]
+    fn neighbourhood(&self) -> u32 {
+        self.neighbourhood.size()
+    }
+    #[getter]
+    fn stay_in_cell(&self) -> bool {
+        self.inner.params().stay_in_cell
+    }
+    #[getter]
+    fn robot_radius(&self) -> f64 {
+        self.inner.params().robot_radius
+    }
+    #[getter]
+    fn free_threshold(&self) -> u8 {
+        self.thresholds.free()
+    }
+    #[getter]
+    fn occupied_threshold(&self) -> u8 {
+        self.thresholds.occupied()
+    }
+    /// Corners of the region, counter-clockwise, shape (k, 2).
+    #[getter]
+    fn region<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        points_to_py(py, self.inner.region().corners())
+    }
+
+    fn __repr__(&self) -> String {
+        let p = self.inner.params();
+        format!(
+            "Controller(region corners={}, density={}, theta={}, sigma={}, speed={}, \
+             heading_mode={}, neighbourhood={}, stay_in_cell={}, robot_radius={}, \
+             free_threshold={}, occupied_threshold={})",
+            self.inner.region().corners().len(),
+            py_quoted(self.inner.density().kind()),
+            p.theta,
+            p.sigma,
+            p.speed,
+            py_quoted(p.heading_mode.name()),
+            self.neighbourhood.size(),
+            if p.stay_in_cell { "True" } else { "False" },
+            p.robot_radius,
+            self.thresholds.free(),
+            self.thresholds.occupied()
+        )
+    }
 
     /// Pickles and copies through its settings: `Controller(region, **settings)`.
     #[allow(clippy::type_complexity)]

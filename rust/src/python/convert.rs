@@ -277,3 +277,13 @@ pub(crate) fn occupancy_from_py<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Occupa
         )
     })
 }
+
+/// `s` as Python writes a string literal in a repr: `'name'`.
+pub(crate) fn py_quoted(s: &str) -> String {
+    format!("'{}'", s.replace('\\', "\\\\").replace('\'', "\\'"))
+}
+
+/// An optional string as Python writes it in a repr: `'complete'` or `None`.
+pub(crate) fn py_optional(s: Option<&str>) -> String {
+    s.map_or_else(|| "None".to_string(), py_quoted)
+}

@@ -261,12 +261,21 @@ impl PyScenario {
         self.inner.time_optimal_rate()
     }
     fn __repr__(&self) -> String {
+        let s = &self.inner;
+        let c = &s.controller;
         format!(
-            "Scenario(name={:?}, robots={}, region corners={}, density={})",
-            self.inner.name,
-            self.inner.robots.len(),
-            self.inner.region.len(),
-            self.inner.density.kind()
+            "Scenario(name={}, robots={}, region corners={}, density={}, resolution={}, \
+             vision_radius={}, speed={}, theta={}, sigma={}, heading_mode={})",
+            py_quoted(&s.name),
+            s.robots.len(),
+            s.region.len(),
+            py_quoted(s.density.kind()),
+            s.resolution,
+            s.vision_radius,
+            c.speed,
+            c.theta,
+            c.sigma,
+            py_quoted(c.heading_mode.name())
         )
     }
 }

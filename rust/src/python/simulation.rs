@@ -312,11 +312,11 @@ impl PySimulation {
     }
     fn __repr__(&self) -> String {
         format!(
-            "Simulation(scenario={:?}, iteration={}, explored={:.4}, end_reason={:?})",
-            self.inner.scenario().name,
+            "Simulation(scenario={}, iteration={}, explored={:.4}, end_reason={})",
+            py_quoted(&self.inner.scenario().name),
             self.inner.iteration(),
             self.explored_fraction(),
-            self.end_reason()
+            py_optional(self.end_reason())
         )
     }
 }
@@ -460,8 +460,9 @@ impl PyRunResult {
     }
     fn __repr__(&self) -> String {
         format!(
-            "RunResult(iterations={}, end_reason={:?})",
-            self.iterations, self.end_reason
+            "RunResult(iterations={}, end_reason={})",
+            self.iterations,
+            py_optional(self.end_reason)
         )
     }
 
