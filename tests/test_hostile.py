@@ -3,8 +3,11 @@ built from its reproduction and stays in the suite."""
 
 from __future__ import annotations
 
+import os
 import pickle
+import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,3 +160,71 @@ def test_a_huge_region_is_refused_in_short_numbers() -> None:
     message = str(err.value)
     assert "overflow" in message and "1.000e300 m from the origin" in message
     assert len(max(message.split(), key=len)) < 40
+
+
+# --------------------------------------------------------------------------------------------
+# Scenario files: regular files of bounded size, read without the GIL
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_scenario_file_must_be_a_regular_file(tmp_path: Path) -> None:
+    with pytest.raises(dc.DiscoverageIOError, match="is a folder, not a scenario file"):
+        dc.Scenario.from_toml(tmp_path)
+    if os.path.exists("/dev/zero"):
+        # Once read until memory ran out.
+        with pytest.raises(dc.DiscoverageIOError, match="is a device"):
+            dc.Scenario.from_toml("/dev/zero")
+    good = tmp_path / "good.toml"
+    good.write_text(dc.Scenario.preset("paper-fig7").to_toml())
+    link = tmp_path / "link.toml"
+    link.symlink_to(good)
+    assert dc.Scenario.from_toml(link) == dc.Scenario.preset("paper-fig7")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes are POSIX")
+def test_a_named_pipe_is_refused_without_being_opened(tmp_path: Path) -> None:
+    # Once blocked forever, with the GIL held and Ctrl-C ignored: run in a child, so that a
+    # regression fails the test instead of hanging the suite.
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    code = (
+        "import sys, discoverage as dc\n"
+        "try:\n"
+        "    dc.Scenario.from_toml(sys.argv[1])\n"
+        "except dc.DiscoverageIOError as e:\n"
+        "    print(e)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(fifo)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert "is a named pipe, not a scenario file" in done.stdout
+
+
+def test_a_scenario_file_beyond_64_mib_is_refused_before_it_is_read(tmp_path: Path) -> None:
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as f:
+        f.truncate(64 * 2**20 + 1)  # sparse: no disk space
+    with pytest.raises(dc.DiscoverageIOError, match="more than the 64 MiB a scenario file may"):
+        dc.Scenario.from_toml(big)
+
+
+# --------------------------------------------------------------------------------------------
+# Random starts: bounded, cancellable, and the real exception
+# --------------------------------------------------------------------------------------------
+
+
+def test_random_starts_that_cannot_fit_fail_at_once_naming_min_separation() -> None:
+    # A million robots 0.4 m apart in the paper's region once drew 10^9 points (149 s).
+    with pytest.raises(dc.ParameterError, match="at most 1642 points fit") as err:
+        dc.Scenario.preset("paper-fig7").random_starts(1_000_000, 1)
+    assert err.value.parameter == "min_separation"
+
+
+def test_jammed_random_starts_give_up_naming_min_separation() -> None:
+    # 1800 robots fit 0.25 m apart in a 10 m square, but random draws jam near 1200.
+    s = dc.Scenario(SQUARE, [[5.0, 5.0]])
+    with pytest.raises(dc.ParameterError, match="could not place 1800 robots") as err:
+        s.random_starts(1800, 7, 0.25)
+    assert err.value.parameter == "min_separation"
+    assert s.random_starts(600, 7, 0.25).num_robots == 600

@@ -103,6 +103,28 @@ pub const DEFAULT_DENSITY_SCALE: f64 = 1.0;
 /// The most robots [`Scenario::with_random_starts`] places.
 pub const MAX_RANDOM_ROBOTS: usize = 1_000_000;
 
+/// [`Scenario::with_random_starts_cancellable`] asks whether to stop every this many draws.
+pub const RANDOM_STARTS_POLL: usize = 1 << 16;
+
+/// The largest scenario file [`Scenario::from_toml_file`] reads, bytes (64 MiB). Larger
+/// grid densities come as arrays through the Python API.
+pub const MAX_SCENARIO_FILE_BYTES: u64 = 64 << 20;
+
+/// Groemer's bound: at most `2 A / (sqrt(3) d^2) + P / (2 d) + 1` points of a convex region
+/// of area `A` and perimeter `P` are pairwise at least `d` apart (H. Groemer, 1960); hexagonal
+/// packing approaches it. Random placement, which jams near 55 % of it, cannot beat it.
+pub fn max_points_apart(region: &ConvexRegion, d: f64) -> f64 {
+    let corners = region.corners();
+    let perimeter: f64 = corners
+        .iter()
+        .zip(corners.iter().cycle().skip(1))
+        .map(|(a, b)| (*b - *a).norm())
+        .sum();
+    let bound = 2.0 * region.area() / (3f64.sqrt() * d * d) + perimeter / (2.0 * d) + 1.0;
+    // A hair of room for rounding in the area and perimeter.
+    bound * (1.0 + 1e-9) + 1e-9
+}
+
 /// The 7-corner region of the paper's Section IV.
 pub const PAPER_REGION: [[f64; 2]; 7] = [
     [0.0, 0.0],
@@ -297,12 +319,33 @@ impl Scenario {
     /// The same scenario with `count` robots at random start positions drawn from `seed`:
     /// uniform in the region, at least `min_separation` metres apart, headings uniform in
     /// (-π, π]. The same seed gives the same positions on every machine.
+    ///
+    /// A count that cannot fit `min_separation` apart (more than Groemer's bound for the
+    /// region, [`max_points_apart`]) is refused at once; otherwise the draws stop, with an
+    /// error, after `1000 * count + 1000` of them, or sooner when the rate of success of
+    /// the last [`RANDOM_STARTS_POLL`] draws shows that the draws left cannot place the
+    /// robots still missing.
     pub fn with_random_starts(
         &self,
         count: usize,
         seed: u64,
         min_separation: f64,
     ) -> Result<Scenario> {
+        let placed =
+            self.with_random_starts_cancellable(count, seed, min_separation, &mut || false)?;
+        // Never cancelled, so always placed.
+        placed.ok_or_else(|| Error::param("count", "random placement cancelled"))
+    }
+
+    /// [`Scenario::with_random_starts`], asking `cancelled` every
+    /// [`RANDOM_STARTS_POLL`] draws whether to stop: `Ok(None)` when it said yes.
+    pub fn with_random_starts_cancellable(
+        &self,
+        count: usize,
+        seed: u64,
+        min_separation: f64,
+        cancelled: &mut dyn FnMut() -> bool,
+    ) -> Result<Option<Scenario>> {
         if count == 0 {
             return Err(Error::param("robots", "needs at least one robot"));
         }
@@ -319,24 +362,42 @@ impl Scenario {
             ));
         }
         let region = ConvexRegion::new(&self.region)?;
+        if min_separation > 0.0 {
+            let most = max_points_apart(&region, min_separation);
+            if count as f64 > most {
+                return Err(Error::param(
+                    "min_separation",
+                    format!(
+                        "{count} robots cannot be {min_separation} m apart in the region: at \
+                         most {} points fit that far apart in it",
+                        most.floor()
+                    ),
+                ));
+            }
+        }
         let (lo, hi) = region.bounding_box();
         let mut rng = SplitMix64::new(seed);
         let sep = min_separation.max(1e-9);
-        // Placed robots by bucket of side `sep`: a new one need only be compared with the
-        // robots in the 3 x 3 buckets around it (the same test as against all of them).
-        let bucket = |p: Vec2| {
-            (
-                ((p.x - lo.x) / sep).floor() as i64,
-                ((p.y - lo.y) / sep).floor() as i64,
-            )
-        };
-        let mut buckets: std::collections::HashMap<(i64, i64), Vec<Vec2>> = Default::default();
+        let mut placed = Buckets::new(lo, hi, sep, count);
         let mut robots: Vec<RobotStart> = Vec::new();
         let attempts = 1000 * count + 1000;
-        for _ in 0..attempts {
-            if robots.len() == count {
-                break;
+        let mut used = 0usize;
+        let mut placed_at_poll = 0usize;
+        while robots.len() < count && used < attempts {
+            if used % RANDOM_STARTS_POLL == 0 && used > 0 {
+                if cancelled() {
+                    return Ok(None);
+                }
+                if !can_still_place(
+                    robots.len() - placed_at_poll,
+                    count - robots.len(),
+                    attempts - used,
+                ) {
+                    break; // the same failure as at the end of the draws, sooner
+                }
+                placed_at_poll = robots.len();
             }
+            used += 1;
             let p = Vec2::new(
                 lo.x + rng.next_f64() * (hi.x - lo.x),
                 lo.y + rng.next_f64() * (hi.y - lo.y),
@@ -345,16 +406,8 @@ impl Scenario {
             if !region.contains(p) {
                 continue;
             }
-            let (bx, by) = bucket(p);
-            let apart = (-1..=1).all(|dx| {
-                (-1..=1).all(|dy| {
-                    buckets
-                        .get(&(bx + dx, by + dy))
-                        .is_none_or(|near| near.iter().all(|q| (q - p).norm() >= sep))
-                })
-            });
-            if apart {
-                buckets.entry((bx, by)).or_default().push(p);
+            if placed.clear_of(p) {
+                placed.insert(p);
                 robots.push(RobotStart {
                     position: p,
                     heading,
@@ -366,14 +419,14 @@ impl Scenario {
                 "min_separation",
                 format!(
                     "could not place {count} robots {min_separation} m apart in the region \
-                     (placed {})",
+                     (placed {} in {used} random draws)",
                     robots.len()
                 ),
             ));
         }
         let mut s = self.clone();
         s.robots = robots;
-        Ok(s)
+        Ok(Some(s))
     }
 
     /// Reads a scenario from TOML text and validates it.
@@ -389,12 +442,39 @@ impl Scenario {
         })
     }
 
-    /// Reads and validates the scenario file at `path`.
+    /// Reads and validates the scenario file at `path`: a regular file (a folder, a pipe
+    /// or a device is refused before it is opened, so reading never blocks) of at most
+    /// [`MAX_SCENARIO_FILE_BYTES`].
     pub fn from_toml_file(path: &std::path::Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        use std::io::Read;
+        let io = |reason: String| Error::Io {
             path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
+            reason,
+        };
+        let regular = |meta: &std::fs::Metadata| -> Result<()> {
+            if !meta.is_file() {
+                return Err(io(format!(
+                    "is {}, not a scenario file (a regular file)",
+                    file_kind(meta)
+                )));
+            }
+            if meta.len() > MAX_SCENARIO_FILE_BYTES {
+                return Err(io(too_large(meta.len())));
+            }
+            Ok(())
+        };
+        regular(&std::fs::metadata(path).map_err(|e| io(e.to_string()))?)?;
+        let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+        // What was opened, in case the path changed since it was looked at.
+        regular(&file.metadata().map_err(|e| io(e.to_string()))?)?;
+        let mut bytes = Vec::new();
+        file.take(MAX_SCENARIO_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| io(e.to_string()))?;
+        if bytes.len() as u64 > MAX_SCENARIO_FILE_BYTES {
+            return Err(io(too_large(bytes.len() as u64)));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| io(format!("is not UTF-8 text ({e})")))?;
         Scenario::from_toml_str(&text)
     }
 
@@ -473,6 +553,135 @@ impl Scenario {
         neighbourhood.size().hash(state);
         (max_iterations, stall_iterations).hash(state);
     }
+}
+
+/// What a file that is not a regular file is, for a message.
+fn file_kind(meta: &std::fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_dir() {
+        return "a folder";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a named pipe";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "something other than a regular file"
+}
+
+fn too_large(bytes: u64) -> String {
+    format!(
+        "has {bytes} bytes, more than the {} MiB a scenario file may have",
+        MAX_SCENARIO_FILE_BYTES >> 20
+    )
+}
+
+/// The robots placed so far by [`Scenario::with_random_starts`], by square bucket of side
+/// `sep`: a new one need only be compared with the robots in the 3 x 3 buckets around it
+/// (the same test as against all of them). The buckets are a flat grid over the region's
+/// bounding box when it has few enough of them, a hash map otherwise (a tiny separation).
+struct Buckets {
+    lo: Vec2,
+    sep: f64,
+    /// Columns, rows and the first robot of each bucket of the flat grid (or none).
+    flat: Option<(i64, i64, Vec<u32>)>,
+    /// The first robot of each bucket outside the flat grid.
+    map: std::collections::HashMap<(i64, i64), u32>,
+    /// The next robot in the same bucket, by robot.
+    next: Vec<u32>,
+    points: Vec<Vec2>,
+}
+
+const NO_ROBOT: u32 = u32::MAX;
+
+impl Buckets {
+    fn new(lo: Vec2, hi: Vec2, sep: f64, count: usize) -> Buckets {
+        let nx = ((hi.x - lo.x) / sep).floor() + 1.0;
+        let ny = ((hi.y - lo.y) / sep).floor() + 1.0;
+        let most = (4.0 * count as f64).clamp(65_536.0, 16_777_216.0);
+        let flat = (nx * ny <= most).then(|| {
+            let (nx, ny) = (nx as i64, ny as i64);
+            (nx, ny, vec![NO_ROBOT; (nx * ny) as usize])
+        });
+        Buckets {
+            lo,
+            sep,
+            flat,
+            map: Default::default(),
+            next: Vec::new(),
+            points: Vec::new(),
+        }
+    }
+
+    fn key(&self, p: Vec2) -> (i64, i64) {
+        (
+            ((p.x - self.lo.x) / self.sep).floor() as i64,
+            ((p.y - self.lo.y) / self.sep).floor() as i64,
+        )
+    }
+
+    /// Where the flat grid holds bucket (bx, by), if it does.
+    fn cell(&self, bx: i64, by: i64) -> Option<usize> {
+        let (nx, ny, _) = self.flat.as_ref()?;
+        ((0..*nx).contains(&bx) && (0..*ny).contains(&by)).then(|| (by * nx + bx) as usize)
+    }
+
+    fn first(&self, bx: i64, by: i64) -> u32 {
+        match (self.cell(bx, by), &self.flat) {
+            (Some(k), Some((_, _, heads))) => heads[k],
+            _ => self.map.get(&(bx, by)).copied().unwrap_or(NO_ROBOT),
+        }
+    }
+
+    /// Whether `p` is at least `sep` from every robot placed.
+    fn clear_of(&self, p: Vec2) -> bool {
+        let (bx, by) = self.key(p);
+        (-1..=1).all(|dx| {
+            (-1..=1).all(|dy| {
+                let mut k = self.first(bx + dx, by + dy);
+                while k != NO_ROBOT {
+                    if (self.points[k as usize] - p).norm() < self.sep {
+                        return false;
+                    }
+                    k = self.next[k as usize];
+                }
+                true
+            })
+        })
+    }
+
+    fn insert(&mut self, p: Vec2) {
+        let index = self.points.len() as u32; // at most MAX_RANDOM_ROBOTS
+        let (bx, by) = self.key(p);
+        let head = match (self.cell(bx, by), self.flat.as_mut()) {
+            (Some(k), Some((_, _, heads))) => &mut heads[k],
+            _ => self.map.entry((bx, by)).or_insert(NO_ROBOT),
+        };
+        self.next.push(*head);
+        *head = index;
+        self.points.push(p);
+    }
+}
+
+/// Whether random draws can still place `missing` robots in `left` draws, after `placed`
+/// of the last [`RANDOM_STARTS_POLL`] succeeded. A draw succeeds when it falls in the
+/// region, clear of the robots placed: that room only shrinks as robots are added, so the
+/// chance of success never rises above its rate in the last draws. Judged generously (an
+/// upper bound of that rate, three standard deviations of luck), so that a placement the
+/// draws left could finish is never given up on.
+fn can_still_place(placed: usize, missing: usize, left: usize) -> bool {
+    let placed = placed as f64;
+    let rate = (placed + 1.0 + 3.0 * (placed + 1.0).sqrt()) / RANDOM_STARTS_POLL as f64;
+    let expected = rate.min(1.0) * left as f64;
+    missing as f64 <= expected + 3.0 * expected.sqrt() + 1.0
 }
 
 /// The 1-based line of byte `at` of `text`.
@@ -755,6 +964,121 @@ mod tests {
             }
         }
         assert!(base.with_random_starts(1000, 1, 5.0).is_err());
+    }
+
+    #[test]
+    fn random_starts_that_cannot_fit_are_refused_before_any_draw() {
+        let base = Scenario::preset("paper-fig7").unwrap();
+        let mut draws = 0;
+        let err = base
+            .with_random_starts_cancellable(MAX_RANDOM_ROBOTS, 1, 0.4, &mut || {
+                draws += 1;
+                false
+            })
+            .unwrap_err();
+        assert!(
+            matches!(err, Error::InvalidParameter { ref name, ref reason }
+                if name == "min_separation" && reason.contains("at most")),
+            "{err}"
+        );
+        assert_eq!(draws, 0, "refused before the first poll");
+        // Groemer's bound is tight enough for a hexagonal packing to reach most of it.
+        let square = Scenario::paper_defaults(
+            "",
+            &[[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]],
+            Density::Uniform,
+        );
+        let region = ConvexRegion::new(&square.region).unwrap();
+        let bound = max_points_apart(&region, 1.0);
+        assert!((135.0..137.0).contains(&bound), "{bound}");
+    }
+
+    #[test]
+    fn jammed_random_starts_give_up_long_before_the_attempt_limit() {
+        // 1800 robots 0.25 m apart fit in a 10 m square (Groemer: 1928) but random
+        // placement jams near 1200: the draws stop once the failures in a row show that
+        // the rest of the 1.8 million attempts cannot place the 600 missing.
+        let mut square = Scenario::paper_defaults(
+            "",
+            &[[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]],
+            Density::Uniform,
+        );
+        square.robots = vec![RobotStart {
+            position: Vec2::new(5.0, 5.0),
+            heading: 0.0,
+        }];
+        let count = 1800;
+        let mut polls = 0;
+        let err = square
+            .with_random_starts_cancellable(count, 7, 0.25, &mut || {
+                polls += 1;
+                false
+            })
+            .unwrap_err();
+        assert!(err.to_string().contains("could not place 1800"), "{err}");
+        let limit = (1000 * count + 1000) / RANDOM_STARTS_POLL;
+        assert!(polls < limit / 2, "{polls} polls of at most {limit}");
+        // Well below the jam, the same seed places them all, as before.
+        let placed = square.with_random_starts(600, 7, 0.25).unwrap();
+        assert_eq!(placed.robots.len(), 600);
+        placed.validate().unwrap();
+    }
+
+    #[test]
+    fn random_starts_stop_when_cancelled() {
+        let mut square = Scenario::paper_defaults(
+            "",
+            &[[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]],
+            Density::Uniform,
+        );
+        square.robots = vec![RobotStart {
+            position: Vec2::new(5.0, 5.0),
+            heading: 0.0,
+        }];
+        let mut polls = 0;
+        let placed = square
+            .with_random_starts_cancellable(MAX_RANDOM_ROBOTS, 7, 0.0, &mut || {
+                polls += 1;
+                true
+            })
+            .unwrap();
+        assert!(placed.is_none());
+        assert_eq!(polls, 1);
+    }
+
+    #[test]
+    fn scenario_files_must_be_regular_files_of_bounded_size() {
+        let dir = std::env::temp_dir().join(format!("discoverage-scenario-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let io_reason = |path: &std::path::Path| match Scenario::from_toml_file(path) {
+            Err(Error::Io { reason, .. }) => reason,
+            other => panic!("{other:?}"),
+        };
+        assert!(io_reason(&dir).contains("is a folder"));
+        let big = dir.join("big.toml");
+        let f = std::fs::File::create(&big).unwrap();
+        f.set_len(MAX_SCENARIO_FILE_BYTES + 1).unwrap(); // sparse: no disk space
+        drop(f);
+        assert!(io_reason(&big).contains("64 MiB"), "{}", io_reason(&big));
+        let latin1 = dir.join("latin1.toml");
+        std::fs::write(&latin1, b"name = \"caf\xe9\"\n").unwrap();
+        assert!(io_reason(&latin1).contains("UTF-8"));
+        let good = dir.join("good.toml");
+        let s = Scenario::preset("paper-fig7").unwrap();
+        std::fs::write(&good, s.to_toml_string()).unwrap();
+        assert_eq!(Scenario::from_toml_file(&good).unwrap(), s);
+        #[cfg(target_os = "linux")]
+        {
+            // A device that never ends and a named pipe that never opens are refused
+            // without being read.
+            assert!(io_reason(std::path::Path::new("/dev/zero")).contains("a device"));
+            let fifo = dir.join("pipe.toml");
+            let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+            if made.is_ok_and(|s| s.success()) {
+                assert!(io_reason(&fifo).contains("a named pipe"));
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -71,11 +71,13 @@ impl PyScenario {
         })
     }
 
-    /// Reads a scenario file (TOML).
+    /// Reads a scenario file (TOML): a regular file of at most 64 MiB, read without the GIL.
     #[staticmethod]
     fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
+        let read = guarded(py, || Scenario::from_toml_file(&path))?;
+        py.check_signals()?; // a Ctrl-C while the file was read comes first
         Ok(PyScenario {
-            inner: Scenario::from_toml_file(&path).or_raise(py)?,
+            inner: read.or_raise(py)?,
         })
     }
 
