@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import os
 import pickle
+import signal
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -228,3 +230,118 @@ def test_jammed_random_starts_give_up_naming_min_separation() -> None:
         s.random_starts(1800, 7, 0.25)
     assert err.value.parameter == "min_separation"
     assert s.random_starts(600, 7, 0.25).num_robots == 600
+
+
+@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs signal.setitimer")
+def test_an_interrupt_stops_random_starts_and_reaches_python_as_it_is() -> None:
+    # A million robots 1 m apart in a 1 km square: below the bound, beyond what random draws
+    # place, so some 6 * 10^7 draws before the error. Ctrl-C once waited for all of them,
+    # and then came out as a plain ValueError. An alarm stands in for the Ctrl-C.
+    s = dc.Scenario([[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0], [0.0, 1000.0]], [[5.0, 5.0]])
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 0.05)
+    try:
+        with pytest.raises(KeyboardInterrupt) as err:
+            s.random_starts(1_000_000, 3, 1.0)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    # Raised by the poll for Ctrl-C, not on top of a failure that ran to its end.
+    assert err.value.__context__ is None
+
+
+# --------------------------------------------------------------------------------------------
+# The error contract: discoverage classes naming the parameter, interrupts as they are
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("call", "parameter"),
+    [
+        (lambda s: s.random_starts(2**70, 1), "count"),
+        (lambda s: s.random_starts(1, 2**64), "seed"),
+        (lambda s: dc.Simulation(s).run(max_steps=2**70), "max_steps"),
+        (lambda s: dc.Simulation(s).profile(2**64), "steps"),
+        (lambda s: dc.run_batch([s], threads=2**70), "threads"),
+        (lambda s: dc.time_partition(SQUARE, [[1.0, 1.0]], repeats=2**70), "repeats"),
+        (lambda s: dc.Controller(SQUARE, free_threshold=2**70), "free_threshold"),
+        (lambda s: dc.Controller(SQUARE, occupied_threshold=-(2**70)), "occupied_threshold"),
+        (lambda s: dc.Controller(SQUARE, neighbourhood=2**64), "neighbourhood"),
+    ],
+    ids=[
+        "count",
+        "seed",
+        "max_steps",
+        "steps",
+        "threads",
+        "repeats",
+        "free_threshold",
+        "occupied_threshold",
+        "neighbourhood",
+    ],
+)
+def test_an_int_beyond_64_bits_is_a_parameter_error_not_an_overflow(
+    call: Any, parameter: str
+) -> None:
+    with pytest.raises(dc.ParameterError) as err:
+        call(dc.Scenario(SQUARE, [[5.0, 5.0]]))
+    assert err.value.parameter == parameter
+    assert str(2**64) in str(err.value) or str(2**70) in str(err.value)
+
+
+def test_a_float_count_stays_a_type_error_naming_the_argument() -> None:
+    with pytest.raises(TypeError, match="max_steps"):
+        dc.Simulation(dc.Scenario(SQUARE, [[5.0, 5.0]])).run(max_steps=2.5)  # type: ignore[arg-type]
+
+
+def test_dicts_with_keys_that_are_not_strings_are_parameter_errors() -> None:
+    with pytest.raises(dc.ParameterError, match="keys must be strings") as err:
+        dc.Scenario.from_dict({"region": SQUARE, "robots": [[5.0, 5.0]], 1: 2})
+    assert err.value.parameter == "scenario"
+    with pytest.raises(dc.ParameterError, match="keys must be strings") as err:
+        dc.Scenario.from_dict(
+            {"region": SQUARE, "robots": [[5.0, 5.0]], "density": {"kind": "uniform", 1: 2}}
+        )
+    assert err.value.parameter.startswith("density")
+
+
+def test_a_ragged_occupancy_grid_is_a_parameter_error() -> None:
+    controller = dc.Controller(SQUARE)
+    with pytest.raises(dc.ParameterError, match="2-D integer array") as err:
+        controller.decide([[0, 0], [0]], [0.0, 0.0], 1.0, [[5.0, 5.0]])
+    assert err.value.parameter == "occupancy"
+
+
+class _Interrupting:
+    """An array-like whose conversion meets a Ctrl-C."""
+
+    def __init__(self, error: type[BaseException]) -> None:
+        self.error = error
+
+    def __array__(self, *args: object, **kwargs: object) -> Any:
+        raise self.error("from __array__")
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda x: dc.Scenario(SQUARE, x),
+        lambda x: dc.Scenario.from_dict({"region": SQUARE, "robots": [[5.0, 5.0]], "density": x}),
+        lambda x: dc.Controller(SQUARE, density=x),
+        lambda x: dc.partition(SQUARE, x),
+        lambda x: dc.Controller(SQUARE).decide(x, [0.0, 0.0], 1.0, [[5.0, 5.0]]),
+    ],
+    ids=["robots", "density", "controller-density", "partition", "occupancy"],
+)
+def test_an_interrupt_while_input_is_read_is_not_turned_into_an_input_error(call: Any) -> None:
+    with pytest.raises(KeyboardInterrupt):
+        call(_Interrupting(KeyboardInterrupt))
+    with pytest.raises(MemoryError):
+        call(_Interrupting(MemoryError))
+    # Other errors of the input itself are input errors naming the parameter.
+    with pytest.raises(dc.ParameterError):
+        call(_Interrupting(ZeroDivisionError))

@@ -55,10 +55,14 @@ impl PyController {
     #[pyo3(signature = (region, *, density=None, theta=ControllerParams::default().theta,
         sigma=ControllerParams::default().sigma, speed=ControllerParams::default().speed,
         heading_mode=ControllerParams::default().heading_mode.name(),
-        neighbourhood=i64::from(Neighbourhood::default().size()),
+        neighbourhood=Whole::from(i64::from(Neighbourhood::default().size())),
         stay_in_cell=ControllerParams::default().stay_in_cell,
         robot_radius=ControllerParams::default().robot_radius,
-        free_threshold=25, occupied_threshold=65))]
+        free_threshold=Whole::from(25), occupied_threshold=Whole::from(65)),
+        // The thresholds' defaults, shown (a default of a Rust type shows as `...`).
+        text_signature = "(region, *, density=None, theta=..., sigma=..., speed=..., \
+            heading_mode=..., neighbourhood=..., stay_in_cell=..., robot_radius=..., \
+            free_threshold=25, occupied_threshold=65)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -68,15 +72,18 @@ impl PyController {
         sigma: f64,
         speed: f64,
         heading_mode: &str,
-        neighbourhood: i64,
+        neighbourhood: Whole,
         stay_in_cell: bool,
         robot_radius: f64,
-        free_threshold: i64,
-        occupied_threshold: i64,
+        free_threshold: Whole,
+        occupied_threshold: Whole,
     ) -> PyResult<Self> {
         let region = region_from_py(&region)?;
-        let thresholds =
-            OccupancyThresholds::new(free_threshold, occupied_threshold).or_raise(py)?;
+        let thresholds = OccupancyThresholds::new(
+            free_threshold.i64(py, "free_threshold")?,
+            occupied_threshold.i64(py, "occupied_threshold")?,
+        )
+        .or_raise(py)?;
         let params = ControllerParams {
             theta,
             sigma,
@@ -88,7 +95,8 @@ impl PyController {
         let density = density_from_py(density.as_ref())?;
         Ok(PyController {
             inner: Controller::new(region, density, params).or_raise(py)?,
-            neighbourhood: Neighbourhood::from_size(neighbourhood).or_raise(py)?,
+            neighbourhood: Neighbourhood::from_size(neighbourhood.i64(py, "neighbourhood")?)
+                .or_raise(py)?,
             thresholds,
         })
     }

@@ -21,12 +21,14 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec2>> 
     if obj.len().is_ok_and(|n| n == 0) {
         return Ok(Vec::new()); // an empty list or (0,)-shaped array: no points
     }
-    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
-        param_error(
-            py,
-            name,
-            "must be an array of shape (n, 2) of numbers (metres)",
-        )
+    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
+        unless_interrupt(py, e, |_| {
+            param_error(
+                py,
+                name,
+                "must be an array of shape (n, 2) of numbers (metres)",
+            )
+        })
     })?;
     let view = arr.as_array();
     if view.ncols() != 2 {
@@ -91,9 +93,11 @@ pub(crate) fn values1(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> 
     if let Ok(x) = obj.extract::<f64>() {
         return Ok(vec![x]);
     }
-    let arr: PyArrayLike1<'_, f64, AllowTypeChange> = obj
-        .extract()
-        .map_err(|_| param_error(py, name, "must be a 1-D array of numbers"))?;
+    let arr: PyArrayLike1<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
+        unless_interrupt(py, e, |_| {
+            param_error(py, name, "must be a 1-D array of numbers")
+        })
+    })?;
     let view = arr.as_array();
     let mut out = try_vec(py, name, view.len())?;
     out.extend(view.iter().copied());
@@ -242,7 +246,16 @@ fn read_view<T: OccupancyValue>(
 pub(crate) fn occupancy_from_py<'py>(obj: &Bound<'py, PyAny>) -> PyResult<OccupancyArray<'py>> {
     let py = obj.py();
     let np = py.import("numpy")?;
-    let arr = np.call_method1("asarray", (obj,))?;
+    // A ragged list is numpy's ValueError: an input error naming the parameter.
+    let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+        unless_interrupt(py, e, |e| {
+            param_error(
+                py,
+                "occupancy",
+                format!("must be a 2-D integer array of shape (height, width): {e}"),
+            )
+        })
+    })?;
     let arr = arr.cast_into::<PyUntypedArray>()?;
     let kind = char::from(arr.dtype().kind()).to_string();
     if kind != "i" && kind != "u" {

@@ -107,7 +107,89 @@ pub(crate) fn param_error(py: Python<'_>, name: &str, reason: impl Into<String>)
     to_pyerr(py, Error::param(name, reason))
 }
 
-/// A count given as a Python int: negative is an error naming the parameter.
-pub(crate) fn non_negative(py: Python<'_>, value: i64, name: &str) -> PyResult<u64> {
-    u64::try_from(value).map_err(|_| param_error(py, name, format!("must be >= 0, got {value}")))
+/// A whole-number argument as Python gave it, of any size: a pyo3 argument type that takes
+/// every Python int (and whatever has `__index__`), so that a value beyond 64 bits is a
+/// `ParameterError` naming the parameter ([`Whole::non_negative`], [`Whole::i64`]) instead
+/// of pyo3's `OverflowError`. Other types keep Python's `TypeError` (pyo3 adds the name).
+#[derive(Clone, Debug)]
+pub(crate) struct Whole(std::result::Result<i64, String>);
+
+impl From<i64> for Whole {
+    fn from(value: i64) -> Self {
+        Whole(Ok(value))
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Whole {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        match obj.extract::<i64>() {
+            Ok(v) => Ok(Whole(Ok(v))),
+            Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+                // An int beyond 64 bits: kept as its decimal text for the message.
+                let int = obj.call_method0("__index__")?;
+                Ok(Whole(Err(int.str()?.to_string())))
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+impl Whole {
+    /// The value as an i64, or a `ParameterError` naming `name` when it is beyond 64 bits.
+    pub(crate) fn i64(&self, py: Python<'_>, name: &str) -> PyResult<i64> {
+        match &self.0 {
+            Ok(v) => Ok(*v),
+            Err(text) => Err(param_error(
+                py,
+                name,
+                format!("must fit in 64 bits (-2**63 to 2**63 - 1), got {text}"),
+            )),
+        }
+    }
+
+    /// A count or limit: a whole number from 0 to 2**63 - 1, or a `ParameterError` naming
+    /// `name`.
+    pub(crate) fn non_negative(&self, py: Python<'_>, name: &str) -> PyResult<u64> {
+        let out_of_range = |text: &dyn std::fmt::Display| {
+            param_error(
+                py,
+                name,
+                format!("must be a whole number from 0 to 2**63 - 1, got {text}"),
+            )
+        };
+        match &self.0 {
+            Ok(v) => u64::try_from(*v).map_err(|_| out_of_range(v)),
+            Err(text) => Err(out_of_range(text)),
+        }
+    }
+}
+
+/// A count given as a Python int: negative (or beyond 64 bits) is an error naming the
+/// parameter.
+pub(crate) fn non_negative(py: Python<'_>, value: &Whole, name: &str) -> PyResult<u64> {
+    value.non_negative(py, name)
+}
+
+/// `e`, when it must reach Python as it is whatever the mapping meant to raise instead: an
+/// interrupt (`KeyboardInterrupt`, `SystemExit`: not an `Exception`) or `MemoryError`;
+/// otherwise `instead(e)`. Every mapping of a Python error into a discoverage class goes
+/// through it, so that a Ctrl-C is never turned into an input error.
+pub(crate) fn unless_interrupt(
+    py: Python<'_>,
+    e: PyErr,
+    instead: impl FnOnce(PyErr) -> PyErr,
+) -> PyErr {
+    if must_propagate(py, &e) {
+        e
+    } else {
+        instead(e)
+    }
+}
+
+/// Whether `e` is an interrupt or `MemoryError` (see [`unless_interrupt`]).
+pub(crate) fn must_propagate(py: Python<'_>, e: &PyErr) -> bool {
+    !e.is_instance_of::<pyo3::exceptions::PyException>(py)
+        || e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py)
 }

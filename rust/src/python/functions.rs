@@ -107,11 +107,11 @@ pub(crate) fn best_heading(
 pub(crate) fn run_batch(
     py: Python<'_>,
     scenarios: Vec<PyRef<'_, PyScenario>>,
-    threads: Option<i64>,
+    threads: Option<Whole>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<PyRunResult>> {
     let threads = threads
-        .map(|t| non_negative(py, t, "threads"))
+        .map(|t| non_negative(py, &t, "threads"))
         .transpose()?
         .map(|t| t as usize);
     let list: Vec<Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
@@ -177,17 +177,18 @@ pub(crate) fn partition<'py>(
 /// Seconds taken by each of `repeats` computations of the Voronoi partition (inside Rust,
 /// without converting the cells to Python): for benchmarks.
 #[pyfunction]
-#[pyo3(signature = (region, positions, repeats=5, threads=None))]
+#[pyo3(signature = (region, positions, repeats=Whole::from(5), threads=None),
+    text_signature = "(region, positions, repeats=5, threads=None)")]
 pub(crate) fn time_partition(
     py: Python<'_>,
     region: Bound<'_, PyAny>,
     positions: Bound<'_, PyAny>,
-    repeats: i64,
-    threads: Option<i64>,
+    repeats: Whole,
+    threads: Option<Whole>,
 ) -> PyResult<Vec<f64>> {
-    let repeats = non_negative(py, repeats, "repeats")? as usize;
+    let repeats = non_negative(py, &repeats, "repeats")? as usize;
     let threads = threads
-        .map(|t| non_negative(py, t, "threads"))
+        .map(|t| non_negative(py, &t, "threads"))
         .transpose()?
         .map(|t| t as usize);
     let (region, pts) = partition_inputs(py, &region, &positions)?;

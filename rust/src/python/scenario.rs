@@ -107,23 +107,53 @@ impl PyScenario {
     }
 
     /// The same scenario with `count` robots at seeded random start positions (uniform in
-    /// the region, at least `min_separation` metres apart, random headings).
+    /// the region, at least `min_separation` metres apart, random headings). Runs without
+    /// the GIL; Ctrl-C stops it with KeyboardInterrupt.
     #[pyo3(signature = (count, seed, min_separation=None))]
     fn random_starts(
         &self,
         py: Python<'_>,
-        count: i64,
+        count: Whole,
         seed: Bound<'_, PyAny>,
         min_separation: Option<f64>,
     ) -> PyResult<Self> {
-        let count = non_negative(py, count, "count")? as usize;
-        let seed: u64 = seed
-            .extract()
-            .map_err(|_| param_error(py, "seed", "must be a whole number from 0 to 2**64 - 1"))?;
+        // Beyond usize (a 32-bit machine) is beyond the core's limit too, which says so.
+        let count = usize::try_from(non_negative(py, &count, "count")?).unwrap_or(usize::MAX);
+        let seed: u64 = seed.extract().map_err(|e| {
+            unless_interrupt(py, e, |_| {
+                let shown = seed.repr().map_or_else(|_| "?".into(), |r| r.to_string());
+                param_error(
+                    py,
+                    "seed",
+                    format!("must be a whole number from 0 to 2**64 - 1, got {shown}"),
+                )
+            })
+        })?;
         let sep = min_separation.unwrap_or(self.inner.resolution);
         let base = &self.inner;
-        let inner = guarded(py, move || base.with_random_starts(count, seed, sep))?.or_raise(py)?;
-        Ok(PyScenario { inner })
+        let mut interrupt: Option<PyErr> = None;
+        let placed = guarded(py, || {
+            let mut cancelled = || {
+                // The calling thread takes the GIL back for a moment to run the signal
+                // handlers (Ctrl-C), as `Simulation.run` does between its slices.
+                Python::attach(|py| match py.check_signals() {
+                    Ok(()) => false,
+                    Err(e) => {
+                        interrupt = Some(e);
+                        true
+                    }
+                })
+            };
+            base.with_random_starts_cancellable(count, seed, sep, &mut cancelled)
+        })?;
+        if let Some(e) = interrupt {
+            return Err(e);
+        }
+        py.check_signals()?; // an interrupt since the last look comes before the result
+        match placed.or_raise(py)? {
+            Some(inner) => Ok(PyScenario { inner }),
+            None => Err(internal("random placement cancelled without an interrupt")),
+        }
     }
 
     /// A copy with some parameters changed, e.g. `s.replace(theta=0.8)`.

@@ -25,11 +25,27 @@ use crate::density::Density;
 use crate::scenario::{schema, Scenario};
 
 use super::convert::points_to_py;
-use super::errors::OrRaise;
+use super::errors::{must_propagate, OrRaise};
 
 /// Reads a scenario from its dict form (or the keywords of `Scenario(...)`).
 pub(crate) fn scenario_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
-    schema::read(PyDe(obj), describe).or_raise(obj.py())
+    let py = obj.py();
+    let interrupt = std::cell::RefCell::new(None);
+    let read = schema::read(PyDe(obj), |e| describe(py, e, &interrupt));
+    keep_interrupt(py, read, interrupt)
+}
+
+/// `read` as a Python result, unless reading met an interrupt (or `MemoryError`), which is
+/// raised as it is: a Ctrl-C while a dict is read is not an input error.
+fn keep_interrupt<T>(
+    py: Python<'_>,
+    read: crate::error::Result<T>,
+    interrupt: std::cell::RefCell<Option<PyErr>>,
+) -> PyResult<T> {
+    match (read, interrupt.into_inner()) {
+        (Err(_), Some(e)) => Err(e),
+        (read, _) => read.or_raise(py),
+    }
 }
 
 /// Reads a density given on its own (None, "uniform", a dict with "kind", or a 2-D array).
@@ -37,7 +53,12 @@ pub(crate) fn density_from_py(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Densit
     match obj {
         None => Ok(Density::Uniform),
         Some(o) if o.is_none() => Ok(Density::Uniform),
-        Some(o) => schema::read_density(PyDe(o), describe).or_raise(o.py()),
+        Some(o) => {
+            let py = o.py();
+            let interrupt = std::cell::RefCell::new(None);
+            let read = schema::read_density(PyDe(o), |e| describe(py, e, &interrupt));
+            keep_interrupt(py, read, interrupt)
+        }
     }
 }
 
@@ -99,14 +120,29 @@ pub(crate) fn value_to_py<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bou
     })
 }
 
-/// A Python value has no place but its key path, which the schema adds.
-fn describe(e: &DeError) -> (String, Option<String>) {
+/// A Python value has no place but its key path, which the schema adds. A Python error
+/// that must reach Python as it is (see `unless_interrupt`) is kept in `interrupt`.
+fn describe(
+    py: Python<'_>,
+    e: &DeError,
+    interrupt: &std::cell::RefCell<Option<PyErr>>,
+) -> (String, Option<String>) {
+    if let Some(cause) = e.1.as_ref().filter(|c| must_propagate(py, c)) {
+        *interrupt.borrow_mut() = Some(cause.clone_ref(py));
+    }
     (e.0.clone(), None)
 }
 
-/// A serde error from reading Python objects.
+/// A serde error from reading Python objects: the message, and the Python error it came
+/// from, if any.
 #[derive(Debug)]
-pub(crate) struct DeError(String);
+pub(crate) struct DeError(String, Option<PyErr>);
+
+impl DeError {
+    fn msg(message: impl Into<String>) -> Self {
+        DeError(message.into(), None)
+    }
+}
 
 impl fmt::Display for DeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -118,13 +154,13 @@ impl std::error::Error for DeError {}
 
 impl de::Error for DeError {
     fn custom<T: fmt::Display>(msg: T) -> Self {
-        DeError(msg.to_string())
+        DeError::msg(msg.to_string())
     }
 }
 
 impl From<PyErr> for DeError {
     fn from(e: PyErr) -> Self {
-        DeError(e.to_string())
+        DeError(e.to_string(), Some(e))
     }
 }
 
@@ -278,7 +314,7 @@ fn visit_array<'de, V: Visitor<'de>>(obj: &Bound<'_, PyAny>, v: V) -> Result<V::
     // The conversion below grows buffers of about 16 bytes per number (values, or points of
     // two): make sure that memory is there, so a huge view fails with an error, not abort.
     let size: usize = obj.getattr("size")?.extract()?;
-    super::convert::room_for(size, 16).map_err(DeError)?;
+    super::convert::room_for(size, 16).map_err(DeError::msg)?;
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract()?;
     let view = arr.as_array();
     match view.clone().into_dimensionality::<Ix1>() {
@@ -428,7 +464,7 @@ impl<'de> MapAccess<'de> for DictAccess<'_> {
         self.value = Some(value);
         let Ok(key) = key.cast::<PyString>() else {
             let repr = key.repr().map_or_else(|_| "?".into(), |r| r.to_string());
-            return Err(DeError(format!("keys must be strings, got {repr}")));
+            return Err(DeError::msg(format!("keys must be strings, got {repr}")));
         };
         let key: String = key.to_cow()?.into_owned();
         seed.deserialize(IntoDeserializer::<DeError>::into_deserializer(key))
@@ -438,7 +474,7 @@ impl<'de> MapAccess<'de> for DictAccess<'_> {
     fn next_value_seed<T: DeserializeSeed<'de>>(&mut self, seed: T) -> Result<T::Value, DeError> {
         match self.value.take() {
             Some(v) => seed.deserialize(PyDe(&v)),
-            None => Err(DeError("a value without its key".into())),
+            None => Err(DeError::msg("a value without its key")),
         }
     }
 }

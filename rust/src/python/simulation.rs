@@ -79,8 +79,11 @@ impl PySimulation {
         let targets = targets.map(|t| points(&t, "targets")).transpose()?;
         let to_target = to_target
             .map(|m| {
-                m.extract::<Vec<bool>>()
-                    .map_err(|_| param_error(py, "to_target", "must be a sequence of bools (n,)"))
+                m.extract::<Vec<bool>>().map_err(|e| {
+                    unless_interrupt(py, e, |_| {
+                        param_error(py, "to_target", "must be a sequence of bools (n,)")
+                    })
+                })
             })
             .transpose()?;
         let actions = crate::motion::actions_from(
@@ -99,9 +102,9 @@ impl PySimulation {
     /// Ctrl-C raises KeyboardInterrupt within a fraction of a second; the simulation stays
     /// usable.
     #[pyo3(signature = (max_steps=None))]
-    fn run(&mut self, py: Python<'_>, max_steps: Option<i64>) -> PyResult<PyRunResult> {
+    fn run(&mut self, py: Python<'_>, max_steps: Option<Whole>) -> PyResult<PyRunResult> {
         let mut left = match max_steps {
-            Some(k) => non_negative(py, k, "max_steps")?,
+            Some(k) => non_negative(py, &k, "max_steps")?,
             None => u64::MAX,
         };
         while left > 0 && self.inner.end_reason().is_none() {
@@ -176,8 +179,8 @@ impl PySimulation {
 
     /// Runs up to `steps` iterations with each phase timed; returns a dict of arrays of
     /// seconds per iteration: partition, ownership, heading, motion, sensing, total.
-    fn profile<'py>(&mut self, py: Python<'py>, steps: i64) -> PyResult<Bound<'py, PyDict>> {
-        let steps = non_negative(py, steps, "steps")?;
+    fn profile<'py>(&mut self, py: Python<'py>, steps: Whole) -> PyResult<Bound<'py, PyDict>> {
+        let steps = non_negative(py, &steps, "steps")?;
         let sim = &mut self.inner;
         let rows: Vec<[f64; 6]> = guarded(py, move || sim.profile(steps as usize))?
             .or_raise(py)?
