@@ -133,7 +133,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         from discoverage import plot
 
         files["run.gif"] = plot.gif_bytes(result, fps=args.fps)
-    write_outputs(out, files, force=args.force)
+    args.written = write_outputs(out, files, force=args.force)
     print(format_summary(result.summary))
     print(f"  wrote {', '.join(names)} to {out}")
     return 0
@@ -162,7 +162,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     refuse_overwrite(out, reproduce.output_names(args.quick), args.force)
     _plot_backend()
     rep = reproduce.build(quick=args.quick, threads=args.threads, progress=_progress(args))
-    write_outputs(out, rep.files, force=args.force)
+    args.written = write_outputs(out, rep.files, force=args.force)
     print(reproduce.report.console_summary(rep.numbers))
     print(f"wrote {len(rep.files)} files to {out}; read {out / 'report.md'}")
     return 0
@@ -199,7 +199,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         threads=args.threads,
         progress=_progress(args),
     )
-    write_outputs(out.parent, {out.name: table.to_csv()}, force=args.force)
+    args.written = write_outputs(out.parent, {out.name: table.to_csv()}, force=args.force)
     for column in ("iterations", "iterations_to_98", "iterations_to_100"):
         print(f"{column}: {table.stats(column)}")
     reasons: dict[str, int] = {}
@@ -487,8 +487,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DiscoverageError as e:
         print(f"discoverage: error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("discoverage: interrupted; nothing was written", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        # Ctrl-C is held back while results are renamed into place: they were written
+        # whole (InterruptedAfterWriting, or after write_outputs returned) or not at all.
+        written = getattr(e, "written", None) or getattr(args, "written", None)
+        if written:
+            print(
+                f"discoverage: interrupted after the results were written whole: "
+                f"{', '.join(p.name for p in written)} in {written[0].parent}",
+                file=sys.stderr,
+            )
+        else:
+            print("discoverage: interrupted; nothing was written", file=sys.stderr)
         return 130
     return code
 
