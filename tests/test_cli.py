@@ -138,3 +138,114 @@ def test_negative_counts_exit_2_with_a_message(
     assert code == 2
     err = capsys.readouterr().err
     assert "error" in err and "Traceback" not in err
+
+
+def _exit_code(args: list[str]) -> int:
+    try:
+        return cli.main(args)
+    except SystemExit as e:  # argparse rejects the value
+        return int(e.code or 0)
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--seeds", "18446744073709551616"], "at most 100000 seeds"),
+        (["--seeds", "0:1000000000000"], "at most 100000 seeds"),
+        (["--seeds", "5:18446744073709551615"], "at most 100000 seeds"),
+        (["--param", "theta=0.5:1.0:100000000"], "at most 100000"),
+        (["--param", "theta=0.5:1.0:1000", "--param", "sigma=1:2:1000"], "1000000 runs"),
+        (["--param", "theta=0.5:1.0:100", "--seeds", "5000"], "500000 runs"),
+        (["--param", "theta=0.5", "--min-separation", "0.5"], "--min-separation: only with"),
+    ],
+    ids=["seeds-N", "seeds-A:B", "seeds-near-2**64", "param-count", "grid", "grid-seeds", "sep"],
+)
+def test_sweep_counts_are_capped_with_a_message_before_any_list_is_made(
+    args: list[str], says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Each once ended in a traceback (MemoryError, OverflowError), or, for
+    # --min-separation without --seeds, was silently ignored.
+    out = tmp_path / "t.csv"
+    assert _exit_code(["sweep", "paper-fig7", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert says in err and "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_an_output_name_too_long_for_the_file_system_exits_2(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    long = str(tmp_path / ("x" * 300))
+    args = (
+        ["run", "paper-fig7", "--out", long]
+        if command == "run"
+        else ["sweep", "paper-fig7", "--param", "theta=0.5", "--out", long + ".csv"]
+    )
+    assert _exit_code(args) == 2
+    err = capsys.readouterr().err
+    assert "File name too long" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "paper-fig7", "--out", ""],
+        ["sweep", "paper-fig7", "--param", "theta=0.5", "--out", ""],
+        ["reproduce", "--quick", "--out", ""],
+    ],
+    ids=["run", "sweep", "reproduce"],
+)
+def test_an_empty_out_is_refused_instead_of_meaning_the_current_folder(
+    args: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert _exit_code(args) == 2
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("out", [".", "..", "somewhere/"])
+def test_sweep_out_naming_a_folder_exits_2(
+    out: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert _exit_code(["sweep", "paper-fig7", "--param", "theta=0.5", "--out", out]) == 2
+    assert "names a folder" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_preset_name_is_the_preset_even_beside_a_folder_of_that_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # After `run paper-fig7 --out paper-fig7`, every later `run paper-fig7` there failed
+    # with "Is a directory".
+    monkeypatch.chdir(tmp_path)
+    args = ["run", "paper-fig7", "--out", "paper-fig7", "--max-iterations", "2"]
+    assert cli.main(args) == 0
+    assert cli.main([*args, "--force"]) == 0
+    capsys.readouterr()
+    assert cli.main(["scenario", "paper-fig7"]) == 0
+    assert dc.Scenario.from_toml_str(capsys.readouterr().out) == dc.Scenario.preset("paper-fig7")
+    # A file named like a preset is read as ./NAME.
+    Path("paper-fig6").write_text(dc.Scenario.preset("paper-fig3").to_toml())
+    assert cli.main(["scenario", "./paper-fig6"]) == 0
+    assert dc.Scenario.from_toml_str(capsys.readouterr().out) == dc.Scenario.preset("paper-fig3")
+    # A folder that is not a preset is a scenario file that cannot be read.
+    Path("mine").mkdir()
+    assert cli.main(["scenario", "mine"]) == 2
+    assert "is a folder, not a scenario file" in capsys.readouterr().err
+
+
+def test_ctrl_c_after_the_results_were_written_does_not_say_nothing_was_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def interrupted(summary: object) -> str:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "format_summary", interrupted)
+    out = tmp_path / "out"
+    assert cli.main(["run", "paper-fig7", "--out", str(out), "--max-iterations", "2"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted after the results were written whole" in err
+    assert "nothing was written" not in err
+    assert sorted(p.name for p in out.iterdir()) == sorted(cli.OUTPUT_FILES)

@@ -28,11 +28,13 @@ from dataclasses import dataclass
 from discoverage.errors import ParameterError
 
 __all__ = [
+    "MAX_RUNS",
     "NONNEGATIVE",
     "POSITIVE",
     "SEEDS",
     "WholeNumbers",
     "nonnegative_int",
+    "output_path",
     "positive_int",
     "seed",
     "seed_range",
@@ -89,6 +91,9 @@ POSITIVE = WholeNumbers(1)
 NONNEGATIVE = WholeNumbers(0)
 #: Seeds of :meth:`Scenario.random_starts` (the engine's SplitMix64 takes 64 bits).
 SEEDS = WholeNumbers(0, 2**64 - 1)
+#: The most runs of one sweep on the command line, and so the most seeds of ``--seeds`` and
+#: values of one ``--param``: the scenarios and results of a sweep are all held in memory.
+MAX_RUNS = 100_000
 
 
 def positive_int(value: object, name: str) -> int:
@@ -112,8 +117,16 @@ def threads(value: object, name: str = "threads") -> int | None:
 
 
 def seed_range(spec: str, name: str = "seeds") -> list[int]:
-    """Seeds written as ``N`` (seeds 0..N-1), ``A:B`` (A..B-1) or a comma list."""
+    """Seeds written as ``N`` (seeds 0..N-1), ``A:B`` (A..B-1) or a comma list; at most
+    :data:`MAX_RUNS` of them."""
     spec = spec.strip()
+
+    def at_most(count: int) -> None:
+        if count > MAX_RUNS:
+            raise ParameterError(
+                f"{name}: {spec!r} is {count} seeds; at most {MAX_RUNS} seeds in one sweep",
+                name,
+            )
 
     def whole(text: str) -> int:
         try:
@@ -131,7 +144,22 @@ def seed_range(spec: str, name: str = "seeds") -> list[int]:
                 f"{name}: {spec!r} is not an interval A:B of seeds with 0 <= A < B", name
             )
         seed(hi - 1, name)
+        at_most(hi - lo)
         return list(range(lo, hi))
     if "," in spec:
-        return [seed(whole(x), name) for x in spec.split(",") if x.strip()]
-    return list(range(positive_int(whole(spec), name)))
+        seeds = [seed(whole(x), name) for x in spec.split(",") if x.strip()]
+        at_most(len(seeds))
+        return seeds
+    count = positive_int(whole(spec), name)
+    at_most(count)
+    return list(range(count))
+
+
+def output_path(text: str) -> str:
+    """An ``argparse`` type for an output path (``--out``): not empty (which would name the
+    current folder without saying so) and without a NUL character."""
+    if not text:
+        raise argparse.ArgumentTypeError("must not be empty (write . for the current folder)")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError(f"must not contain a NUL character, got {text!r}")
+    return text

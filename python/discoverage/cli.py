@@ -32,8 +32,12 @@ OUTPUT_FILES = ("summary.json", "iterations.csv", "trajectories.csv", "scenario.
 
 
 def load_scenario(spec: str) -> _core.Scenario:
-    """A preset name, or the path of a TOML scenario file."""
-    if spec.endswith(".toml") or os.sep in spec or Path(spec).exists():
+    """A preset name, or the path of a TOML scenario file. A preset's name is the preset
+    even where a file or folder of that name exists (``./NAME`` is the file)."""
+    if spec in {name for name, _ in _core.presets()}:
+        return _core.Scenario.preset(spec)
+    separators = [os.sep, *([os.altsep] if os.altsep else [])]
+    if spec.endswith(".toml") or any(c in spec for c in separators) or os.path.lexists(spec):
         return _core.Scenario.from_toml(spec)
     return _core.Scenario.preset(spec)
 
@@ -188,7 +192,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     seeds = None if args.seeds is None else checks.seed_range(args.seeds, "--seeds")
     if args.robots is not None and seeds is None:
         raise InputError("--robots: only with --seeds (random start configurations)")
+    if args.min_separation is not None and seeds is None:
+        raise InputError("--min-separation: only with --seeds (random start configurations)")
+    runs = math.prod(len(v) for v in params.values()) * (1 if seeds is None else len(seeds))
+    if runs > checks.MAX_RUNS:
+        raise InputError(
+            f"--param, --seeds: a sweep of {runs} runs; at most {checks.MAX_RUNS} runs in one sweep"
+        )
     out = Path(args.out)
+    if out.name in ("", ".", "..") or args.out.endswith(("/", os.sep)):
+        raise InputError(f"--out: {args.out!r} names a folder; sweep writes a CSV file")
     refuse_overwrite(out.parent, [out.name], args.force)
     table = sweep.run_sweep(
         base,
@@ -336,8 +349,14 @@ def build_parser() -> argparse.ArgumentParser:
         "iterations.csv (one row per iteration), trajectories.csv (one row per robot and "
         "iteration) and scenario.toml into --out.",
     )
-    run.add_argument("scenario", help="a preset name (see `discoverage presets`) or a .toml file")
-    run.add_argument("--out", required=True, help="output folder (created if missing)")
+    run.add_argument(
+        "scenario",
+        help="a preset name (see `discoverage presets`) or a .toml file (./NAME for a file "
+        "named like a preset)",
+    )
+    run.add_argument(
+        "--out", required=True, type=checks.output_path, help="output folder (created if missing)"
+    )
     run.add_argument(
         "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
     )
@@ -363,7 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
         "beside ours), numbers.json and the sweep tables as CSV into --out. Needs "
         "discoverage[plot]. A few minutes at most; --quick in seconds.",
     )
-    rep.add_argument("--out", required=True, help="output folder (created if missing)")
+    rep.add_argument(
+        "--out", required=True, type=checks.output_path, help="output folder (created if missing)"
+    )
     rep.add_argument(
         "--quick", action="store_true", help="a reduced run (fewer sweep values, no GIF)"
     )
@@ -409,7 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
     )
-    sw.add_argument("--out", required=True, help="the CSV file to write")
+    sw.add_argument("--out", required=True, type=checks.output_path, help="the CSV file to write")
     sw.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     sw.add_argument("--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")

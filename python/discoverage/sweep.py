@@ -139,6 +139,8 @@ def parse_values(spec: str) -> list[Any]:
             raise InputError(f"values: {spec!r} is not start:stop:count ({e})") from e
         if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)):
             raise InputError(f"values: {spec!r} needs finite ends and count >= 1")
+        if n > checks.MAX_RUNS:
+            raise InputError(f"values: {spec!r} is {n} values; at most {checks.MAX_RUNS}")
         if n == 1:
             return [lo]
         return [round(float(x), 12) for x in np.linspace(lo, hi, n)]
