@@ -419,3 +419,31 @@ def test_a_stale_staging_folder_that_never_began_its_renames_is_removed(tmp_path
     messages = atomic.recover(tmp_path)
     assert len(messages) == 1 and "no renames to undo" in messages[0]
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {"a.txt": "old a"}
+
+
+def test_a_rollback_that_cannot_finish_says_where_the_earlier_file_waits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The disk fails at the second rename and again when the earlier file is put back:
+    the error says so, the earlier file is kept, and the next write puts it back."""
+    atomic.write_outputs(tmp_path, {"a.txt": "old a"}, force=False)
+    real_replace = os.replace
+    calls = 0
+
+    def replace(src: Any, dst: Any) -> None:
+        nonlocal calls
+        calls += 1
+        if calls >= 2:
+            raise OSError("disk gone")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    with pytest.raises(dc.DiscoverageIOError, match="could not all be put back") as err:
+        atomic.write_outputs(tmp_path, {"a.txt": "new a"}, force=True)
+    monkeypatch.undo()
+    assert "the earlier file, if any, is at" in str(err.value)
+    assert not (tmp_path / "a.txt").exists()
+    (staging,) = [p for p in tmp_path.iterdir() if p.name.startswith(atomic.STAGING_PREFIX)]
+    assert (staging / "old" / "a.txt").read_text() == "old a"
+    assert len(atomic.recover(tmp_path)) == 1
+    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {"a.txt": "old a"}

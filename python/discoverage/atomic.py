@@ -149,6 +149,7 @@ def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> l
         raise
     written = [out / name for name in files]
     failure: BaseException | None = None
+    undone = True  # whether a failed write was undone whole
     with _interrupts_held() as held:
         plan: Plan = {}
         try:
@@ -165,6 +166,7 @@ def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> l
             failure = e
             left = _roll_back(out, staging.path, plan)
             if left:
+                undone = False
                 staging.release()  # kept, with its journal, for the next run to restore
                 failure = DiscoverageIOError(
                     f"{out}: cannot write the results: {_reason(e)}; and the earlier files "
@@ -177,7 +179,7 @@ def write_outputs(out: Path, files: Mapping[str, str | bytes], force: bool) -> l
         else:
             staging.discard()
     if failure is not None:
-        if held.interrupted and not isinstance(failure, (KeyboardInterrupt, DiscoverageIOError)):
+        if held.interrupted and undone and not isinstance(failure, KeyboardInterrupt):
             try:
                 held.deliver(None)  # the Ctrl-C, after the rollback: nothing was written
             except BaseException as interrupt:
