@@ -51,6 +51,6 @@ pub use objective::HeadingMode;
 pub use partition::{ConvexPartition, MotionLimits, Partition};
 pub use planner::{Action, Lloyd, Planner, View};
 pub use scenario::{RobotStart, Scenario, PRESETS};
-pub use sensing::{DiscSensor, Seen, Sensor, Truth};
+pub use sensing::{DiscSensor, LosSensor, Seen, Sensor, Truth};
 pub use simulation::{Parts, PhaseTimes, RunRecord, Simulation};
 pub use world::{EndLimits, EndReason, History, IterationMetrics, Summary, World};

@@ -6,7 +6,7 @@
 //! slot into the world unchanged.
 
 use crate::geometry::Vec2;
-use crate::grid::{state, GridMap};
+use crate::grid::{state, GridMap, GridSpec};
 
 /// What is really there, against which the belief is revealed.
 #[derive(Clone, Debug)]
@@ -137,4 +137,352 @@ impl Sensor for DiscSensor {
             }
         }
     }
+}
+
+/// Line of sight on the grid: a cell within `radius` metres (the disc of [`DiscSensor`], the
+/// same tolerance [`EPS_SENSE`]) is seen when the straight segment from the robot's position
+/// to the cell's centre crosses no obstacle cell of the truth ([`segment_clear`]: an exact
+/// grid traversal, not sampled rays). An obstacle cell is seen (and marked `OBSTACLE`) when
+/// the segment to its centre crosses no other obstacle cell.
+///
+/// With [`Truth::KnownBorder`] the truth has no obstacle inside the region, which is convex:
+/// a segment between two of its points never leaves it, so nothing occludes and the sensor
+/// sees exactly what [`DiscSensor`] sees (the border's obstacle cells are outside the
+/// region, not walls).
+///
+/// Cost per call: one traversal of at most `radius / resolution + 2` cells for each cell of
+/// the disc that is still unknown in the belief (known cells are skipped without one), and
+/// a traversal stops at the first obstacle it meets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LosSensor {
+    /// Vision radius r, metres.
+    pub radius: f64,
+}
+
+impl Sensor for LosSensor {
+    fn sense(&self, truth: &Truth, grid: &mut GridMap, position: Vec2, seen: &mut Seen) {
+        let map = match truth {
+            Truth::KnownBorder => {
+                return DiscSensor {
+                    radius: self.radius,
+                }
+                .sense(truth, grid, position, seen)
+            }
+            Truth::Map(map) => map,
+        };
+        let r = self.radius;
+        let r2 = r * r * (1.0 + EPS_SENSE);
+        let spec = *grid.spec();
+        if map.spec() != &spec {
+            return; // World::new refuses such a truth; nothing to see on another grid.
+        }
+        let reach = Vec2::new(r, r) * (1.0 + 1e-9);
+        let Some(((x0, x1), (y0, y1))) = spec.cell_range(position - reach, position + reach) else {
+            return;
+        };
+        let from = grid_units(&spec, position);
+        let truth_states = map.states();
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let blocked = |ix: i64, iy: i64| {
+            ix < 0
+                || iy < 0
+                || ix >= nx
+                || iy >= ny
+                || truth_states[(iy * nx + ix) as usize] == state::OBSTACLE
+        };
+        let states = grid.states_mut();
+        for iy in y0..=y1 {
+            let dy = spec.centre_of(0, iy).y - position.y;
+            let dy2 = dy * dy;
+            for ix in x0..=x1 {
+                // The same products as the disc sensor's, so the same cells are in reach.
+                let dx = spec.centre_of(ix, 0).x - position.x;
+                let c = iy * spec.nx + ix;
+                let s = states[c];
+                if dx * dx + dy2 <= r2
+                    && (s == state::UNKNOWN || s == state::FRONTIER)
+                    && segment_clear(
+                        from,
+                        Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5),
+                        false,
+                        &blocked,
+                    )
+                {
+                    states[c] = truth_states[c];
+                    if truth_states[c] == state::OBSTACLE {
+                        seen.obstacle.push(c as u32);
+                    } else {
+                        states[c] = state::FREE;
+                        seen.free.push(c as u32);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// One piece of a segment's passage through the grid (grid units: cell `(i, j)` is the
+/// square `[i, i + 1) x [j, j + 1)`): from parameter `t` on (0 at the start, 1 at the end)
+/// the segment is in the cell `a`, or, when `a != b`, it touches the two cells `a` and `b`
+/// only where they meet: passing exactly through a grid corner between the two side cells
+/// `a` and `b`, or running along the edge between them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Passage {
+    /// A cell, `(column, row)`, possibly outside the grid.
+    pub a: (i64, i64),
+    /// The same cell, or the second cell touched.
+    pub b: (i64, i64),
+    /// Where the piece starts, as a fraction of the segment, in [0, 1].
+    pub t: f64,
+}
+
+/// Whether the segment from `from` to `to` (grid units) crosses no blocked cell: its pieces
+/// ([`walk_segment`]) are each clear, a piece of one cell when the cell is not blocked, a
+/// piece that touches two cells where they meet when not both are blocked.
+///
+/// **Touching (choice).** The segment is blocked where it enters a blocked cell's interior,
+/// where it passes exactly through a grid corner between two diagonal blocked cells (a
+/// diagonal wall has no gap), and where it runs along the edge between two blocked cells; a
+/// segment that only touches one blocked cell (through a corner of it, or along one of its
+/// edges) is clear. With `check_last` false the cell holding `to` is not tested (a sensor
+/// sees an obstacle cell whose centre it reaches; a path may end at a frontier cell).
+/// `blocked` gets cells outside the grid too: answer `true` there. A non-finite end point
+/// blocks.
+#[inline]
+pub fn segment_clear(
+    from: Vec2,
+    to: Vec2,
+    check_last: bool,
+    blocked: &impl Fn(i64, i64) -> bool,
+) -> bool {
+    let last = end_cell(from, to);
+    walk_segment(from, to, |p| {
+        if p.a == p.b {
+            (!check_last && p.a == last) || !blocked(p.a.0, p.a.1)
+        } else {
+            !(blocked(p.a.0, p.a.1) && blocked(p.b.0, p.b.1))
+        }
+    })
+}
+
+/// The cell in which a segment from `from` ends at `to`: the one it arrives in (a point on
+/// a grid line belongs to the cell the segment comes from).
+#[inline]
+pub fn end_cell(from: Vec2, to: Vec2) -> (i64, i64) {
+    let coordinate = |a: f64, b: f64| -> i64 {
+        if b > a {
+            b.ceil() as i64 - 1
+        } else {
+            b.floor() as i64
+        }
+    };
+    (coordinate(from.x, to.x), coordinate(from.y, to.y))
+}
+
+/// Walks the segment from `from` to `to` (grid units) through the grid, calling `visit` on
+/// each [`Passage`] in order, and stops as soon as `visit` returns `false`; returns whether
+/// it went to the end. An exact supercover traversal (Amanatides and Woo): every cell whose
+/// interior the segment crosses, and at each grid corner it passes exactly through, the two
+/// side cells it touches there. Which line comes first is decided by comparing products
+/// `(distance to the next x line) · |dy|` against `(distance to the next y line) · |dx|`, so
+/// that corners are found exactly where those products are exact (cell centres and grid
+/// points in moderate grids). A segment along a grid line touches the cells on both sides
+/// of it, in pairs. At most `|Δcolumns| + |Δrows| + 1` cell pieces; a non-finite end point
+/// gives one piece, the cell `(i64::MIN, i64::MIN)`.
+pub fn walk_segment(from: Vec2, to: Vec2, mut visit: impl FnMut(Passage) -> bool) -> bool {
+    let piece = |a: (i64, i64), b: (i64, i64), t: f64| Passage {
+        a,
+        b,
+        t: t.clamp(0.0, 1.0),
+    };
+    const LIMIT: f64 = (1u64 << 52) as f64;
+    if ![from.x, from.y, to.x, to.y]
+        .iter()
+        .all(|v| v.is_finite() && v.abs() < LIMIT)
+    {
+        let nowhere = (i64::MIN, i64::MIN);
+        return visit(piece(nowhere, nowhere, 0.0));
+    }
+    let (dx, dy) = (to.x - from.x, to.y - from.y);
+    // Along a grid line: the cells on both sides, in pairs, and the diagonal pairs at each
+    // corner passed.
+    let along_x_line = dx == 0.0 && from.x == from.x.floor();
+    let along_y_line = dy == 0.0 && from.y == from.y.floor();
+    if along_x_line || along_y_line {
+        if dx == 0.0 && dy == 0.0 {
+            // A point on a line: it touches the cells around it.
+            let (x, y) = (from.x.floor() as i64, from.y.floor() as i64);
+            let (xl, yl) = (
+                if along_x_line { x - 1 } else { x },
+                if along_y_line { y - 1 } else { y },
+            );
+            return visit(piece((xl, yl), (x, y), 0.0)) && visit(piece((x, yl), (xl, y), 0.0));
+        }
+        return walk_along_line(from, to, along_x_line, visit);
+    }
+    let sx: i64 = if dx > 0.0 {
+        1
+    } else if dx < 0.0 {
+        -1
+    } else {
+        0
+    };
+    let sy: i64 = if dy > 0.0 {
+        1
+    } else if dy < 0.0 {
+        -1
+    } else {
+        0
+    };
+    // The first cell is the one the segment leaves its start into.
+    let first = |a: f64, d: f64| -> i64 {
+        if d < 0.0 {
+            a.ceil() as i64 - 1
+        } else {
+            a.floor() as i64
+        }
+    };
+    let (mut ix, mut iy) = (first(from.x, dx), first(from.y, dy));
+    let (ex, ey) = if sx == 0 && sy == 0 {
+        (ix, iy)
+    } else {
+        let (ex, ey) = end_cell(from, to);
+        (if sx == 0 { ix } else { ex }, if sy == 0 { iy } else { ey })
+    };
+    if !visit(piece((ix, iy), (ix, iy), 0.0)) {
+        return false;
+    }
+    let (adx, ady) = (dx.abs(), dy.abs());
+    // Distances (along each axis) from the start to the next x and y grid lines.
+    let mut ax = if sx > 0 {
+        (ix + 1) as f64 - from.x
+    } else {
+        from.x - ix as f64
+    };
+    let mut ay = if sy > 0 {
+        (iy + 1) as f64 - from.y
+    } else {
+        from.y - iy as f64
+    };
+    while (ix, iy) != (ex, ey) {
+        // Never past the end cell in either axis: then only the other axis moves, which
+        // also bounds the walk whatever the rounding.
+        let order = if ix == ex {
+            std::cmp::Ordering::Greater
+        } else if iy == ey {
+            std::cmp::Ordering::Less
+        } else {
+            (ax * ady).total_cmp(&(ay * adx))
+        };
+        match order {
+            std::cmp::Ordering::Less => {
+                let t = ax / adx;
+                ix += sx;
+                ax += 1.0;
+                if !visit(piece((ix, iy), (ix, iy), t)) {
+                    return false;
+                }
+            }
+            std::cmp::Ordering::Greater => {
+                let t = ay / ady;
+                iy += sy;
+                ay += 1.0;
+                if !visit(piece((ix, iy), (ix, iy), t)) {
+                    return false;
+                }
+            }
+            std::cmp::Ordering::Equal => {
+                // Exactly through a corner: the two side cells meet there.
+                let t = ax / adx;
+                if !visit(piece((ix + sx, iy), (ix, iy + sy), t)) {
+                    return false;
+                }
+                ix += sx;
+                iy += sy;
+                ax += 1.0;
+                ay += 1.0;
+                if !visit(piece((ix, iy), (ix, iy), t)) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// [`walk_segment`] for a segment on the vertical grid line `x = from.x` (`vertical`) or the
+/// horizontal line `y = from.y`.
+fn walk_along_line(
+    from: Vec2,
+    to: Vec2,
+    vertical: bool,
+    mut visit: impl FnMut(Passage) -> bool,
+) -> bool {
+    // Work in (u along the line, w across it); cells are (w - 1 | w, row of u).
+    let (u0, u1, w) = if vertical {
+        (from.y, to.y, from.x as i64)
+    } else {
+        (from.x, to.x, from.y as i64)
+    };
+    let cell = |side: i64, row: i64| if vertical { (side, row) } else { (row, side) };
+    let s: i64 = if u1 > u0 { 1 } else { -1 };
+    let mut row = if s > 0 {
+        u0.floor() as i64
+    } else {
+        u0.ceil() as i64 - 1
+    };
+    let end = if s > 0 {
+        u1.ceil() as i64 - 1
+    } else {
+        u1.floor() as i64
+    };
+    let length = (u1 - u0).abs();
+    let mut next = if s > 0 {
+        (row + 1) as f64 - u0
+    } else {
+        u0 - row as f64
+    };
+    if !visit(Passage {
+        a: cell(w - 1, row),
+        b: cell(w, row),
+        t: 0.0,
+    }) {
+        return false;
+    }
+    while row != end {
+        let t = (next / length).clamp(0.0, 1.0);
+        // The corner between this row and the next: its two diagonal pairs.
+        let (r0, r1) = (row, row + s);
+        if !visit(Passage {
+            a: cell(w - 1, r0),
+            b: cell(w, r1),
+            t,
+        }) || !visit(Passage {
+            a: cell(w, r0),
+            b: cell(w - 1, r1),
+            t,
+        }) {
+            return false;
+        }
+        row += s;
+        next += 1.0;
+        if !visit(Passage {
+            a: cell(w - 1, row),
+            b: cell(w, row),
+            t,
+        }) {
+            return false;
+        }
+    }
+    true
+}
+
+/// `p` in grid units of `spec`: `(p - origin) / resolution`, so that cell `(i, j)` is the
+/// square `[i, i + 1) x [j, j + 1)` and its centre is `(i + 0.5, j + 0.5)` exactly.
+#[inline]
+pub fn grid_units(spec: &GridSpec, p: Vec2) -> Vec2 {
+    Vec2::new(
+        (p.x - spec.origin.x) / spec.resolution,
+        (p.y - spec.origin.y) / spec.resolution,
+    )
 }
