@@ -278,7 +278,7 @@ impl Controller {
         };
         let mut actions = Vec::with_capacity(positions.len());
         self.planner.clone().plan(&view, &mut actions)?;
-        let moves = motion::moves(&actions, positions, headings, params.speed);
+        let moves = motion::moves_in(&actions, &partition, headings, params.speed);
         let next = motion::next_positions(&moves, &partition, &params.motion_limits());
         Ok(Decision::new(&moves, next, partition.take_cells(), owners))
     }

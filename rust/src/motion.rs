@@ -1,6 +1,8 @@
 //! The motion law of eq. 10 for every planner: an [`Action`] becomes a step of length at
 //! most `speed`, cut short where it would leave the robot's motion region
-//! (`docs/algorithm.md` section 8).
+//! (`docs/algorithm.md` sections 8 and 13). A target is approached along the partition's
+//! shortest path to it ([`Partition::waypoint`]): the straight line in the convex
+//! partition, the first segment of the path around the walls in the geodesic one.
 
 use std::f64::consts::PI;
 
@@ -57,6 +59,22 @@ impl Move {
                     to_target: true,
                 }
             }
+        }
+    }
+}
+
+impl Move {
+    /// [`Move::new`] for a robot that reaches its target along a path whose first vertex is
+    /// `waypoint`: the step goes toward the waypoint (at most `speed`, and no farther than
+    /// the waypoint), the move's target stays the action's. A heading action ignores the
+    /// waypoint; a waypoint equal to the target gives [`Move::new`] exactly.
+    pub fn via(action: Action, p: Vec2, previous: f64, speed: f64, waypoint: Vec2) -> Move {
+        match action {
+            Action::Target(target) if waypoint != target => Move {
+                target,
+                ..Move::new(Action::Target(waypoint), p, previous, speed)
+            },
+            _ => Move::new(action, p, previous, speed),
         }
     }
 }
@@ -140,12 +158,34 @@ pub fn actions_from(
     }
 }
 
-/// The moves of robots at `positions` with `headings` for `actions`, at `speed`.
+/// The moves of robots at `positions` with `headings` for `actions`, at `speed`, each
+/// target approached along the straight line.
 pub fn moves(actions: &[Action], positions: &[Vec2], headings: &[f64], speed: f64) -> Vec<Move> {
     actions
         .iter()
         .zip(positions.iter().zip(headings))
         .map(|(&a, (&p, &h))| Move::new(a, p, h, speed))
+        .collect()
+}
+
+/// The moves of the robots of `partition` (at its positions) with `headings` for
+/// `actions`, at `speed`: a target is approached toward the first vertex of the
+/// partition's path to it ([`Partition::waypoint`]; for the convex partition the target
+/// itself, so the same moves as [`moves`]).
+pub fn moves_in(
+    actions: &[Action],
+    partition: &dyn Partition,
+    headings: &[f64],
+    speed: f64,
+) -> Vec<Move> {
+    actions
+        .iter()
+        .zip(partition.positions().iter().zip(headings))
+        .enumerate()
+        .map(|(i, (&a, (&p, &h)))| match a {
+            Action::Target(target) => Move::via(a, p, h, speed, partition.waypoint(i, target)),
+            Action::Heading(_) => Move::new(a, p, h, speed),
+        })
         .collect()
 }
 

@@ -284,7 +284,12 @@ impl Simulation {
         [partition, ownership, heading]: [f64; 3],
     ) -> Option<EndReason> {
         let world = &self.world;
-        let moves = motion::moves(actions, world.positions(), world.headings(), self.speed);
+        let moves = motion::moves_in(
+            actions,
+            self.partition.as_ref(),
+            world.headings(),
+            self.speed,
+        );
         let next = motion::next_positions(&moves, self.partition.as_ref(), &self.limits);
         let motion_time = clock.lap();
         // The cells stay with the partition ([`Simulation::cells`]): no copy per iteration.

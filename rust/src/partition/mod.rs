@@ -79,4 +79,12 @@ pub trait Partition: Send + Sync {
     fn apparent_point(&self, _i: usize, q: Vec2) -> Vec2 {
         q
     }
+
+    /// The point robot `i` drives toward on its way to `target` (a target action): the
+    /// first vertex of its shortest path there. The straight line by default, so the
+    /// target itself; a partition with walls answers the first corner of the path around
+    /// them.
+    fn waypoint(&self, _i: usize, target: Vec2) -> Vec2 {
+        target
+    }
 }
