@@ -188,6 +188,11 @@ impl Planner for DisCoverage {
                 let mut q = spec.centre(view.frontier[k] as usize);
                 if !euclidean {
                     q = view.partition.apparent_point(i, q);
+                    // A cell no path reaches (a non-finite point) cannot be explored from
+                    // here: it is left out, not driven at in a straight line.
+                    if !(q.x.is_finite() && q.y.is_finite()) {
+                        continue;
+                    }
                 }
                 objective.push_log(p, q, view.log_weight(k), sigma);
             }

@@ -48,7 +48,7 @@ pub use error::{Error, Result};
 pub use geometry::{ConvexPolygon, ConvexRegion, Vec2};
 pub use grid::{GridMap, GridSpec, Neighbourhood};
 pub use objective::HeadingMode;
-pub use partition::{ConvexPartition, MotionLimits, Partition};
+pub use partition::{ConvexPartition, GeodesicOptions, GeodesicPartition, MotionLimits, Partition};
 pub use planner::{Action, Lloyd, Planner, View};
 pub use scenario::{RobotStart, Scenario, PRESETS};
 pub use sensing::{DiscSensor, LosSensor, Seen, Sensor, Truth};

@@ -16,9 +16,11 @@
 //! (ties to the lowest index), found through the bucket index [`RobotIndex`].
 
 mod convex;
+mod geodesic;
 mod voronoi;
 
 pub use convex::ConvexPartition;
+pub use geodesic::{GeodesicOptions, GeodesicPartition};
 pub use voronoi::{voronoi_cells, voronoi_cells_indexed, Cell, RobotIndex, PARALLEL_MIN_ROBOTS};
 
 use crate::density::Density;
@@ -76,6 +78,7 @@ pub trait Partition: Send + Sync {
 
     /// The point at the path's length from robot `i`, in the direction of the path's first
     /// segment, toward the cell centre `q`: `q` itself where the straight line is the path.
+    /// A non-finite point where no path reaches `q` (the planner then leaves the cell out).
     fn apparent_point(&self, _i: usize, q: Vec2) -> Vec2 {
         q
     }

@@ -1,0 +1,1463 @@
+//! The geodesic partition: each robot owns the grid cells to which it has the shortest path
+//! around the known obstacles (`docs/algorithm.md` sections 10-13).
+//!
+//! Paths are any-angle: straight segments between the robot, corners of obstacle cells and
+//! the cell, so a path's length is (within the corner offset below) the exact shortest path
+//! around the obstacle squares, not a length on grid moves, and its first segment points
+//! anywhere, not in one of eight directions.
+//!
+//! The labelling of one update, for robots `p_0 .. p_{N-1}` on the belief:
+//!
+//! 1. **Straight sight (exact).** Every cell gets its Euclidean-nearest robot, exactly as
+//!    [`ConvexPartition::assign`] gives it (smallest `dx*dx + dy*dy`, ties to the lowest
+//!    index). When the segment from that robot to the cell's centre crosses no occluding
+//!    cell ([`segment_clear`]), that robot owns the cell with the Euclidean distance: no
+//!    path to the cell can be shorter than a straight line, nor can another robot's, so the
+//!    label is final. On a map without occluding cells this is the whole labelling, and the
+//!    cells are exactly the Voronoi cells of the convex partition.
+//! 2. **Around corners.** The other cells are labelled by a multi-source label-correcting
+//!    search seeded with the final cells (a bucket queue on path length, buckets of half a
+//!    cell). Each cell keeps an *apex*: the last vertex of its path (a robot, or a corner of
+//!    an obstacle), the length to that apex and its owner. A cell passes its apex on to a
+//!    neighbour when the segment from the apex to the neighbour's centre is clear (the
+//!    line-of-sight parent relaxation of Theta*); where it is not, the path bends at a
+//!    convex obstacle corner of either cell (a grid point where exactly one of the four
+//!    cells around occludes) that the apex sees and from which the neighbour's centre is
+//!    in sight. A cell improved is queued again, so
+//!    the search converges to the shortest paths it can build whatever the order within a
+//!    bucket.
+//!
+//! A corner apex sits `CORNER_OFFSET` (a thousandth of a cell) off the grid point, into the
+//! free cell diagonally opposite the obstacle: a robot sent to it stands in free space from
+//! which it sees both sides of the corner, so it never stops on an obstacle's boundary.
+//! Path lengths are longer than the exact ones by at most that offset per bend.
+
+use rayon::prelude::*;
+
+use super::{ConvexPartition, MotionLimits, Partition};
+use crate::density::Density;
+use crate::frontier::FrontierCache;
+use crate::geometry::{distance_sq, ConvexRegion, HalfPlane, Vec2};
+use crate::grid::{state, GridMap, GridSpec};
+use crate::sensing::{end_cell, grid_units, segment_clear, walk_segment};
+
+/// Options of the geodesic model.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GeodesicOptions {
+    /// Paths only through known free space: unknown cells occlude and are not passed
+    /// through (a frontier cell is still the end of a path). Off by default: unknown cells
+    /// count as free (the freespace assumption of planning in unknown terrain), so that on
+    /// an obstacle-free convex map the cells are exactly the Voronoi cells.
+    pub known_only: bool,
+    /// Clearance of the paths at obstacle corners, metres (0 by default): a path bends that
+    /// far off each of the corner's two faces, so that a robot of this radius following it
+    /// does not touch the corner. Set it to the robot radius of the motion limits; at most
+    /// half a cell is used (a robot wider than a cell does not pass a one-cell door anyway).
+    pub clearance: f64,
+}
+
+/// No robot, no corner.
+const NONE: u32 = u32::MAX;
+/// Apex codes with this bit are robots (the low bits the index); the others are corners
+/// (an index into the corner table).
+const ROBOT: u32 = 1 << 31;
+/// How far a corner apex sits off its grid point beyond the clearance, grid units (along
+/// each axis).
+const CORNER_OFFSET: f64 = 1e-3;
+/// How far short of a cell it may not enter a cut stops, grid units (along the axis
+/// crossed), so that rounding never puts a robot inside it.
+const MOTION_MARGIN: f64 = 1e-6;
+/// Bucket width of the search queue, cells.
+const BUCKET_CELLS: f64 = 0.5;
+/// Buckets of the circular queue (a candidate is within two cells of the length of the
+/// cell it comes from, so a window of 32 cells is never outrun; a farther key waits in the
+/// last bucket, which changes the order only, not the result).
+const RING: usize = 64;
+
+/// Cell flags (one byte per cell, rebuilt per update).
+mod flag {
+    /// Blocks sight and paths: a known obstacle inside the region (and, with
+    /// `known_only`, an unknown cell).
+    pub const OCCLUDES: u8 = 1;
+    /// Gets a path: a passable cell, or a frontier cell as a path's end (`known_only`).
+    pub const LABELLED: u8 = 2;
+    /// Paths go on through it.
+    pub const EXPANDS: u8 = 4;
+    /// A robot may not enter it: a known obstacle inside the region, or an unknown cell.
+    pub const FORBIDDEN: u8 = 8;
+    /// Labelled in the straight-sight pass: exact and final.
+    pub const FINAL: u8 = 16;
+    /// Queued as a seed of the search.
+    pub const SEED: u8 = 32;
+}
+
+/// A corner apex: a grid point where one of the four cells around occludes.
+#[derive(Clone, Copy, Debug)]
+struct Corner {
+    /// The grid point.
+    point: (i64, i64),
+    /// The apex, grid units (off the grid point by the corner offset).
+    at: Vec2,
+    /// The apex, metres.
+    metres: Vec2,
+    /// Length of the best path to it, metres.
+    length: f64,
+    /// The previous vertex of that path (an apex code).
+    parent: u32,
+    /// The robot at its start.
+    owner: u32,
+    /// The path's first corner after the robot (index into the corner table).
+    first: u32,
+}
+
+/// The geodesic cells of the robots on the belief grid, with any-angle path lengths and
+/// first waypoints (module documentation; `docs/algorithm.md` sections 10-13).
+///
+/// Built on the convex Voronoi partition of a region ([`GeodesicPartition::in_region`], the
+/// scenario's region: the belief's obstacle cells outside it are its border, not walls) or
+/// of the grid's rectangle ([`GeodesicPartition::new`], a map of its own: every obstacle
+/// cell is a wall). Where no occluding cell is in the way the answers are the convex
+/// partition's, bit for bit.
+#[derive(Clone, Debug)]
+pub struct GeodesicPartition {
+    options: GeodesicOptions,
+    /// The region given, if any (else the grid's rectangle, built at the first update).
+    region: Option<ConvexRegion>,
+    /// The Euclidean partition underneath (the region's or the rectangle's Voronoi cells).
+    inner: Option<ConvexPartition>,
+    spec: Option<GridSpec>,
+    /// Per cell: whether its centre lies outside the region (border, not wall).
+    border: Vec<bool>,
+    /// Robot positions, grid units.
+    at: Vec<Vec2>,
+    flags: Vec<u8>,
+    /// Path length per cell, metres (infinite where no path reaches).
+    dist: Vec<f64>,
+    /// Owner per cell (`NONE` where no path reaches).
+    owner: Vec<u32>,
+    /// Apex code per cell.
+    apex: Vec<u32>,
+    corners: Vec<Corner>,
+    /// Per grid point `Y * (nx + 1) + X`: its index in `corners`, or `NONE`.
+    corner_slot: Vec<u32>,
+    /// The labelled cells of each robot: `by_owner[start[i]..start[i + 1]]`, increasing.
+    start: Vec<usize>,
+    by_owner: Vec<u32>,
+    /// Per robot: whether its cell is exactly its Voronoi cell, every cell in sight.
+    euclidean: Vec<bool>,
+    /// Occluding cells of the last update.
+    occluders: usize,
+    /// How far a corner apex sits off its grid point along each axis, grid units.
+    offset: f64,
+    /// Whether the region is larger than the grid (a grid too small for a region's
+    /// tolerances): then the cells outside the grid stop the motion.
+    padded: bool,
+}
+
+impl GeodesicPartition {
+    /// The geodesic partition of a map of its own: every obstacle cell of the belief is a
+    /// wall, the grid's rectangle bounds the motion.
+    pub fn new(options: GeodesicOptions) -> GeodesicPartition {
+        GeodesicPartition::build(None, options)
+    }
+
+    /// The geodesic partition within the convex `region` (the belief is
+    /// [`GridMap::for_region`] of it): the belief's obstacle cells whose centre lies outside
+    /// the region are its border, which bounds the motion as in the convex partition and
+    /// occludes nothing (a segment between two points of a convex region stays in it);
+    /// obstacle cells inside the region are walls.
+    pub fn in_region(region: ConvexRegion, options: GeodesicOptions) -> GeodesicPartition {
+        GeodesicPartition::build(Some(region), options)
+    }
+
+    fn build(region: Option<ConvexRegion>, options: GeodesicOptions) -> GeodesicPartition {
+        GeodesicPartition {
+            options,
+            region,
+            inner: None,
+            spec: None,
+            border: Vec::new(),
+            at: Vec::new(),
+            flags: Vec::new(),
+            dist: Vec::new(),
+            owner: Vec::new(),
+            apex: Vec::new(),
+            corners: Vec::new(),
+            corner_slot: Vec::new(),
+            start: Vec::new(),
+            by_owner: Vec::new(),
+            euclidean: Vec::new(),
+            occluders: 0,
+            offset: CORNER_OFFSET,
+            padded: false,
+        }
+    }
+
+    /// The options.
+    pub fn options(&self) -> GeodesicOptions {
+        self.options
+    }
+
+    /// The owner of the cell with linear index `cell` after the last update, if a path
+    /// reaches it.
+    pub fn owner_of(&self, cell: usize) -> Option<usize> {
+        self.owner
+            .get(cell)
+            .filter(|&&o| o != NONE)
+            .map(|&o| o as usize)
+    }
+
+    /// The length of the owner's shortest path to the centre of `cell`, metres, if a path
+    /// reaches it.
+    pub fn path_length(&self, cell: usize) -> Option<f64> {
+        self.dist.get(cell).copied().filter(|d| d.is_finite())
+    }
+
+    /// The first vertex after the robot of the owner's path to `cell` (metres): the cell's
+    /// centre where the straight line is the path. `None` where no path reaches.
+    pub fn first_waypoint(&self, cell: usize) -> Option<Vec2> {
+        let spec = self.spec?;
+        let apex = *self.apex.get(cell)?;
+        if apex == NONE {
+            None
+        } else if apex & ROBOT != 0 {
+            Some(spec.centre(cell))
+        } else {
+            Some(self.corners[self.corners[apex as usize].first as usize].metres)
+        }
+    }
+
+    /// The vertices of the owner's path to `cell`, metres: the robot's position, the corners
+    /// it bends at, the cell's centre. Empty where no path reaches.
+    pub fn path(&self, cell: usize) -> Vec<Vec2> {
+        let (Some(spec), Some(inner)) = (&self.spec, &self.inner) else {
+            return Vec::new();
+        };
+        let Some(&apex) = self.apex.get(cell).filter(|&&a| a != NONE) else {
+            return Vec::new();
+        };
+        let mut out = vec![spec.centre(cell)];
+        let mut a = apex;
+        // A parent is always shorter, so the chain ends; bounded anyway.
+        for _ in 0..=self.corners.len() {
+            if a & ROBOT != 0 {
+                out.push(inner.positions()[(a & !ROBOT) as usize]);
+                break;
+            }
+            let k = &self.corners[a as usize];
+            out.push(k.metres);
+            a = k.parent;
+        }
+        out.reverse();
+        out
+    }
+
+    /// The length of the shortest path found to the convex obstacle corner at grid point
+    /// `(x, y)` (column and row of the point, `0..=nx` and `0..=ny`), metres, and its owner;
+    /// `None` where no path reached it or the point is no convex corner.
+    pub fn corner_path_length(&self, x: usize, y: usize) -> Option<(f64, usize)> {
+        let spec = self.spec?;
+        if x > spec.nx || y > spec.ny {
+            return None;
+        }
+        let slot = *self.corner_slot.get(y * (spec.nx + 1) + x)?;
+        let k = self.corners.get(slot as usize)?;
+        k.length.is_finite().then_some((k.length, k.owner as usize))
+    }
+
+    /// Whether robot `i`'s cell was exactly its Voronoi cell at the last update, with every
+    /// one of its cells in straight sight (then its centroid is the convex partition's).
+    pub fn is_voronoi_cell(&self, i: usize) -> bool {
+        self.euclidean.get(i).copied().unwrap_or(false)
+    }
+
+    /// Sets up the per-grid state when the grid is new.
+    fn prepare(&mut self, spec: &GridSpec) {
+        if self.spec.as_ref() == Some(spec) && self.inner.is_some() {
+            return;
+        }
+        let region = match &self.region {
+            Some(r) => Some(r.clone()),
+            None => {
+                // The grid's rectangle; for a grid too small for a region's tolerances, a
+                // larger one (the cells outside the grid stop every move anyway).
+                let (o, w, h) = (
+                    spec.origin,
+                    spec.nx as f64 * spec.resolution,
+                    spec.ny as f64 * spec.resolution,
+                );
+                let rect = |w: f64, h: f64| {
+                    ConvexRegion::new(&[
+                        [o.x, o.y],
+                        [o.x + w, o.y],
+                        [o.x + w, o.y + h],
+                        [o.x, o.y + h],
+                    ])
+                };
+                let exact = rect(w, h);
+                self.padded = exact.is_err();
+                exact.or_else(|_| rect(w.max(1.0), h.max(1.0))).ok()
+            }
+        };
+        let Some(region) = region else {
+            self.inner = None;
+            return;
+        };
+        self.border = match &self.region {
+            Some(r) => (0..spec.len())
+                .map(|c| !r.contains(spec.centre(c)))
+                .collect(),
+            None => vec![false; spec.len()],
+        };
+        self.inner = Some(ConvexPartition::new(region));
+        self.spec = Some(*spec);
+        self.corner_slot = vec![NONE; (spec.nx + 1) * (spec.ny + 1)];
+        self.corners.clear();
+    }
+
+    /// Whether cell `(ix, iy)` occludes (cells outside the grid do).
+    #[inline]
+    fn occludes(&self, ix: i64, iy: i64) -> bool {
+        let Some(spec) = &self.spec else { return true };
+        ix < 0
+            || iy < 0
+            || ix >= spec.nx as i64
+            || iy >= spec.ny as i64
+            || self.flags[iy as usize * spec.nx + ix as usize] & flag::OCCLUDES != 0
+    }
+
+    /// Whether the segment between two points (grid units) is clear of occluding cells,
+    /// the cell at `to` left out unless `check_last`.
+    #[inline]
+    fn sees(&self, from: Vec2, to: Vec2, check_last: bool) -> bool {
+        self.occluders == 0 || segment_clear(from, to, check_last, &|x, y| self.occludes(x, y))
+    }
+
+    /// The first occluding cell on the segment between two points (grid units), the cell
+    /// at `to` left out; `None` where the segment is clear.
+    fn blocker(&self, from: Vec2, to: Vec2) -> Option<(i64, i64)> {
+        if self.occluders == 0 {
+            return None;
+        }
+        let last = end_cell(from, to);
+        let mut found = None;
+        walk_segment(from, to, |p| {
+            let blocked = if p.a == p.b {
+                p.a != last && self.occludes(p.a.0, p.a.1)
+            } else {
+                self.occludes(p.a.0, p.a.1) && self.occludes(p.b.0, p.b.1)
+            };
+            if blocked {
+                found = Some(p.a);
+            }
+            !blocked
+        });
+        found
+    }
+
+    /// The apex's position (grid units and metres) and its path length.
+    #[inline]
+    fn apex_geometry(&self, apex: u32, positions: &[Vec2]) -> (Vec2, Vec2, f64) {
+        if apex & ROBOT != 0 {
+            let i = (apex & !ROBOT) as usize;
+            (self.at[i], positions[i], 0.0)
+        } else {
+            let c = &self.corners[apex as usize];
+            (c.at, c.metres, c.length)
+        }
+    }
+
+    #[inline]
+    fn apex_owner(&self, apex: u32) -> u32 {
+        if apex & ROBOT != 0 {
+            apex & !ROBOT
+        } else {
+            self.corners[apex as usize].owner
+        }
+    }
+
+    /// The straight-sight pass and the search (module documentation).
+    fn label(&mut self, belief: &GridMap, positions: &[Vec2]) {
+        let Some(spec) = self.spec else { return };
+        let Some(inner) = self.inner.as_mut() else {
+            return;
+        };
+        inner.update(belief, positions);
+        let n = positions.len();
+        let len = spec.len();
+        let known_only = self.options.known_only;
+        let clearance = self.options.clearance / spec.resolution;
+        self.offset = CORNER_OFFSET
+            + if clearance.is_finite() && clearance > 0.0 {
+                clearance.min(0.5)
+            } else {
+                0.0
+            };
+        self.at = positions.iter().map(|&p| grid_units(&spec, p)).collect();
+        // Cell classes from the belief.
+        self.flags.clear();
+        self.flags.reserve(len);
+        let mut occluders = 0;
+        for (c, &s) in belief.states().iter().enumerate() {
+            let f = match s {
+                state::OBSTACLE if self.border[c] => 0,
+                state::OBSTACLE => flag::OCCLUDES | flag::FORBIDDEN,
+                state::FREE => flag::LABELLED | flag::EXPANDS,
+                state::FRONTIER if known_only => flag::OCCLUDES | flag::LABELLED | flag::FORBIDDEN,
+                _ if known_only => flag::OCCLUDES | flag::FORBIDDEN,
+                _ => flag::LABELLED | flag::EXPANDS | flag::FORBIDDEN,
+            };
+            occluders += (f & flag::OCCLUDES != 0) as usize;
+            self.flags.push(f);
+        }
+        self.occluders = occluders;
+        // 1. Straight sight from the Euclidean-nearest robot.
+        let labelled: Vec<u32> = (0..len as u32)
+            .filter(|&c| self.flags[c as usize] & flag::LABELLED != 0)
+            .collect();
+        let Some(inner) = self.inner.as_ref() else {
+            return;
+        };
+        let nearest = inner.assign(&spec, &labelled, None);
+        let this = &*self;
+        let sight = |(&c, &o): (&u32, &u32)| -> bool {
+            let (ix, iy) = (c as usize % spec.nx, c as usize / spec.nx);
+            (o as usize) < n
+                && this.sees(
+                    this.at[o as usize],
+                    Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5),
+                    false,
+                )
+        };
+        let in_sight: Vec<bool> = if self.occluders == 0 {
+            nearest.iter().map(|&o| (o as usize) < n).collect()
+        } else {
+            labelled
+                .par_iter()
+                .zip(nearest.par_iter())
+                .with_min_len(4096)
+                .map(sight)
+                .collect()
+        };
+        self.dist.clear();
+        self.dist.resize(len, f64::INFINITY);
+        self.owner.clear();
+        self.owner.resize(len, NONE);
+        self.apex.clear();
+        self.apex.resize(len, NONE);
+        self.reset_corners(&spec);
+        let mut voronoi = vec![0usize; n];
+        let mut pending = 0usize;
+        for ((&c, &o), &seen) in labelled.iter().zip(&nearest).zip(&in_sight) {
+            let c = c as usize;
+            if (o as usize) < n {
+                voronoi[o as usize] += 1;
+            }
+            if seen {
+                self.dist[c] = distance_sq(spec.centre(c), positions[o as usize]).sqrt();
+                self.owner[c] = o;
+                self.apex[c] = ROBOT | o;
+                self.flags[c] |= flag::FINAL;
+            } else {
+                pending += 1;
+            }
+        }
+        // 2. Around corners.
+        if pending > 0 {
+            self.search(&spec, positions, &labelled);
+        }
+        self.settle_owners();
+        // The cells of each robot (a counting sort), and which cells are Voronoi cells.
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        let mut in_sight_count = vec![0usize; n];
+        for &c in &labelled {
+            let o = self.owner[c as usize];
+            if o != NONE {
+                self.start[o as usize + 1] += 1;
+                if self.flags[c as usize] & flag::FINAL != 0 {
+                    in_sight_count[o as usize] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            self.start[i + 1] += self.start[i];
+        }
+        self.by_owner.clear();
+        self.by_owner.resize(self.start[n], 0);
+        let mut fill = self.start.clone();
+        for &c in &labelled {
+            let o = self.owner[c as usize];
+            if o != NONE {
+                self.by_owner[fill[o as usize]] = c;
+                fill[o as usize] += 1;
+            }
+        }
+        self.euclidean = (0..n)
+            .map(|i| {
+                let owned = self.start[i + 1] - self.start[i];
+                !known_only && voronoi[i] == in_sight_count[i] && owned == in_sight_count[i]
+            })
+            .collect();
+    }
+
+    /// Forgets the corners of the last update.
+    fn reset_corners(&mut self, spec: &GridSpec) {
+        let stride = spec.nx + 1;
+        for c in &self.corners {
+            let (x, y) = (c.point.0 as usize, c.point.1 as usize);
+            if let Some(s) = self.corner_slot.get_mut(y * stride + x) {
+                *s = NONE;
+            }
+        }
+        self.corners.clear();
+    }
+
+    /// Whether a candidate `(length, owner)` beats the label of `cell`.
+    #[inline]
+    fn improves(&self, cell: usize, length: f64, owner: u32) -> bool {
+        length < self.dist[cell] || (length == self.dist[cell] && owner < self.owner[cell])
+    }
+
+    /// The label-correcting search from the final cells into the others. Its nodes are the
+    /// cells and the convex corners; a queue entry below `len` is a cell, at or above it the
+    /// corner `entry - len`.
+    fn search(&mut self, spec: &GridSpec, positions: &[Vec2], labelled: &[u32]) {
+        let (nx, ny) = (spec.nx, spec.ny);
+        let cells = spec.len() as u32;
+        let mut queue = Buckets::new(BUCKET_CELLS * spec.resolution);
+        // Seeds: the final cells next to a pending one ...
+        for &c in labelled {
+            let c = c as usize;
+            if self.flags[c] & flag::FINAL != 0 {
+                continue;
+            }
+            let (cx, cy) = (c % nx, c / nx);
+            for (ddx, ddy) in EIGHT {
+                let (x, y) = (cx as i64 + ddx, cy as i64 + ddy);
+                if x < 0 || y < 0 || x >= nx as i64 || y >= ny as i64 {
+                    continue;
+                }
+                let m = y as usize * nx + x as usize;
+                if self.flags[m] & (flag::FINAL | flag::SEED | flag::EXPANDS)
+                    == flag::FINAL | flag::EXPANDS
+                {
+                    self.flags[m] |= flag::SEED;
+                    queue.push(m as u32, self.dist[m]);
+                }
+            }
+        }
+        // ... each robot's own cell ...
+        for (i, &p) in positions.iter().enumerate() {
+            let g = self.at[i];
+            if !(g.x >= 0.0 && g.y >= 0.0 && g.x < nx as f64 && g.y < ny as f64) {
+                continue;
+            }
+            let c = g.y as usize * nx + g.x as usize;
+            let f = self.flags[c];
+            if f & flag::LABELLED == 0 || f & flag::FINAL != 0 {
+                continue;
+            }
+            let d = distance_sq(spec.centre(c), p).sqrt();
+            if self.improves(c, d, i as u32) && self.sees(g, cell_centre(c, nx), false) {
+                self.set(c, d, ROBOT | i as u32);
+                queue.push(c as u32, d);
+            }
+        }
+        // ... and every convex corner: from its Euclidean-nearest robot where that one sees
+        // it (exact, as for a cell), and from the robot of each final cell around it.
+        for y in 0..=ny as i64 {
+            for x in 0..=nx as i64 {
+                let Some(away) = self.convex_corner(x, y) else {
+                    continue;
+                };
+                if let Some(inner) = &self.inner {
+                    let at = Vec2::new(x as f64, y as f64) + away * self.offset;
+                    let s = inner.index().nearest(spec.origin + at * spec.resolution);
+                    if s < positions.len() {
+                        self.offer_corner(
+                            spec,
+                            positions,
+                            ROBOT | s as u32,
+                            x,
+                            y,
+                            away,
+                            &mut queue,
+                        );
+                    }
+                }
+                for (cx, cy) in [(x - 1, y - 1), (x, y - 1), (x - 1, y), (x, y)] {
+                    if cx < 0 || cy < 0 || cx >= nx as i64 || cy >= ny as i64 {
+                        continue;
+                    }
+                    let c = cy as usize * nx + cx as usize;
+                    if self.flags[c] & flag::FINAL != 0 {
+                        self.offer_corner(spec, positions, self.apex[c], x, y, away, &mut queue);
+                    }
+                }
+            }
+        }
+        while let Some((node, length)) = queue.pop() {
+            if node >= cells {
+                let slot = (node - cells) as usize;
+                if length == self.corners[slot].length {
+                    self.expand_corner(spec, positions, slot, &mut queue);
+                }
+                continue;
+            }
+            let c = node as usize;
+            if length != self.dist[c] || self.flags[c] & flag::EXPANDS == 0 {
+                continue; // superseded, or the end of a path
+            }
+            self.expand(spec, positions, c, &mut queue);
+        }
+        for f in &mut self.flags {
+            *f &= !flag::SEED;
+        }
+    }
+
+    #[inline]
+    fn set(&mut self, cell: usize, length: f64, apex: u32) {
+        self.dist[cell] = length;
+        self.apex[cell] = apex;
+        self.owner[cell] = self.apex_owner(apex);
+    }
+
+    /// Offers cell `c`'s apex to each neighbour (where it sees the neighbour's centre) and
+    /// to each convex corner of `c` (where it sees the corner).
+    fn expand(&mut self, spec: &GridSpec, positions: &[Vec2], c: usize, queue: &mut Buckets) {
+        let (nx, ny) = (spec.nx, spec.ny);
+        let (cx, cy) = (c % nx, c / nx);
+        let apex = self.apex[c];
+        let owner = self.owner[c];
+        let (a_grid, a_metres, a_length) = self.apex_geometry(apex, positions);
+        for (ddx, ddy) in EIGHT {
+            let (x, y) = (cx as i64 + ddx, cy as i64 + ddy);
+            if x < 0 || y < 0 || x >= nx as i64 || y >= ny as i64 {
+                continue;
+            }
+            let m = y as usize * nx + x as usize;
+            let f = self.flags[m];
+            if f & flag::LABELLED == 0 || f & flag::FINAL != 0 {
+                continue;
+            }
+            let direct = a_length + (spec.centre(m) - a_metres).norm();
+            let centre = cell_centre(m, nx);
+            let target = (centre, spec.centre(m), false);
+            // The corners of c and m: a corner already reached may give m a shorter path
+            // than c's apex does, where the cell centres near the corner lie on the other
+            // side of an ownership boundary and so never carry it as their apex.
+            let mut extra = [(0, 0); 8];
+            for (k, (qx, qy)) in [(cx as i64, cy as i64), (x, y)].into_iter().enumerate() {
+                extra[4 * k..4 * k + 4].copy_from_slice(&[
+                    (qx, qy),
+                    (qx + 1, qy),
+                    (qx, qy + 1),
+                    (qx + 1, qy + 1),
+                ]);
+            }
+            let mut choice: Option<(f64, u32)> = None;
+            // (A bend of c's path is never shorter than its straight line.)
+            if self.improves(m, direct, owner) {
+                choice = match self.blocker(a_grid, centre) {
+                    None => Some((direct, apex)),
+                    // The path bends at a convex corner already reached around the obstacle
+                    // cell that blocks the straight line (where a shadow starts, however
+                    // far from the cells that border it).
+                    Some(b) => {
+                        let beat = (self.dist[m], self.owner[m]);
+                        self.best_bend(spec, Some(b), &extra, target, apex, beat)
+                    }
+                };
+            }
+            if self.near_corner(cx, cy) || self.near_corner(x as usize, y as usize) {
+                let beat = match choice {
+                    Some((l, a)) => (l, self.apex_owner(a)),
+                    None => (self.dist[m], self.owner[m]),
+                };
+                if let Some(better) = self.best_bend(spec, None, &extra, target, NONE, beat) {
+                    choice = Some(better);
+                }
+            }
+            if let Some((via, a)) = choice {
+                self.set(m, via, a);
+                queue.push(m as u32, via);
+            }
+        }
+        let (gx, gy) = (cx as i64, cy as i64);
+        for (x, y) in [(gx, gy), (gx + 1, gy), (gx, gy + 1), (gx + 1, gy + 1)] {
+            if let Some(away) = self.convex_corner(x, y) {
+                self.offer_corner(spec, positions, apex, x, y, away, queue);
+            }
+        }
+    }
+
+    /// Offers the path to `apex` and on to the convex corner at grid point `(x, y)` (its
+    /// apex off the point along `away`), where the apex sees it.
+    #[allow(clippy::too_many_arguments)]
+    fn offer_corner(
+        &mut self,
+        spec: &GridSpec,
+        positions: &[Vec2],
+        apex: u32,
+        x: i64,
+        y: i64,
+        away: Vec2,
+        queue: &mut Buckets,
+    ) {
+        let owner = self.apex_owner(apex);
+        let (a_grid, a_metres, a_length) = self.apex_geometry(apex, positions);
+        let at = Vec2::new(x as f64, y as f64) + away * self.offset;
+        let metres = spec.origin + at * spec.resolution;
+        let length = a_length + (metres - a_metres).norm();
+        let key = y as usize * (spec.nx + 1) + x as usize;
+        if let Some(&slot) = self.corner_slot.get(key).filter(|&&s| s != NONE) {
+            let k = &self.corners[slot as usize];
+            if !(length < k.length || (length == k.length && owner < k.owner)) {
+                return;
+            }
+        }
+        if apex & ROBOT == 0 && self.corners[apex as usize].at == at {
+            return; // itself
+        }
+        let (parent, length, owner) = match self.blocker(a_grid, at) {
+            None => (apex, length, owner),
+            Some(blocker) => {
+                // As for a cell: a bend at a corner around the blocking cell. (A line from
+                // corner to corner often passes exactly through a third grid point, where
+                // rounding decides; the path through that corner is then found this way.)
+                let key = y as usize * (spec.nx + 1) + x as usize;
+                let beat = match self.corner_slot[key] {
+                    NONE => (f64::INFINITY, NONE),
+                    s => (
+                        self.corners[s as usize].length,
+                        self.corners[s as usize].owner,
+                    ),
+                };
+                let target = (at, metres, true);
+                let exclude = self.corner_slot[key];
+                match self.best_bend(spec, Some(blocker), &[], target, exclude, beat) {
+                    Some((length, slot)) => (slot, length, self.corners[slot as usize].owner),
+                    None => return,
+                }
+            }
+        };
+        let slot = self.corner(spec, x, y, at, metres);
+        let first = if parent & ROBOT != 0 {
+            slot
+        } else {
+            self.corners[parent as usize].first
+        };
+        self.corners[slot as usize] = Corner {
+            length,
+            parent,
+            owner,
+            first,
+            ..self.corners[slot as usize]
+        };
+        queue.push(spec.len() as u32 + slot, length);
+    }
+
+    /// The shortest path to `to` (grid units, metres, and whether the cell at `to` is
+    /// checked) that bends last at a labelled convex corner (other than `exclude`) among
+    /// the 4 x 4 grid points around the cell `blocker` (if any) and the points `extra`,
+    /// seeing `to`; only one that beats `(length, owner)`: its length and corner.
+    fn best_bend(
+        &self,
+        spec: &GridSpec,
+        blocker: Option<(i64, i64)>,
+        extra: &[(i64, i64)],
+        (to, to_metres, check_last): (Vec2, Vec2, bool),
+        exclude: u32,
+        beat: (f64, u32),
+    ) -> Option<(f64, u32)> {
+        let mut best: Option<(f64, u32)> = None;
+        let (bx, by, rows) = match blocker {
+            Some((bx, by)) => (bx, by, 4),
+            None => (0, 0, 0),
+        };
+        let around =
+            (by - 1..by - 1 + rows).flat_map(|py| (bx - 1..=bx + 2).map(move |px| (px, py)));
+        for (px, py) in around.chain(extra.iter().copied()) {
+            if px < 0 || py < 0 || px > spec.nx as i64 || py > spec.ny as i64 {
+                continue;
+            }
+            let slot = self.corner_slot[py as usize * (spec.nx + 1) + px as usize];
+            if slot == NONE || slot == exclude {
+                continue;
+            }
+            let k = &self.corners[slot as usize];
+            let via = k.length + (to_metres - k.metres).norm();
+            let (b, o) = best.unwrap_or(beat);
+            if (via < b || (via == b && k.owner < o)) && self.sees(k.at, to, check_last) {
+                best = Some((via, slot));
+            }
+        }
+        best
+    }
+
+    /// A settled corner: the cells around it take it as their apex where that shortens
+    /// their path, and the convex corners at the far ends of the wall faces it starts are
+    /// offered the path along the face.
+    fn expand_corner(
+        &mut self,
+        spec: &GridSpec,
+        positions: &[Vec2],
+        slot: usize,
+        queue: &mut Buckets,
+    ) {
+        let k = self.corners[slot];
+        let (gx, gy) = k.point;
+        for (x, y) in [(gx - 1, gy - 1), (gx, gy - 1), (gx - 1, gy), (gx, gy)] {
+            if x < 0 || y < 0 || x >= spec.nx as i64 || y >= spec.ny as i64 {
+                continue;
+            }
+            let m = y as usize * spec.nx + x as usize;
+            let f = self.flags[m];
+            if f & flag::LABELLED == 0 || f & (flag::FINAL | flag::OCCLUDES) != 0 {
+                continue;
+            }
+            let via = k.length + (spec.centre(m) - k.metres).norm();
+            if self.improves(m, via, k.owner) && self.sees(k.at, cell_centre(m, spec.nx), false) {
+                self.set(m, via, slot as u32);
+                queue.push(m as u32, via);
+            }
+        }
+        // The occluding cell's two faces through the corner, away from it.
+        let Some(away) = self.convex_corner(gx, gy) else {
+            return;
+        };
+        for direction in [(-away.x as i64, 0), (0, -away.y as i64)] {
+            if let Some((x, y, far)) = self.face_end(spec, gx, gy, direction) {
+                self.offer_corner(spec, positions, slot as u32, x, y, far, queue);
+            }
+        }
+    }
+
+    /// Along the straight wall face that leaves grid point `(x, y)` in `direction`: the
+    /// convex corner at its far end and its direction away from the wall, or `None` where
+    /// the face ends in a concave corner or at the grid's edge.
+    fn face_end(
+        &self,
+        spec: &GridSpec,
+        x: i64,
+        y: i64,
+        direction: (i64, i64),
+    ) -> Option<(i64, i64, Vec2)> {
+        let (mut x, mut y) = (x, y);
+        loop {
+            x += direction.0;
+            y += direction.1;
+            if x < 0 || y < 0 || x > spec.nx as i64 || y > spec.ny as i64 {
+                return None;
+            }
+            if let Some(away) = self.convex_corner(x, y) {
+                return Some((x, y, away));
+            }
+            // A straight stretch of the face: both cells on one side occlude, both on the
+            // other are free. Sides: below and above a horizontal face, left and right of
+            // a vertical one.
+            let (one, other) = if direction.0 != 0 {
+                ([(x - 1, y - 1), (x, y - 1)], [(x - 1, y), (x, y)])
+            } else {
+                ([(x - 1, y - 1), (x - 1, y)], [(x, y - 1), (x, y)])
+            };
+            let count = |cells: [(i64, i64); 2]| {
+                cells.iter().filter(|&&(u, v)| self.occludes(u, v)).count()
+            };
+            let (a, b) = (count(one), count(other));
+            let straight = (a == 2 && b == 0) || (a == 0 && b == 2);
+            if !straight {
+                return None;
+            }
+        }
+    }
+
+    /// Whether one of the four grid points of cell `(x, y)` is a convex corner that a path
+    /// reached.
+    #[inline]
+    fn near_corner(&self, x: usize, y: usize) -> bool {
+        let Some(spec) = &self.spec else { return false };
+        let stride = spec.nx + 1;
+        let k = y * stride + x;
+        [k, k + 1, k + stride, k + stride + 1]
+            .iter()
+            .any(|&k| self.corner_slot.get(k).is_some_and(|&s| s != NONE))
+    }
+
+    /// The direction from grid point `(gx, gy)` into the free cell diagonally opposite its
+    /// one occluding cell, when exactly one of the four cells around it occludes (a convex
+    /// corner of the obstacles, where shortest paths bend).
+    fn convex_corner(&self, gx: i64, gy: i64) -> Option<Vec2> {
+        let around = [
+            (self.occludes(gx - 1, gy - 1), Vec2::new(1.0, 1.0)),
+            (self.occludes(gx, gy - 1), Vec2::new(-1.0, 1.0)),
+            (self.occludes(gx - 1, gy), Vec2::new(1.0, -1.0)),
+            (self.occludes(gx, gy), Vec2::new(-1.0, -1.0)),
+        ];
+        let mut found = None;
+        for (occludes, away) in around {
+            if occludes {
+                if found.is_some() {
+                    return None;
+                }
+                found = Some(away);
+            }
+        }
+        found
+    }
+
+    /// The corner table's entry for grid point `(gx, gy)`, made when new.
+    fn corner(&mut self, spec: &GridSpec, gx: i64, gy: i64, at: Vec2, metres: Vec2) -> u32 {
+        let key = gy as usize * (spec.nx + 1) + gx as usize;
+        if self.corner_slot[key] == NONE {
+            self.corner_slot[key] = self.corners.len() as u32;
+            self.corners.push(Corner {
+                point: (gx, gy),
+                at,
+                metres,
+                length: f64::INFINITY,
+                parent: NONE,
+                owner: NONE,
+                first: NONE,
+            });
+        }
+        self.corner_slot[key]
+    }
+
+    /// Owners and first corners from the parent chains (a corner's parent is always
+    /// shorter, so in order of length each parent is settled before its children).
+    fn settle_owners(&mut self) {
+        let mut order: Vec<u32> = (0..self.corners.len() as u32).collect();
+        order.sort_by(|&a, &b| {
+            self.corners[a as usize]
+                .length
+                .total_cmp(&self.corners[b as usize].length)
+                .then(a.cmp(&b))
+        });
+        for &k in &order {
+            let parent = self.corners[k as usize].parent;
+            if parent == NONE {
+                continue;
+            }
+            let (owner, first) = if parent & ROBOT != 0 {
+                (parent & !ROBOT, k)
+            } else {
+                let p = &self.corners[parent as usize];
+                (p.owner, p.first)
+            };
+            let c = &mut self.corners[k as usize];
+            c.owner = owner;
+            c.first = first;
+        }
+        for c in 0..self.apex.len() {
+            let a = self.apex[c];
+            if a != NONE {
+                self.owner[c] = self.apex_owner(a);
+            }
+        }
+    }
+
+    /// Whether the point `q` (metres) is robot `i`'s: in a cell it owns, or in straight
+    /// sight of it and nearer to it than to every other robot (then no path to `q` is
+    /// shorter than its own, to the last bit the convex partition's test).
+    fn owns_point(&self, i: usize, q: Vec2) -> bool {
+        let (Some(spec), Some(inner)) = (&self.spec, &self.inner) else {
+            return false;
+        };
+        let g = grid_units(spec, q);
+        if !(g.x >= 0.0 && g.y >= 0.0 && g.x < spec.nx as f64 && g.y < spec.ny as f64) {
+            return false;
+        }
+        let c = g.y as usize * spec.nx + g.x as usize;
+        if self.flags.get(c).is_none_or(|f| f & flag::LABELLED == 0) || i >= self.at.len() {
+            return false;
+        }
+        self.owner[c] == i as u32
+            || (inner.index().nearest(q) == i && self.sees(self.at[i], g, true))
+    }
+
+    /// `sum phi(q) q / sum phi(q)` over robot `i`'s passable cells.
+    fn weighted_centroid(&self, i: usize, density: &Density) -> Option<Vec2> {
+        let spec = self.spec?;
+        let unit = 1.0 / density.upper_bound().max(f64::MIN_POSITIVE);
+        let (mut sum, mut weight) = (Vec2::zeros(), 0.0);
+        for &c in self.own_cells(i) {
+            if self.flags[c as usize] & flag::EXPANDS == 0 {
+                continue;
+            }
+            let q = spec.centre(c as usize);
+            let w = density.at_cell(q, c as usize) * unit;
+            sum += w * q;
+            weight += w;
+        }
+        (weight > 0.0).then(|| sum / weight)
+    }
+
+    /// The labelled cells robot `i` owns, increasing linear index.
+    fn own_cells(&self, i: usize) -> &[u32] {
+        match (self.start.get(i), self.start.get(i + 1)) {
+            (Some(&a), Some(&b)) => &self.by_owner[a..b],
+            _ => &[],
+        }
+    }
+
+    /// Whether robot `j` sees robot `i` (the segment between them is clear).
+    fn robots_see(&self, j: usize, i: usize) -> bool {
+        self.sees(self.at[j], self.at[i], true)
+    }
+
+    /// The cut at the cells robot `i` may not enter along `step` (grid units `s` from `p`):
+    /// obstacles, unknown cells, and (with `stay_in_cell`) cells of robots that do not see
+    /// it. `sees(j)` answers whether robot j sees robot i.
+    fn cell_cut(
+        &self,
+        i: usize,
+        p: Vec2,
+        s: Vec2,
+        limits: &MotionLimits,
+        sees: &mut impl FnMut(usize) -> bool,
+    ) -> f64 {
+        let Some(spec) = &self.spec else { return 0.0 };
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let mut forbidden = |x: i64, y: i64| -> bool {
+            if x < 0 || y < 0 || x >= nx || y >= ny {
+                // The region's half-planes keep the robot in the grid, exactly as in the
+                // convex partition (unless the region had to be larger than the grid).
+                return self.padded;
+            }
+            let c = y as usize * spec.nx + x as usize;
+            let f = self.flags[c];
+            if f & flag::FORBIDDEN != 0 {
+                return true;
+            }
+            if limits.stay_in_cell && f & flag::LABELLED != 0 {
+                let o = self.owner[c];
+                return o == NONE || (o as usize != i && !sees(o as usize));
+            }
+            false
+        };
+        if s.x == 0.0 && s.y == 0.0 {
+            return 1.0; // no move enters anything
+        }
+        let rho = limits.robot_radius / spec.resolution;
+        if rho > 0.0 {
+            return disc_cut(p, s, rho, &mut forbidden);
+        }
+        let mut t = 1.0;
+        let mut previous: Option<(i64, i64)> = None;
+        walk_segment(p, p + s, |piece| {
+            let single = piece.a == piece.b;
+            let blocked = if single {
+                forbidden(piece.a.0, piece.a.1)
+            } else {
+                forbidden(piece.a.0, piece.a.1) && forbidden(piece.b.0, piece.b.1)
+            };
+            if !blocked {
+                if single {
+                    previous = Some(piece.a);
+                }
+                return true;
+            }
+            // Stop short of the line crossed, by the margin along the axis it is crossed in
+            // (both axes at a corner), so that rounding never puts the robot over it.
+            let along = if s.x == 0.0 {
+                s.y.abs()
+            } else if s.y == 0.0 {
+                s.x.abs()
+            } else {
+                match previous {
+                    Some(prev) if single => match (prev.0 != piece.a.0, prev.1 != piece.a.1) {
+                        (true, false) => s.x.abs(),
+                        (false, true) => s.y.abs(),
+                        _ => s.x.abs().min(s.y.abs()),
+                    },
+                    _ => s.x.abs().min(s.y.abs()),
+                }
+            };
+            t = match previous {
+                None => 0.0, // its own cell: it may not move that way
+                Some(_) => (piece.t - MOTION_MARGIN / along).max(0.0),
+            };
+            false
+        });
+        t
+    }
+}
+
+/// The centre of cell `c` of a grid of `nx` columns, grid units.
+#[inline]
+fn cell_centre(c: usize, nx: usize) -> Vec2 {
+    Vec2::new((c % nx) as f64 + 0.5, (c / nx) as f64 + 0.5)
+}
+
+/// The 8-neighbourhood.
+const EIGHT: [(i64, i64); 8] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
+/// The largest `t` in [0, 1] such that the disc of radius `rho` (grid units) centred at
+/// `p + t s` overlaps no cell for which `forbidden` holds, stopping `MOTION_MARGIN` short of
+/// touching. A disc that already overlaps a forbidden cell may move only so that its
+/// distance to that cell does not shrink.
+fn disc_cut(p: Vec2, s: Vec2, rho: f64, forbidden: &mut impl FnMut(i64, i64) -> bool) -> f64 {
+    let lo = p.inf(&(p + s)) - Vec2::new(rho, rho);
+    let hi = p.sup(&(p + s)) + Vec2::new(rho, rho);
+    let (x0, x1) = (lo.x.floor() as i64, hi.x.floor() as i64);
+    let (y0, y1) = (lo.y.floor() as i64, hi.y.floor() as i64);
+    let length = s.norm();
+    let mut t: f64 = 1.0;
+    if !(x1 - x0 < 1 << 20 && y1 - y0 < 1 << 20) {
+        return 0.0; // a step of a million cells: not a robot's
+    }
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            if !forbidden(x, y) {
+                continue;
+            }
+            let (a, b) = (
+                Vec2::new(x as f64, y as f64),
+                Vec2::new(x as f64 + 1.0, y as f64 + 1.0),
+            );
+            let d0 = box_distance(p, a, b);
+            if d0 < rho {
+                // Already overlapping (a robot that started too close): only moves that go
+                // away (the signed distance to a box along a line is convex, so one that
+                // grows at first keeps growing).
+                // Strictly away: along the shared edge of two such cells the distance to
+                // each stays the same while the disc stays in both.
+                let probe = box_distance(p + s * (1e-6 / length.max(1e-300)).min(1.0), a, b);
+                if probe.partial_cmp(&d0) != Some(std::cmp::Ordering::Greater) {
+                    t = 0.0;
+                }
+                continue;
+            }
+            if let Some(hit) = first_contact(p, s, rho, a, b) {
+                t = t.min((hit - MOTION_MARGIN / length.max(1e-300)).max(0.0));
+            }
+        }
+    }
+    t
+}
+
+/// Signed distance from `q` to the box `[a, b]`: the distance outside, minus the distance to
+/// its boundary inside.
+#[inline]
+fn box_distance(q: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let dx = (a.x - q.x).max(q.x - b.x);
+    let dy = (a.y - q.y).max(q.y - b.y);
+    if dx <= 0.0 && dy <= 0.0 {
+        dx.max(dy)
+    } else {
+        let (dx, dy) = (dx.max(0.0), dy.max(0.0));
+        (dx * dx + dy * dy).sqrt()
+    }
+}
+
+/// The first `t` in [0, 1] at which the disc of radius `rho` at `p + t s` touches the box
+/// `[a, b]` (the disc is clear of it at `t = 0`): the ray against the box's four faces
+/// pushed out by `rho` and its four corner circles.
+fn first_contact(p: Vec2, s: Vec2, rho: f64, a: Vec2, b: Vec2) -> Option<f64> {
+    let mut best = f64::INFINITY;
+    // Faces: x = a.x - rho (y in [a.y, b.y]), x = b.x + rho, y = a.y - rho, y = b.y + rho.
+    for (fixed, value, lo, hi) in [
+        (0, a.x - rho, a.y, b.y),
+        (0, b.x + rho, a.y, b.y),
+        (1, a.y - rho, a.x, b.x),
+        (1, b.y + rho, a.x, b.x),
+    ] {
+        let (pc, sc, po, so) = if fixed == 0 {
+            (p.x, s.x, p.y, s.y)
+        } else {
+            (p.y, s.y, p.x, s.x)
+        };
+        if sc == 0.0 {
+            continue;
+        }
+        let t = (value - pc) / sc;
+        let o = po + t * so;
+        if (0.0..=1.0).contains(&t) && lo <= o && o <= hi {
+            best = best.min(t);
+        }
+    }
+    for c in [a, Vec2::new(b.x, a.y), Vec2::new(a.x, b.y), b] {
+        // |p + t s - c|² = rho²: the smaller root.
+        let w = p - c;
+        let (qa, qb, qc) = (s.dot(&s), 2.0 * w.dot(&s), w.dot(&w) - rho * rho);
+        if qa == 0.0 {
+            continue;
+        }
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc < 0.0 {
+            continue;
+        }
+        let t = (-qb - disc.sqrt()) / (2.0 * qa);
+        if (0.0..=1.0).contains(&t) {
+            best = best.min(t);
+        }
+    }
+    best.is_finite().then_some(best)
+}
+
+impl Partition for GeodesicPartition {
+    fn update(&mut self, belief: &GridMap, positions: &[Vec2]) {
+        self.prepare(belief.spec());
+        self.label(belief, positions);
+    }
+
+    fn positions(&self) -> &[Vec2] {
+        match &self.inner {
+            Some(inner) => inner.positions(),
+            None => &[],
+        }
+    }
+
+    /// The owner of each cell's shortest path; a cell no path reaches (an obstacle, or with
+    /// `known_only` an unknown cell that is not a frontier cell) goes to its
+    /// Euclidean-nearest robot.
+    fn assign(&self, spec: &GridSpec, cells: &[u32], _hints: Option<&[FrontierCache]>) -> Vec<u32> {
+        let Some(inner) = &self.inner else {
+            return vec![0; cells.len()];
+        };
+        let same = self.spec.as_ref() == Some(spec);
+        cells
+            .iter()
+            .map(|&c| match self.owner.get(c as usize) {
+                Some(&o) if same && o != NONE => o,
+                _ => inner.index().nearest(spec.centre(c as usize)) as u32,
+            })
+            .collect()
+    }
+
+    /// The density-weighted centroid of the robot's own passable cells (the convex
+    /// partition's, bit for bit, where the cell is a Voronoi cell); where that point is not
+    /// the robot's (`owns_point`), the centre of its own passable cell nearest to it; the
+    /// robot's position where it owns none.
+    fn centroid(&self, i: usize, belief: &GridMap, density: &Density) -> Vec2 {
+        let Some(inner) = &self.inner else {
+            return Vec2::zeros();
+        };
+        let p = inner.positions()[i];
+        let c = if self.is_voronoi_cell(i) {
+            Some(inner.centroid(i, belief, density))
+        } else {
+            self.weighted_centroid(i, density)
+        };
+        let Some(c) = c else { return p };
+        if self.owns_point(i, c) {
+            return c;
+        }
+        let Some(spec) = &self.spec else { return p };
+        let mut best = (f64::INFINITY, p);
+        for &cell in self.own_cells(i) {
+            if self.flags[cell as usize] & flag::EXPANDS == 0 {
+                continue;
+            }
+            let q = spec.centre(cell as usize);
+            let d = distance_sq(q, c);
+            if d < best.0 {
+                best = (d, q);
+            }
+        }
+        best.1
+    }
+
+    /// The convex partition's cut (the region, and the bisectors of the robots that see
+    /// robot i), and the cut at the cells it may not enter: known obstacles and unknown
+    /// cells (its disc, with a robot radius, never overlaps one) and, with `stay_in_cell`,
+    /// the cells of robots that do not see it. Where every robot sees it and no such cell
+    /// is in reach, the cut is the convex partition's, bit for bit.
+    fn step_fraction(&self, i: usize, step: Vec2, limits: &MotionLimits) -> f64 {
+        let (Some(inner), Some(spec)) = (&self.inner, &self.spec) else {
+            return 0.0;
+        };
+        let index = inner.index();
+        let positions = index.positions();
+        let p = positions[i];
+        let rho = limits.robot_radius;
+        let mut seen: Vec<(usize, bool)> = Vec::new();
+        let mut sees = |j: usize| -> bool {
+            if let Some(&(_, s)) = seen.iter().find(|(k, _)| *k == j) {
+                return s;
+            }
+            let s = self.robots_see(j, i);
+            seen.push((j, s));
+            s
+        };
+        let mut t: f64 = 1.0;
+        let mut limit = |h: HalfPlane| {
+            let s0 = h.signed_distance(p);
+            let nd = h.normal.dot(&step);
+            if s0 <= 0.0 {
+                if nd > 0.0 {
+                    t = t.min(-s0 / nd);
+                }
+            } else if nd > 0.0 {
+                t = 0.0;
+            }
+        };
+        for h in inner.region().half_planes() {
+            limit(h.shrunk(rho));
+        }
+        if limits.stay_in_cell {
+            let neighbours = &inner.cells()[i].neighbours;
+            if rho > 0.0 || !neighbours.iter().all(|&j| sees(j)) {
+                // Past a neighbour that does not see it, the robot may come nearer to a
+                // robot that is no Voronoi neighbour: every robot whose bisector the step
+                // can reach.
+                let reach = 2.0 * (rho + step.norm());
+                let mut near = Vec::new();
+                index.for_each_within(p, reach, |j, q| {
+                    if j != i && q != p {
+                        near.push((j, q));
+                    }
+                });
+                for (j, q) in near {
+                    if sees(j) {
+                        limit(HalfPlane::bisector(p, q).shrunk(rho));
+                    }
+                }
+            } else {
+                // Point robots stay in their cell, which only the neighbours' bisectors bound.
+                for &j in neighbours {
+                    if positions[j] != p {
+                        limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
+                    }
+                }
+            }
+        }
+        let t = t.clamp(0.0, 1.0);
+        let s = step / spec.resolution;
+        let cells = self.cell_cut(i, self.at[i], s, limits, &mut sees);
+        t.min(cells)
+    }
+
+    fn is_euclidean(&self) -> bool {
+        false
+    }
+
+    /// `p + L (w - p) / |w - p|` for a cell robot `i` reaches around a corner (L the path
+    /// length, w the first waypoint); `q` itself where the straight line is the path or the
+    /// cell is not the robot's; NaN for a cell that no path reaches.
+    fn apparent_point(&self, i: usize, q: Vec2) -> Vec2 {
+        let (Some(spec), Some(inner)) = (&self.spec, &self.inner) else {
+            return q;
+        };
+        let (ix, iy) = spec.clamped_cell_of(q);
+        let c = iy * spec.nx + ix;
+        let (Some(&apex), Some(&owner), Some(&p)) = (
+            self.apex.get(c),
+            self.owner.get(c),
+            inner.positions().get(i),
+        ) else {
+            return q;
+        };
+        if apex == NONE && self.flags.get(c).is_some_and(|f| f & flag::LABELLED != 0) {
+            // A cell of the map no path reaches (behind a diagonal wall, or closed in):
+            // nothing can see it, so it is no frontier worth driving at.
+            return Vec2::new(f64::NAN, f64::NAN);
+        }
+        if owner != i as u32 || apex == NONE || apex & ROBOT != 0 {
+            return q;
+        }
+        let w = self.corners[self.corners[apex as usize].first as usize].metres;
+        let d = w - p;
+        let length = d.norm();
+        if length > 0.0 {
+            p + d * (self.dist[c] / length)
+        } else {
+            q
+        }
+    }
+
+    /// The first vertex of robot `i`'s path to `target`: the target itself when the
+    /// straight line to it is clear; where the target lies in a cell the robot owns, the
+    /// first vertex of its path to that cell (the cell's centre if the centre is in sight
+    /// and the target is not); else the target (the motion cut stops the robot at the
+    /// first cell it may not enter).
+    fn waypoint(&self, i: usize, target: Vec2) -> Vec2 {
+        let (Some(spec), Some(&from)) = (&self.spec, self.at.get(i)) else {
+            return target;
+        };
+        let g = grid_units(spec, target);
+        if self.sees(from, g, true) {
+            return target;
+        }
+        let (ex, ey) = end_cell(from, g);
+        if ex < 0 || ey < 0 || ex >= spec.nx as i64 || ey >= spec.ny as i64 {
+            return target;
+        }
+        let c = ey as usize * spec.nx + ex as usize;
+        if self.owner.get(c) != Some(&(i as u32)) {
+            return target;
+        }
+        self.first_waypoint(c).unwrap_or(target)
+    }
+}
+
+/// A circular bucket queue on path length (Dial's): a window of `RING` buckets from the
+/// current one. A key below the current bucket moves the window down when everything queued
+/// still fits (the seeds come in any order), else it goes into the current bucket; a key
+/// beyond the window goes into its last bucket. The search corrects labels, so the order
+/// sets only the work, not the result.
+struct Buckets {
+    width: f64,
+    ring: Vec<Vec<(u32, f64)>>,
+    /// The bucket being emptied, as an absolute number.
+    current: u64,
+    /// The largest bucket holding an entry.
+    highest: u64,
+    len: usize,
+}
+
+impl Buckets {
+    fn new(width: f64) -> Buckets {
+        Buckets {
+            width,
+            ring: (0..RING).map(|_| Vec::new()).collect(),
+            current: 0,
+            highest: 0,
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, cell: u32, length: f64) {
+        let key = (length / self.width).floor();
+        let key = if key.is_finite() && key > 0.0 {
+            key.min((u64::MAX / 4) as f64) as u64
+        } else {
+            0
+        };
+        if self.len == 0 {
+            self.current = key;
+            self.highest = key;
+        } else if key < self.current && self.highest < key + RING as u64 {
+            self.current = key;
+        }
+        let key = key.clamp(self.current, self.current + RING as u64 - 1);
+        self.highest = self.highest.max(key);
+        self.ring[(key % RING as u64) as usize].push((cell, length));
+        self.len += 1;
+    }
+
+    fn pop(&mut self) -> Option<(u32, f64)> {
+        if self.len == 0 {
+            return None;
+        }
+        loop {
+            let slot = (self.current % RING as u64) as usize;
+            if let Some(entry) = self.ring[slot].pop() {
+                self.len -= 1;
+                return Some(entry);
+            }
+            self.current += 1;
+        }
+    }
+}
