@@ -271,9 +271,9 @@ pub fn segment_clear(
 pub fn end_cell(from: Vec2, to: Vec2) -> (i64, i64) {
     let coordinate = |a: f64, b: f64| -> i64 {
         if b > a {
-            b.ceil() as i64 - 1
+            ceil_i(b) - 1
         } else {
-            b.floor() as i64
+            floor_i(b)
         }
     };
     (coordinate(from.x, to.x), coordinate(from.y, to.y))
@@ -306,12 +306,12 @@ pub fn walk_segment(from: Vec2, to: Vec2, mut visit: impl FnMut(Passage) -> bool
     let (dx, dy) = (to.x - from.x, to.y - from.y);
     // Along a grid line: the cells on both sides, in pairs, and the diagonal pairs at each
     // corner passed.
-    let along_x_line = dx == 0.0 && from.x == from.x.floor();
-    let along_y_line = dy == 0.0 && from.y == from.y.floor();
+    let along_x_line = dx == 0.0 && from.x == floor_i(from.x) as f64;
+    let along_y_line = dy == 0.0 && from.y == floor_i(from.y) as f64;
     if along_x_line || along_y_line {
         if dx == 0.0 && dy == 0.0 {
             // A point on a line: it touches the cells around it.
-            let (x, y) = (from.x.floor() as i64, from.y.floor() as i64);
+            let (x, y) = (floor_i(from.x), floor_i(from.y));
             let (xl, yl) = (
                 if along_x_line { x - 1 } else { x },
                 if along_y_line { y - 1 } else { y },
@@ -337,9 +337,9 @@ pub fn walk_segment(from: Vec2, to: Vec2, mut visit: impl FnMut(Passage) -> bool
     // The first cell is the one the segment leaves its start into.
     let first = |a: f64, d: f64| -> i64 {
         if d < 0.0 {
-            a.ceil() as i64 - 1
+            ceil_i(a) - 1
         } else {
-            a.floor() as i64
+            floor_i(a)
         }
     };
     let (mut ix, mut iy) = (first(from.x, dx), first(from.y, dy));
@@ -426,16 +426,8 @@ fn walk_along_line(
     };
     let cell = |side: i64, row: i64| if vertical { (side, row) } else { (row, side) };
     let s: i64 = if u1 > u0 { 1 } else { -1 };
-    let mut row = if s > 0 {
-        u0.floor() as i64
-    } else {
-        u0.ceil() as i64 - 1
-    };
-    let end = if s > 0 {
-        u1.ceil() as i64 - 1
-    } else {
-        u1.floor() as i64
-    };
+    let mut row = if s > 0 { floor_i(u0) } else { ceil_i(u0) - 1 };
+    let end = if s > 0 { ceil_i(u1) - 1 } else { floor_i(u1) };
     let length = (u1 - u0).abs();
     let mut next = if s > 0 {
         (row + 1) as f64 - u0
@@ -485,4 +477,27 @@ pub fn grid_units(spec: &GridSpec, p: Vec2) -> Vec2 {
         (p.x - spec.origin.x) / spec.resolution,
         (p.y - spec.origin.y) / spec.resolution,
     )
+}
+
+/// `v.floor()` as an integer, inline (without SSE4.1 `floor` is a library call, and the
+/// traversal takes two per segment); saturating like `as` beyond the `i64` range.
+#[inline]
+pub fn floor_i(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
+/// `v.ceil()` as an integer, inline (see [`floor_i`]).
+#[inline]
+pub fn ceil_i(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) < v {
+        t + 1
+    } else {
+        t
+    }
 }

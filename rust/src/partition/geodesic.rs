@@ -39,7 +39,7 @@ use crate::density::Density;
 use crate::frontier::FrontierCache;
 use crate::geometry::{distance_sq, ConvexRegion, HalfPlane, Vec2};
 use crate::grid::{state, GridMap, GridSpec};
-use crate::sensing::{end_cell, grid_units, segment_clear, walk_segment};
+use crate::sensing::{ceil_i, end_cell, floor_i, grid_units, walk_segment};
 
 /// Options of the geodesic model.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -147,6 +147,9 @@ pub struct GeodesicPartition {
     euclidean: Vec<bool>,
     /// Occluding cells of the last update.
     occluders: usize,
+    /// Per cell: the Chebyshev distance (in cells, at most 255) to the nearest occluding
+    /// cell or the grid's edge, so that a sight test jumps through open space.
+    clearance: Vec<u8>,
     /// How far a corner apex sits off its grid point along each axis, grid units.
     offset: f64,
     /// Whether the region is larger than the grid (a grid too small for a region's
@@ -188,6 +191,7 @@ impl GeodesicPartition {
             by_owner: Vec::new(),
             euclidean: Vec::new(),
             occluders: 0,
+            clearance: Vec::new(),
             offset: CORNER_OFFSET,
             padded: false,
         }
@@ -330,7 +334,102 @@ impl GeodesicPartition {
     /// the cell at `to` left out unless `check_last`.
     #[inline]
     fn sees(&self, from: Vec2, to: Vec2, check_last: bool) -> bool {
-        self.occluders == 0 || segment_clear(from, to, check_last, &|x, y| self.occludes(x, y))
+        self.occluders == 0 || self.first_blocker(from, to, check_last).is_none()
+    }
+
+    /// The first occluding cell on the segment between two points (grid units), the cell
+    /// at `to` left out unless `check_last`; `None` where the segment is clear.
+    ///
+    /// The exact traversal of [`segment_clear`], but through open space in jumps: from a
+    /// cell whose nearest occluding cell is `k >= 3` cells away (Chebyshev), the segment
+    /// goes `k - 1` cells in any direction without meeting one, so it skips them (no
+    /// corner between two occluding cells lies there either, so the touching rules are
+    /// kept); near an occluder it steps cell by cell. The answer is the traversal's, except
+    /// where a restart point's rounding decides a corner that only rounding decides anyway.
+    fn first_blocker(&self, from: Vec2, to: Vec2, check_last: bool) -> Option<(i64, i64)> {
+        let Some(spec) = &self.spec else {
+            return Some((0, 0));
+        };
+        if ![from.x, from.y, to.x, to.y].iter().all(|v| v.is_finite()) {
+            return Some((i64::MIN, i64::MIN));
+        }
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let last = end_cell(from, to);
+        let clearance = |x: i64, y: i64| -> u8 {
+            if x < 0 || y < 0 || x >= nx || y >= ny {
+                0
+            } else {
+                self.clearance[(y * nx + x) as usize]
+            }
+        };
+        let mut a = from;
+        let mut jumps = true;
+        // Each round either jumps (at least 2 cells) or walks to a cell with room to jump,
+        // so rounds are bounded by the segment's length in cells; past the bound (or where
+        // a restart made no progress) the rest is walked cell by cell.
+        for round in 0..(2 * spec.nx + 2 * spec.ny + 8) {
+            if round + 1 == 2 * spec.nx + 2 * spec.ny + 8 {
+                jumps = false;
+            }
+            let d = to - a;
+            let first = |p: f64, dp: f64| {
+                if dp < 0.0 {
+                    ceil_i(p) - 1
+                } else {
+                    floor_i(p)
+                }
+            };
+            let (ix, iy) = (first(a.x, d.x), first(a.y, d.y));
+            let k = clearance(ix, iy);
+            if jumps && k >= 3 {
+                let chebyshev = d.x.abs().max(d.y.abs());
+                let jump = (k - 1) as f64;
+                if chebyshev <= jump {
+                    return None; // the rest, the end's cell too, lies in open space
+                }
+                a += d * (jump / chebyshev);
+                continue;
+            }
+            // Cell by cell, until the segment enters a cell with room to jump.
+            let mut blocker = None;
+            let mut resume = None;
+            walk_segment(a, to, |p| {
+                if p.a == p.b {
+                    if p.a == last {
+                        if check_last && self.occludes(p.a.0, p.a.1) {
+                            blocker = Some(p.a);
+                        }
+                        return false;
+                    }
+                    if self.occludes(p.a.0, p.a.1) {
+                        blocker = Some(p.a);
+                        return false;
+                    }
+                    if jumps && p.t > 0.0 && clearance(p.a.0, p.a.1) >= 3 {
+                        resume = Some(p.t);
+                        return false;
+                    }
+                    true
+                } else if self.occludes(p.a.0, p.a.1) && self.occludes(p.b.0, p.b.1) {
+                    blocker = Some(p.a);
+                    false
+                } else {
+                    true
+                }
+            });
+            match (blocker, resume) {
+                (Some(b), _) => return Some(b),
+                (None, Some(t)) => {
+                    let next = a + d * t;
+                    if next == a {
+                        jumps = false; // no progress (rounding): walk the rest exactly
+                    }
+                    a = next;
+                }
+                (None, None) => return None,
+            }
+        }
+        None
     }
 
     /// The first occluding cell on the segment between two points (grid units), the cell
@@ -339,20 +438,7 @@ impl GeodesicPartition {
         if self.occluders == 0 {
             return None;
         }
-        let last = end_cell(from, to);
-        let mut found = None;
-        walk_segment(from, to, |p| {
-            let blocked = if p.a == p.b {
-                p.a != last && self.occludes(p.a.0, p.a.1)
-            } else {
-                self.occludes(p.a.0, p.a.1) && self.occludes(p.b.0, p.b.1)
-            };
-            if blocked {
-                found = Some(p.a);
-            }
-            !blocked
-        });
-        found
+        self.first_blocker(from, to, false)
     }
 
     /// The apex's position (grid units and metres) and its path length.
@@ -411,6 +497,9 @@ impl GeodesicPartition {
             self.flags.push(f);
         }
         self.occluders = occluders;
+        if occluders > 0 {
+            self.clearance = chebyshev_clearance(&self.flags, spec.nx, spec.ny);
+        }
         // 1. Straight sight from the Euclidean-nearest robot.
         let labelled: Vec<u32> = (0..len as u32)
             .filter(|&c| self.flags[c as usize] & flag::LABELLED != 0)
@@ -1083,6 +1172,52 @@ impl GeodesicPartition {
         });
         t
     }
+}
+
+/// Per cell of an `nx` x `ny` grid with `flags`: the Chebyshev distance in cells to the
+/// nearest occluding cell or to the grid's edge (a cell on the edge has 1), saturated at
+/// 255. Two passes of the 8-neighbour distance transform.
+fn chebyshev_clearance(flags: &[u8], nx: usize, ny: usize) -> Vec<u8> {
+    let mut d: Vec<u8> = flags
+        .iter()
+        .map(|&f| if f & flag::OCCLUDES != 0 { 0 } else { 255 })
+        .collect();
+    let at = |x: usize, y: usize| y * nx + x;
+    for y in 0..ny {
+        for x in 0..nx {
+            let c = at(x, y);
+            if d[c] == 0 {
+                continue;
+            }
+            let mut best: u8 = 1; // outside the grid: distance 1 from an edge cell
+            if x > 0 && y > 0 && x + 1 < nx {
+                best = d[at(x - 1, y)]
+                    .min(d[at(x - 1, y - 1)])
+                    .min(d[at(x, y - 1)])
+                    .min(d[at(x + 1, y - 1)])
+                    .saturating_add(1);
+            }
+            d[c] = d[c].min(best);
+        }
+    }
+    for y in (0..ny).rev() {
+        for x in (0..nx).rev() {
+            let c = at(x, y);
+            if d[c] == 0 {
+                continue;
+            }
+            let mut best: u8 = 1;
+            if x + 1 < nx && y + 1 < ny && x > 0 {
+                best = d[at(x + 1, y)]
+                    .min(d[at(x + 1, y + 1)])
+                    .min(d[at(x, y + 1)])
+                    .min(d[at(x - 1, y + 1)])
+                    .saturating_add(1);
+            }
+            d[c] = d[c].min(best);
+        }
+    }
+    d
 }
 
 /// The centre of cell `c` of a grid of `nx` columns, grid units.
