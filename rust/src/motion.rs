@@ -189,7 +189,8 @@ pub fn moves_in(
         .collect()
 }
 
-/// The positions after `moves`, each cut at its robot's motion region in `partition`.
+/// The positions after `moves`, each cut at its robot's motion region in `partition`
+/// ([`Partition::step`]: for the convex partition `t * step`, `t` the cut).
 pub fn next_positions(
     moves: &[Move],
     partition: &dyn Partition,
@@ -199,9 +200,6 @@ pub fn next_positions(
     moves
         .iter()
         .enumerate()
-        .map(|(i, m)| {
-            let t = partition.step_fraction(i, m.step, limits);
-            positions[i] + t * m.step
-        })
+        .map(|(i, m)| positions[i] + partition.step(i, m.step, limits))
         .collect()
 }

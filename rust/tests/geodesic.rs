@@ -330,17 +330,21 @@ fn with_paths_through_known_space_only_robots_explore_everything_too() {
 }
 
 #[test]
-fn robots_with_a_radius_never_overlap_walls_or_unknown_cells() {
-    // The disc check is in run_walled; the runs may stall (see docs/algorithm.md §13).
-    let mut explored = 0.0;
+fn robots_with_a_radius_never_overlap_walls_or_unknown_cells_and_explore_everything() {
+    // The disc check is in run_walled; paths keep the radius as clearance at corners.
     for seed in 0..8u64 {
         let mut rng = SplitMix64::new(2000 + seed);
-        let truth = rooms(40, 30, 0.4, 10, 3, &mut rng);
-        let robots = free_starts(&truth, 1 + (seed as usize % 4), &mut rng);
+        let truth = rooms(48, 36, 0.4, 12, 3, &mut rng);
+        let robots = free_starts(&truth, 1 + (seed as usize % 7), &mut rng);
         let sim = run_walled(&truth, &robots, GeodesicOptions::default(), 0.12);
-        explored += sim.summary().explored_fraction;
+        assert_eq!(
+            sim.end_reason(),
+            Some(discoverage::EndReason::Complete),
+            "seed {seed}: explored {} after {}",
+            sim.summary().explored_fraction,
+            sim.iteration()
+        );
     }
-    assert!(explored > 0.0);
 }
 
 /// The exact shortest-path oracle on a grid of wall cells (grid units, resolution 1): a

@@ -1091,6 +1091,83 @@ impl GeodesicPartition {
         }
     }
 
+    /// The cut of a step of robot i taken from `from` (its position, or where a slide
+    /// starts): the convex partition's cut (the region, and the bisectors of the robots
+    /// that see robot i), and the cut at the cells it may not enter (known obstacles and
+    /// unknown cells; its disc, with a robot radius, never overlaps one; with
+    /// `stay_in_cell`, the cells of robots that do not see it). Where every robot sees it
+    /// and no such cell is in reach, the cut is the convex partition's, bit for bit.
+    /// Returns `t` and, where a cell cut it short, the unit normal of the wall it stopped at
+    /// (pointing away from the wall).
+    fn cut(&self, i: usize, from: Vec2, step: Vec2, limits: &MotionLimits) -> (f64, Option<Vec2>) {
+        let (Some(inner), Some(spec)) = (&self.inner, &self.spec) else {
+            return (0.0, None);
+        };
+        let index = inner.index();
+        let positions = index.positions();
+        let p = positions[i];
+        let rho = limits.robot_radius;
+        let mut seen: Vec<(usize, bool)> = Vec::new();
+        let mut sees = |j: usize| -> bool {
+            if let Some(&(_, s)) = seen.iter().find(|(k, _)| *k == j) {
+                return s;
+            }
+            let s = self.robots_see(j, i);
+            seen.push((j, s));
+            s
+        };
+        let mut t: f64 = 1.0;
+        let mut limit = |h: HalfPlane| {
+            let s0 = h.signed_distance(from);
+            let nd = h.normal.dot(&step);
+            if s0 <= 0.0 {
+                if nd > 0.0 {
+                    t = t.min(-s0 / nd);
+                }
+            } else if nd > 0.0 {
+                t = 0.0;
+            }
+        };
+        for h in inner.region().half_planes() {
+            limit(h.shrunk(rho));
+        }
+        if limits.stay_in_cell {
+            let neighbours = &inner.cells()[i].neighbours;
+            if rho > 0.0 || !neighbours.iter().all(|&j| sees(j)) {
+                // Past a neighbour that does not see it, the robot may come nearer to a
+                // robot that is no Voronoi neighbour: every robot whose bisector the step
+                // can reach.
+                let reach = 2.0 * (rho + step.norm());
+                let mut near = Vec::new();
+                index.for_each_within(p, reach, |j, q| {
+                    if j != i && q != p {
+                        near.push((j, q));
+                    }
+                });
+                for (j, q) in near {
+                    if sees(j) {
+                        limit(HalfPlane::bisector(p, q).shrunk(rho));
+                    }
+                }
+            } else {
+                // Point robots stay in their cell, which only the neighbours' bisectors bound.
+                for &j in neighbours {
+                    if positions[j] != p {
+                        limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
+                    }
+                }
+            }
+        }
+        let t = t.clamp(0.0, 1.0);
+        let s = step / spec.resolution;
+        let (cells, normal) = self.cell_cut(i, grid_units(spec, from), s, limits, &mut sees);
+        if cells < t {
+            (cells, normal)
+        } else {
+            (t, None)
+        }
+    }
+
     /// Whether robot `j` sees robot `i` (the segment between them is clear).
     fn robots_see(&self, j: usize, i: usize) -> bool {
         self.sees(self.at[j], self.at[i], true)
@@ -1106,8 +1183,10 @@ impl GeodesicPartition {
         s: Vec2,
         limits: &MotionLimits,
         sees: &mut impl FnMut(usize) -> bool,
-    ) -> f64 {
-        let Some(spec) = &self.spec else { return 0.0 };
+    ) -> (f64, Option<Vec2>) {
+        let Some(spec) = &self.spec else {
+            return (0.0, None);
+        };
         let (nx, ny) = (spec.nx as i64, spec.ny as i64);
         let mut forbidden = |x: i64, y: i64| -> bool {
             if x < 0 || y < 0 || x >= nx || y >= ny {
@@ -1127,13 +1206,14 @@ impl GeodesicPartition {
             false
         };
         if s.x == 0.0 && s.y == 0.0 {
-            return 1.0; // no move enters anything
+            return (1.0, None); // no move enters anything
         }
         let rho = limits.robot_radius / spec.resolution;
         if rho > 0.0 {
             return disc_cut(p, s, rho, &mut forbidden);
         }
         let mut t = 1.0;
+        let mut normal = None;
         let mut previous: Option<(i64, i64)> = None;
         walk_segment(p, p + s, |piece| {
             let single = piece.a == piece.b;
@@ -1168,9 +1248,18 @@ impl GeodesicPartition {
                 None => 0.0, // its own cell: it may not move that way
                 Some(_) => (piece.t - MOTION_MARGIN / along).max(0.0),
             };
+            // The wall's normal where a single line was crossed (at a corner, none).
+            normal = match previous {
+                Some(prev) if single => match (prev.0 != piece.a.0, prev.1 != piece.a.1) {
+                    (true, false) => Some(Vec2::new(-s.x.signum(), 0.0)),
+                    (false, true) => Some(Vec2::new(0.0, -s.y.signum())),
+                    _ => None,
+                },
+                _ => None,
+            };
             false
         });
-        t
+        (t, normal)
     }
 }
 
@@ -1242,15 +1331,21 @@ const EIGHT: [(i64, i64); 8] = [
 /// `p + t s` overlaps no cell for which `forbidden` holds, stopping `MOTION_MARGIN` short of
 /// touching. A disc that already overlaps a forbidden cell may move only so that its
 /// distance to that cell does not shrink.
-fn disc_cut(p: Vec2, s: Vec2, rho: f64, forbidden: &mut impl FnMut(i64, i64) -> bool) -> f64 {
+fn disc_cut(
+    p: Vec2,
+    s: Vec2,
+    rho: f64,
+    forbidden: &mut impl FnMut(i64, i64) -> bool,
+) -> (f64, Option<Vec2>) {
     let lo = p.inf(&(p + s)) - Vec2::new(rho, rho);
     let hi = p.sup(&(p + s)) + Vec2::new(rho, rho);
     let (x0, x1) = (lo.x.floor() as i64, hi.x.floor() as i64);
     let (y0, y1) = (lo.y.floor() as i64, hi.y.floor() as i64);
     let length = s.norm();
     let mut t: f64 = 1.0;
+    let mut normal = None;
     if !(x1 - x0 < 1 << 20 && y1 - y0 < 1 << 20) {
-        return 0.0; // a step of a million cells: not a robot's
+        return (0.0, None); // a step of a million cells: not a robot's
     }
     for y in y0..=y1 {
         for x in x0..=x1 {
@@ -1271,15 +1366,23 @@ fn disc_cut(p: Vec2, s: Vec2, rho: f64, forbidden: &mut impl FnMut(i64, i64) -> 
                 let probe = box_distance(p + s * (1e-6 / length.max(1e-300)).min(1.0), a, b);
                 if probe.partial_cmp(&d0) != Some(std::cmp::Ordering::Greater) {
                     t = 0.0;
+                    normal = None;
                 }
                 continue;
             }
             if let Some(hit) = first_contact(p, s, rho, a, b) {
-                t = t.min((hit - MOTION_MARGIN / length.max(1e-300)).max(0.0));
+                let stop = (hit - MOTION_MARGIN / length.max(1e-300)).max(0.0);
+                if stop < t {
+                    t = stop;
+                    // From the cell's nearest point to the disc's centre at contact.
+                    let c = p + s * hit;
+                    let n = c - Vec2::new(c.x.clamp(a.x, b.x), c.y.clamp(a.y, b.y));
+                    normal = (n.norm() > 0.0).then(|| n / n.norm());
+                }
             }
         }
     }
-    t
+    (t, normal)
 }
 
 /// Signed distance from `q` to the box `[a, b]`: the distance outside, minus the distance to
@@ -1410,68 +1513,44 @@ impl Partition for GeodesicPartition {
     /// the cells of robots that do not see it. Where every robot sees it and no such cell
     /// is in reach, the cut is the convex partition's, bit for bit.
     fn step_fraction(&self, i: usize, step: Vec2, limits: &MotionLimits) -> f64 {
-        let (Some(inner), Some(spec)) = (&self.inner, &self.spec) else {
-            return 0.0;
-        };
-        let index = inner.index();
-        let positions = index.positions();
-        let p = positions[i];
-        let rho = limits.robot_radius;
-        let mut seen: Vec<(usize, bool)> = Vec::new();
-        let mut sees = |j: usize| -> bool {
-            if let Some(&(_, s)) = seen.iter().find(|(k, _)| *k == j) {
-                return s;
-            }
-            let s = self.robots_see(j, i);
-            seen.push((j, s));
-            s
-        };
-        let mut t: f64 = 1.0;
-        let mut limit = |h: HalfPlane| {
-            let s0 = h.signed_distance(p);
-            let nd = h.normal.dot(&step);
-            if s0 <= 0.0 {
-                if nd > 0.0 {
-                    t = t.min(-s0 / nd);
-                }
-            } else if nd > 0.0 {
-                t = 0.0;
-            }
-        };
-        for h in inner.region().half_planes() {
-            limit(h.shrunk(rho));
+        match self
+            .inner
+            .as_ref()
+            .and_then(|inner| inner.positions().get(i))
+        {
+            Some(&p) => self.cut(i, p, step, limits).0,
+            None => 0.0,
         }
-        if limits.stay_in_cell {
-            let neighbours = &inner.cells()[i].neighbours;
-            if rho > 0.0 || !neighbours.iter().all(|&j| sees(j)) {
-                // Past a neighbour that does not see it, the robot may come nearer to a
-                // robot that is no Voronoi neighbour: every robot whose bisector the step
-                // can reach.
-                let reach = 2.0 * (rho + step.norm());
-                let mut near = Vec::new();
-                index.for_each_within(p, reach, |j, q| {
-                    if j != i && q != p {
-                        near.push((j, q));
-                    }
-                });
-                for (j, q) in near {
-                    if sees(j) {
-                        limit(HalfPlane::bisector(p, q).shrunk(rho));
-                    }
-                }
-            } else {
-                // Point robots stay in their cell, which only the neighbours' bisectors bound.
-                for &j in neighbours {
-                    if positions[j] != p {
-                        limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
-                    }
-                }
-            }
+    }
+
+    /// [`Partition::step_fraction`]'s move, and where a wall or unknown cell (not a
+    /// bisector or the region) cut it short, the rest of the step slid along that wall:
+    /// its part across the wall dropped, cut again from where the robot stopped. A heading
+    /// that points slightly into a wall so still moves the robot along it.
+    fn step(&self, i: usize, step: Vec2, limits: &MotionLimits) -> Vec2 {
+        let Some(&p) = self
+            .inner
+            .as_ref()
+            .and_then(|inner| inner.positions().get(i))
+        else {
+            return Vec2::zeros();
+        };
+        let (t, contact) = self.cut(i, p, step, limits);
+        let moved = t * step;
+        let Some(normal) = contact else {
+            return moved;
+        };
+        let rest = step * (1.0 - t);
+        let into = rest.dot(&normal);
+        if into.is_nan() || into >= 0.0 {
+            return moved;
         }
-        let t = t.clamp(0.0, 1.0);
-        let s = step / spec.resolution;
-        let cells = self.cell_cut(i, self.at[i], s, limits, &mut sees);
-        t.min(cells)
+        let slide = rest - normal * into;
+        if slide.norm() <= 1e-9 * step.norm() {
+            return moved;
+        }
+        let (t2, _) = self.cut(i, p + moved, slide, limits);
+        moved + t2 * slide
     }
 
     fn is_euclidean(&self) -> bool {

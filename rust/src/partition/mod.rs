@@ -64,6 +64,13 @@ pub trait Partition: Send + Sync {
     /// region (`docs/algorithm.md` section 8).
     fn step_fraction(&self, i: usize, step: Vec2, limits: &MotionLimits) -> f64;
 
+    /// The move robot `i` makes for `step` (metres): by default the step cut at its motion
+    /// region, `step_fraction(i, step, limits) * step`; a partition with walls may slide
+    /// the rest of a step along the wall that cut it (`docs/algorithm.md` section 13).
+    fn step(&self, i: usize, step: Vec2, limits: &MotionLimits) -> Vec2 {
+        self.step_fraction(i, step, limits) * step
+    }
+
     /// The cells as convex polygons, one per robot, where the partition is made of them.
     fn polygons(&self) -> Option<&[Cell]> {
         None
