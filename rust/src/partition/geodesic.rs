@@ -6,31 +6,35 @@
 //! around the obstacle squares, not a length on grid moves, and its first segment points
 //! anywhere, not in one of eight directions.
 //!
-//! The labelling of one update, for robots `p_0 .. p_{N-1}` on the belief:
+//! The labelling of one update, for robots `p_0 .. p_{N-1}` on the belief
+//! (`docs/algorithm.md` section 11 has the why):
 //!
 //! 1. **Straight sight (exact).** Every cell gets its Euclidean-nearest robot, exactly as
 //!    [`ConvexPartition::assign`] gives it (smallest `dx*dx + dy*dy`, ties to the lowest
 //!    index). When the segment from that robot to the cell's centre crosses no occluding
-//!    cell ([`segment_clear`]), that robot owns the cell with the Euclidean distance: no
-//!    path to the cell can be shorter than a straight line, nor can another robot's, so the
-//!    label is final. On a map without occluding cells this is the whole labelling, and the
-//!    cells are exactly the Voronoi cells of the convex partition.
+//!    cell ([`crate::sensing::segment_clear`]'s rules), that robot owns the cell with the
+//!    Euclidean distance: no path to the cell is shorter than a straight line, nor is
+//!    another robot's, so the label is final. On a map without occluding cells this is the
+//!    whole labelling, and the cells are exactly the Voronoi cells of the convex partition.
 //! 2. **Around corners.** The other cells are labelled by a multi-source label-correcting
-//!    search seeded with the final cells (a bucket queue on path length, buckets of half a
-//!    cell). Each cell keeps an *apex*: the last vertex of its path (a robot, or a corner of
-//!    an obstacle), the length to that apex and its owner. A cell passes its apex on to a
-//!    neighbour when the segment from the apex to the neighbour's centre is clear (the
-//!    line-of-sight parent relaxation of Theta*); where it is not, the path bends at a
-//!    convex obstacle corner of either cell (a grid point where exactly one of the four
-//!    cells around occludes) that the apex sees and from which the neighbour's centre is
-//!    in sight. A cell improved is queued again, so
-//!    the search converges to the shortest paths it can build whatever the order within a
-//!    bucket.
+//!    search seeded with the final cells, over cells and *convex corners* (grid points
+//!    where exactly one of the four cells around occludes, where shortest paths around
+//!    squares bend), in a bucket queue on path length (buckets of half a cell). Each node
+//!    keeps an *apex* (the last vertex of its path: a robot or a corner), the length and
+//!    the owner. A cell passes its apex to a neighbour whose centre the apex sees (the
+//!    line-of-sight parent relaxation of Theta*) and offers it to its convex corners that
+//!    the apex sees; a settled corner is the apex of the cells around it and offers the
+//!    path along each wall face it starts to the corner at the face's far end; a blocked
+//!    neighbour bends at a labelled corner around the blocking cell or of the two cells.
+//!    An improved node is queued again, so the order within a bucket sets the work, not
+//!    the result.
 //!
-//! A corner apex sits `CORNER_OFFSET` (a thousandth of a cell) off the grid point, into the
+//! Sight tests jump through open space (a Chebyshev distance-to-occluder map per update)
+//! and walk cell by cell only near walls. A corner apex sits `CORNER_OFFSET` (a thousandth
+//! of a cell), plus the option `clearance`, off its grid point along both axes, into the
 //! free cell diagonally opposite the obstacle: a robot sent to it stands in free space from
-//! which it sees both sides of the corner, so it never stops on an obstacle's boundary.
-//! Path lengths are longer than the exact ones by at most that offset per bend.
+//! which it sees both sides of the corner, never on an obstacle's boundary. Path lengths
+//! grow by at most that offset per bend.
 
 use rayon::prelude::*;
 
