@@ -184,6 +184,11 @@ impl Planner for DisCoverage {
                 let mut q = spec.centre(view.frontier[k] as usize);
                 if !euclidean {
                     q = view.partition.apparent_point(i, q);
+                    // A cell no path reaches (a non-finite point) cannot be explored from
+                    // here: it is left out, not driven at in a straight line.
+                    if !(q.x.is_finite() && q.y.is_finite()) {
+                        continue;
+                    }
                 }
                 objective.push_log(p, q, view.log_weight(k), sigma);
             }
@@ -274,7 +279,7 @@ impl Controller {
         };
         let mut actions = Vec::with_capacity(positions.len());
         self.planner.clone().plan(&view, &mut actions)?;
-        let moves = motion::moves(&actions, positions, headings, params.speed);
+        let moves = motion::moves_in(&actions, &partition, headings, params.speed);
         let next = motion::next_positions(&moves, &partition, &params.motion_limits());
         Ok(Decision::new(&moves, next, partition.take_cells(), owners))
     }

@@ -16,9 +16,11 @@
 //! (ties to the lowest index), found through the bucket index [`RobotIndex`].
 
 mod convex;
+mod geodesic;
 mod voronoi;
 
 pub use convex::ConvexPartition;
+pub use geodesic::{GeodesicOptions, GeodesicPartition};
 pub use voronoi::{voronoi_cells, voronoi_cells_indexed, Cell, RobotIndex, PARALLEL_MIN_ROBOTS};
 
 use crate::density::Density;
@@ -105,6 +107,13 @@ pub trait Partition: Send + Sync {
     /// region (`docs/algorithm.md` section 8).
     fn step_fraction(&self, i: usize, step: Vec2, limits: &MotionLimits) -> f64;
 
+    /// The move robot `i` makes for `step` (metres): by default the step cut at its motion
+    /// region, `step_fraction(i, step, limits) * step`; a partition with walls may slide
+    /// the rest of a step along the wall that cut it (`docs/algorithm.md` section 13).
+    fn step(&self, i: usize, step: Vec2, limits: &MotionLimits) -> Vec2 {
+        self.step_fraction(i, step, limits) * step
+    }
+
     /// The cells as convex polygons, one per robot, where the partition is made of them.
     fn polygons(&self) -> Option<&[Cell]> {
         None
@@ -119,7 +128,16 @@ pub trait Partition: Send + Sync {
 
     /// The point at the path's length from robot `i`, in the direction of the path's first
     /// segment, toward the cell centre `q`: `q` itself where the straight line is the path.
+    /// A non-finite point where no path reaches `q` (the planner then leaves the cell out).
     fn apparent_point(&self, _i: usize, q: Vec2) -> Vec2 {
         q
+    }
+
+    /// The point robot `i` drives toward on its way to `target` (a target action): the
+    /// first vertex of its shortest path there. The straight line by default, so the
+    /// target itself; a partition with walls answers the first corner of the path around
+    /// them.
+    fn waypoint(&self, _i: usize, target: Vec2) -> Vec2 {
+        target
     }
 }
