@@ -9,7 +9,6 @@
 //! cargo run --release --example custom_planner
 //! ```
 
-use discoverage::grid::state;
 use discoverage::{
     Action, GridMap, Parts, Planner, Scenario, Seen, Sensor, Simulation, Truth, Vec2, View,
 };
@@ -52,15 +51,7 @@ impl Sensor for SquareSensor {
         let states = belief.states_mut();
         for iy in y0..=y1 {
             for ix in x0..=x1 {
-                let c = iy * spec.nx + ix;
-                if states[c] == state::UNKNOWN || states[c] == state::FRONTIER {
-                    states[c] = truth.state_of_unknown(c);
-                    if states[c] == state::FREE {
-                        seen.free.push(c as u32);
-                    } else {
-                        seen.obstacle.push(c as u32);
-                    }
-                }
+                seen.see(truth, states, iy * spec.nx + ix);
             }
         }
     }

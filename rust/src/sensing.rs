@@ -54,6 +54,24 @@ impl Seen {
     pub fn is_empty(&self) -> bool {
         self.free.is_empty() && self.obstacle.is_empty()
     }
+
+    /// A sensor sees cell `cell` of the belief `states`: an `UNKNOWN` or `FRONTIER` cell
+    /// becomes `FREE` when it is free in `truth`, else `OBSTACLE`, and is recorded; a known
+    /// cell is left alone. Every sensor writes the belief through this, so the world's
+    /// frontier and counts stay right whatever the sensor.
+    #[inline]
+    pub fn see(&mut self, truth: &Truth, states: &mut [u8], cell: usize) {
+        let s = &mut states[cell];
+        if *s == state::UNKNOWN || *s == state::FRONTIER {
+            if truth.state_of_unknown(cell) == state::FREE {
+                *s = state::FREE;
+                self.free.push(cell as u32);
+            } else {
+                *s = state::OBSTACLE;
+                self.obstacle.push(cell as u32);
+            }
+        }
+    }
 }
 
 /// A sensor model.
@@ -122,15 +140,9 @@ impl Sensor for DiscSensor {
                     }
                 }
                 Truth::Map(_) => {
-                    for (k, (s, &dx2)) in cells.iter_mut().zip(&dx2).enumerate() {
-                        if dx2 + dy2 <= r2 && (*s == state::UNKNOWN || *s == state::FRONTIER) {
-                            let c = row + x0 + k;
-                            *s = truth.state_of_unknown(c);
-                            if *s == state::FREE {
-                                seen.free.push(c as u32);
-                            } else {
-                                seen.obstacle.push(c as u32);
-                            }
+                    for (k, &dx2) in dx2.iter().enumerate() {
+                        if dx2 + dy2 <= r2 {
+                            seen.see(truth, states, row + x0 + k);
                         }
                     }
                 }
@@ -208,13 +220,7 @@ impl Sensor for LosSensor {
                         &blocked,
                     )
                 {
-                    states[c] = truth_states[c];
-                    if truth_states[c] == state::OBSTACLE {
-                        seen.obstacle.push(c as u32);
-                    } else {
-                        states[c] = state::FREE;
-                        seen.free.push(c as u32);
-                    }
+                    seen.see(truth, states, c);
                 }
             }
         }

@@ -319,18 +319,9 @@ impl World {
             ));
         }
         self.seen.clear();
-        let truth = &self.truth;
         let states = self.belief.states_mut();
         for &c in cells {
-            let s = &mut states[c as usize];
-            if *s == crate::grid::state::UNKNOWN || *s == crate::grid::state::FRONTIER {
-                *s = truth.state_of_unknown(c as usize);
-                if *s == crate::grid::state::FREE {
-                    self.seen.free.push(c);
-                } else {
-                    self.seen.obstacle.push(c);
-                }
-            }
+            self.seen.see(&self.truth, states, c as usize);
         }
         Ok(self.absorb_prior())
     }

@@ -2,7 +2,6 @@
 //! actions given from outside go through the same motion law, and Lloyd's planner is
 //! centroidal coverage.
 
-use discoverage::grid::state;
 use discoverage::{
     Action, EndReason, GridMap, Lloyd, Parts, Planner, Scenario, Seen, Sensor, Simulation, Truth,
     Vec2, View,
@@ -30,12 +29,7 @@ impl Sensor for Under {
     fn sense(&self, truth: &Truth, belief: &mut GridMap, p: Vec2, seen: &mut Seen) {
         let spec = *belief.spec();
         let (ix, iy) = spec.clamped_cell_of(p);
-        let c = iy * spec.nx + ix;
-        let s = &mut belief.states_mut()[c];
-        if *s == state::UNKNOWN || *s == state::FRONTIER {
-            *s = truth.state_of_unknown(c);
-            seen.free.push(c as u32);
-        }
+        seen.see(truth, belief.states_mut(), iy * spec.nx + ix);
     }
 }
 

@@ -136,3 +136,20 @@ fn a_simulation_runs_on_a_world_of_the_callers() {
     assert!((last.explored_fraction - last.explored_cells as f64 / 93.0).abs() < 1e-15);
     assert!(last.explored_cells > m[0].explored_cells);
 }
+
+#[test]
+fn a_seen_cell_takes_free_or_obstacle_and_is_recorded_once() {
+    use discoverage::Seen;
+    let spec = GridSpec::new(Vec2::zeros(), 1.0, 3, 1).unwrap();
+    // A truth that is unknown at cell 2 (outside a real map): seen, it is not ground.
+    let truth = Truth::Map(
+        GridMap::from_states(spec, vec![state::FREE, state::OBSTACLE, state::UNKNOWN]).unwrap(),
+    );
+    let mut belief = vec![state::UNKNOWN, state::FRONTIER, state::UNKNOWN];
+    let mut seen = Seen::default();
+    for c in [0, 1, 2, 0] {
+        seen.see(&truth, &mut belief, c);
+    }
+    assert_eq!(belief, vec![state::FREE, state::OBSTACLE, state::OBSTACLE]);
+    assert_eq!((seen.free, seen.obstacle), (vec![0], vec![1, 2]));
+}
