@@ -180,16 +180,8 @@ impl Simulation {
             return Ok(Some(end));
         }
         let mut clock = Clock::start(self.profiling);
-        self.refresh_partition();
-        let partition_time = clock.lap();
+        let (owners, partition_time, ownership_time) = self.cells_and_owners(&mut clock);
         let world = &self.world;
-        let spec = world.belief().spec();
-        let owners = self.partition.as_ref().assign(
-            spec,
-            world.frontier().cells(),
-            Some(world.frontier_cache()),
-        );
-        let ownership_time = clock.lap();
         let view = View {
             belief: world.belief(),
             frontier: world.frontier().cells(),
@@ -231,14 +223,7 @@ impl Simulation {
         let mut actions = actions.to_vec();
         motion::check_actions(&mut actions, self.world.positions().len())?;
         let mut clock = Clock::start(self.profiling);
-        self.refresh_partition();
-        let partition_time = clock.lap();
-        let owners = self.partition.assign(
-            self.world.belief().spec(),
-            self.world.frontier().cells(),
-            Some(self.world.frontier_cache()),
-        );
-        let ownership_time = clock.lap();
+        let (owners, partition_time, ownership_time) = self.cells_and_owners(&mut clock);
         Ok(self.advance(
             &actions,
             owners,
@@ -264,6 +249,20 @@ impl Simulation {
             }
         }
         Ok(self.world.end_reason())
+    }
+
+    /// The cells of the current positions and the owner of each frontier cell (last
+    /// iteration's owners as hints), with the seconds each took.
+    fn cells_and_owners(&mut self, clock: &mut Clock) -> (Vec<u32>, f64, f64) {
+        self.refresh_partition();
+        let partition_time = clock.lap();
+        let world = &self.world;
+        let owners = self.partition.assign(
+            world.belief().spec(),
+            world.frontier().cells(),
+            Some(world.frontier_cache()),
+        );
+        (owners, partition_time, clock.lap())
     }
 
     /// The partition for the current positions (computed once per iteration).
