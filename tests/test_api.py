@@ -21,9 +21,10 @@ def shoelace(poly: np.ndarray) -> float:
 # --- scenarios ---------------------------------------------------------------------------
 
 
-def test_presets_are_the_papers_figures() -> None:
+def test_presets_are_the_papers_figures_then_the_maps() -> None:
     names = [name for name, _ in dc.presets()]
-    assert names == ["paper-fig3", "paper-fig6", "paper-fig7", "paper-fig7f"]
+    assert names[:4] == ["paper-fig3", "paper-fig6", "paper-fig7", "paper-fig7f"]
+    assert all(name.startswith("explore-") for name in names[4:])
 
 
 def test_paper_fig7_preset_has_the_papers_parameters(fig7: dc.Scenario) -> None:

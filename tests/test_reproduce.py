@@ -30,7 +30,7 @@ def quick_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_every_preset_runs_to_completion() -> None:
-    names = [name for name, _ in dc.presets()]
+    names = [name for name, _ in dc.presets() if name.startswith("paper-")]
     assert names == ["paper-fig3", "paper-fig6", "paper-fig7", "paper-fig7f"]
     results = dc.run_batch([dc.Scenario.preset(n) for n in names])
     assert [r.end_reason for r in results] == ["complete"] * 4

@@ -117,7 +117,10 @@ def schema_keys() -> list[str]:
 
 def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> None:
     defaults = dc.Scenario.defaults()
-    assert set(schema_keys()) == set(defaults) | {"region", "robots", "headings"}
+    # The keys of walls have no default of their own: a scenario has walls or not, and
+    # its sensor, cells and paths follow (docs/maps.md).
+    walls = {"map", "obstacles", "sensor", "partition", "paths"}
+    assert set(schema_keys()) == set(defaults) | {"region", "robots", "headings"} | walls
     assert defaults == {
         "name": "",
         "resolution": 0.4,

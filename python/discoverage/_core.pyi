@@ -35,6 +35,15 @@ EPS_SENSE: float
 _ArrayLike = npt.ArrayLike
 _EndReason = Literal["complete", "max_iterations", "stalled"]
 _HeadingMode = Literal["local", "global"]
+_Sensor = Literal["disc", "line-of-sight"]
+_Partition = Literal["convex", "geodesic"]
+_Paths = Literal["freespace", "known-free"]
+
+class _CellPaths(TypedDict):
+    owners: npt.NDArray[np.int64]
+    lengths: npt.NDArray[np.float64]
+    waypoints: npt.NDArray[np.float64]
+
 _Density = None | str | dict[str, Any] | npt.ArrayLike
 
 _Robots = npt.ArrayLike | Sequence[_RobotTable]
@@ -62,9 +71,14 @@ class Scenario:
     @overload
     def __new__(
         cls,
-        region: _ArrayLike,
-        robots: _Robots,
+        region: _ArrayLike | None = ...,
+        robots: _Robots | None = ...,
         *,
+        map: str | PathLike[str] | Map | Mapping[str, Any] | None = ...,
+        obstacles: Sequence[_ArrayLike] | None = ...,
+        sensor: _Sensor | None = ...,
+        partition: _Partition | None = ...,
+        paths: _Paths | None = ...,
         headings: _ArrayLike | None = ...,
         density: _Density = ...,
         resolution: float | None = ...,
@@ -81,7 +95,9 @@ class Scenario:
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
-    def __new__(cls, region: _ArrayLike, robots: _Robots, **keys: Any) -> Scenario: ...
+    def __new__(
+        cls, region: _ArrayLike | None = ..., robots: _Robots | None = ..., **keys: Any
+    ) -> Scenario: ...
     @staticmethod
     def preset(name: str) -> Scenario: ...
     @staticmethod
@@ -98,8 +114,13 @@ class Scenario:
     def replace(
         self,
         *,
-        region: _ArrayLike = ...,
+        region: _ArrayLike | None = ...,
         robots: _Robots = ...,
+        map: str | PathLike[str] | Map | Mapping[str, Any] | None = ...,
+        obstacles: Sequence[_ArrayLike] | None = ...,
+        sensor: _Sensor | None = ...,
+        partition: _Partition | None = ...,
+        paths: _Paths | None = ...,
         headings: _ArrayLike | None = ...,
         density: _Density = ...,
         resolution: float | None = ...,
@@ -159,6 +180,16 @@ class Scenario:
     def max_iterations(self) -> int: ...
     @property
     def stall_iterations(self) -> int: ...
+    @property
+    def map(self) -> Map | None: ...
+    @property
+    def obstacles(self) -> list[npt.NDArray[np.float64]] | None: ...
+    @property
+    def sensor(self) -> _Sensor: ...
+    @property
+    def partition(self) -> _Partition: ...
+    @property
+    def paths(self) -> _Paths: ...
     @property
     def grid_shape(self) -> tuple[int, int]: ...
     @property
@@ -235,6 +266,9 @@ class Simulation:
     def headings(self) -> npt.NDArray[np.float64]: ...
     @property
     def states(self) -> npt.NDArray[np.uint8]: ...
+    @property
+    def truth(self) -> npt.NDArray[np.uint8]: ...
+    def paths(self) -> _CellPaths: ...
     @property
     def origin(self) -> tuple[float, float]: ...
     @property

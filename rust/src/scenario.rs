@@ -29,10 +29,16 @@
 //! heading = 0.0
 //! ```
 //!
+//! A scenario with walls names a map instead of a region (`map = "office-1"`, a map_server
+//! YAML file, an image table, or explicit cells), or puts obstacle polygons inside its
+//! region (`obstacles = [[[x, y], ...], ...]`); `sensor`, `partition` and `paths` choose the
+//! sensor and cells ([`walls`], `docs/maps.md`).
+//!
 //! [`schema`] is the one definition of that document, read from TOML here and from Python
 //! dicts and keywords by the bindings.
 
 pub mod schema;
+pub mod walls;
 
 use std::hash::{Hash, Hasher};
 
@@ -42,6 +48,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{ConvexRegion, Vec2};
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::random::SplitMix64;
+pub use walls::{CellKind, MapSource, PathSpace, ScenarioMap, SensorKind};
 
 /// Where a robot starts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +82,18 @@ pub struct Scenario {
     pub max_iterations: u64,
     /// The run ends (stalled) after this many iterations in a row explored nothing new.
     pub stall_iterations: u64,
+    /// The map explored, for a scenario with walls; `None` for the convex region alone (the
+    /// paper's case). With a map of its own (not obstacle polygons), `region` is the map's
+    /// rectangle and `resolution` its cell size.
+    pub map: Option<ScenarioMap>,
+    /// The sensor; `None`: line of sight with walls, the ideal disc without
+    /// ([`Scenario::sensor_kind`]).
+    pub sensor: Option<SensorKind>,
+    /// The robots' cells; `None`: geodesic with walls, convex without
+    /// ([`Scenario::cell_kind`]).
+    pub partition: Option<CellKind>,
+    /// Where geodesic paths run.
+    pub paths: PathSpace,
 }
 
 /// The preset names, with a line saying what each is.
@@ -92,7 +111,132 @@ pub const PRESETS: &[(&str, &str)] = &[
         "Fig. 7: five robots in the 7-corner region, the density of eq. 11",
     ),
     ("paper-fig7f", "Fig. 7(f): the five-robot run with phi = 1"),
+    (
+        "explore-office-1",
+        "the office-1 map (40 x 30 m): 6 robots from a corner, line of sight 3 m, geodesic cells",
+    ),
+    (
+        "explore-office-2",
+        "the office-2 map (60 x 40 m): 8 robots from the middle of the south side",
+    ),
+    (
+        "explore-cave-1",
+        "the cave-1 map (40 x 30 m): 6 robots from its middle",
+    ),
+    (
+        "explore-cave-2",
+        "the cave-2 map (60 x 45 m): 8 robots from its middle",
+    ),
+    (
+        "explore-maze-1",
+        "the maze-1 map (24 x 24 m): 4 robots from a corner",
+    ),
+    (
+        "explore-obstacles-1",
+        "the obstacles-1 map (30 x 30 m): 6 robots from its middle",
+    ),
+    (
+        "explore-hall",
+        "the hall laser map (28 x 26 m, 0.08 m cells): 4 robots, line of sight 4 m",
+    ),
+    (
+        "explore-campus",
+        "the campus laser map (151 x 219 m, 0.16 m cells): 12 robots, line of sight 4 m",
+    ),
 ];
+
+/// A preset on a built-in map.
+struct MapPreset {
+    name: &'static str,
+    map: &'static str,
+    robots: usize,
+    /// Where the team starts, as a fraction of the map's width and height: it stands on the
+    /// ground cells nearest that point, 3 cells apart.
+    at: [f64; 2],
+    vision_radius: f64,
+    speed: f64,
+    max_iterations: u64,
+}
+
+/// The presets on built-in maps.
+const MAP_PRESETS: &[MapPreset] = &[
+    MapPreset {
+        name: "explore-office-1",
+        map: "office-1",
+        robots: 6,
+        at: [0.05, 0.05],
+        vision_radius: 3.0,
+        speed: 0.3,
+        max_iterations: 3000,
+    },
+    MapPreset {
+        name: "explore-office-2",
+        map: "office-2",
+        robots: 8,
+        at: [0.5, 0.03],
+        vision_radius: 3.0,
+        speed: 0.3,
+        max_iterations: 4000,
+    },
+    MapPreset {
+        name: "explore-cave-1",
+        map: "cave-1",
+        robots: 6,
+        at: [0.5, 0.5],
+        vision_radius: 3.0,
+        speed: 0.3,
+        max_iterations: 3000,
+    },
+    MapPreset {
+        name: "explore-cave-2",
+        map: "cave-2",
+        robots: 8,
+        at: [0.5, 0.5],
+        vision_radius: 3.0,
+        speed: 0.3,
+        max_iterations: 4000,
+    },
+    MapPreset {
+        name: "explore-maze-1",
+        map: "maze-1",
+        robots: 4,
+        at: [0.0, 0.0],
+        vision_radius: 3.0,
+        speed: 0.3,
+        max_iterations: 3000,
+    },
+    MapPreset {
+        name: "explore-obstacles-1",
+        map: "obstacles-1",
+        robots: 6,
+        at: [0.5, 0.5],
+        vision_radius: 3.0,
+        speed: 0.3,
+        max_iterations: 3000,
+    },
+    MapPreset {
+        name: "explore-hall",
+        map: "hall",
+        robots: 4,
+        at: [0.5, 0.5],
+        vision_radius: 4.0,
+        speed: 0.3,
+        max_iterations: 3000,
+    },
+    MapPreset {
+        name: "explore-campus",
+        map: "campus",
+        robots: 12,
+        at: [0.5, 0.5],
+        vision_radius: 4.0,
+        speed: 0.4,
+        max_iterations: 6000,
+    },
+];
+
+/// Iterations in a row without news after which a preset on a map ends (stalled): a robot
+/// may drive a long corridor before it sees anything new.
+const MAP_STALL_ITERATIONS: u64 = 300;
 
 /// A robot's start heading when a document gives none, radians (the paper's runs start at 0).
 pub const DEFAULT_HEADING: f64 = 0.0;
@@ -165,7 +309,31 @@ impl Scenario {
             neighbourhood: Neighbourhood::default(),
             max_iterations: 1000,
             stall_iterations: 100,
+            map: None,
+            sensor: None,
+            partition: None,
+            paths: PathSpace::Freespace,
         }
+    }
+
+    /// The sensor the scenario uses: its own, else line of sight where it has walls and
+    /// the ideal disc where it has none.
+    pub fn sensor_kind(&self) -> SensorKind {
+        self.sensor.unwrap_or(if self.map.is_some() {
+            SensorKind::LineOfSight
+        } else {
+            SensorKind::Disc
+        })
+    }
+
+    /// The cells the scenario uses: its own, else geodesic where it has walls and convex
+    /// where it has none.
+    pub fn cell_kind(&self) -> CellKind {
+        self.partition.unwrap_or(if self.map.is_some() {
+            CellKind::Geodesic
+        } else {
+            CellKind::Convex
+        })
     }
 
     /// The preset called `name` (see [`PRESETS`]).
@@ -219,6 +387,7 @@ impl Scenario {
                 s.robots = starts(&PAPER_STARTS);
                 s
             }
+            _ if MAP_PRESETS.iter().any(|p| p.name == name) => Scenario::map_preset(name)?,
             _ => {
                 return Err(Error::UnknownPreset {
                     name: name.to_string(),
@@ -230,12 +399,44 @@ impl Scenario {
         Ok(s)
     }
 
+    /// A preset of [`MAP_PRESETS`].
+    fn map_preset(name: &str) -> Result<Scenario> {
+        let p = MAP_PRESETS
+            .iter()
+            .find(|p| p.name == name)
+            .ok_or_else(|| Error::param("name", format!("no map preset {name:?}")))?;
+        let map = ScenarioMap::builtin(p.map)?;
+        let (lo, hi) = map.map.bounds();
+        let anchor = Vec2::new(
+            lo.x + p.at[0] * (hi.x - lo.x),
+            lo.y + p.at[1] * (hi.y - lo.y),
+        );
+        let ground = map.largest_free_component();
+        let team = walls::team_near(&map.map, &ground, anchor, p.robots, 3.0)?;
+        let mut s = Scenario::on_map(name, map);
+        s.vision_radius = p.vision_radius;
+        s.controller.speed = p.speed;
+        s.max_iterations = p.max_iterations;
+        s.stall_iterations = MAP_STALL_ITERATIONS;
+        s.robots = team
+            .into_iter()
+            .map(|position| RobotStart {
+                position,
+                heading: DEFAULT_HEADING,
+            })
+            .collect();
+        Ok(s)
+    }
+
     /// Checks the whole scenario; returns the validated region and grid geometry.
     pub fn validate(&self) -> Result<(ConvexRegion, GridSpec)> {
         let region = ConvexRegion::new(&self.region)?;
         positive("vision_radius", self.vision_radius)?;
         self.controller.validate()?;
-        let spec = GridSpec::covering(&region, self.resolution)?;
+        let spec = match &self.map {
+            None => GridSpec::covering(&region, self.resolution)?,
+            Some(m) => self.validate_map(m)?,
+        };
         self.density.validate_for(&spec)?;
         if self.robots.is_empty() {
             return Err(Error::param("robots", "needs at least one robot"));
@@ -253,6 +454,9 @@ impl Scenario {
             },
             other => other,
         })?;
+        if let Some(m) = &self.map {
+            m.check_starts(&positions)?;
+        }
         if self.stall_iterations == 0 {
             return Err(Error::param("stall_iterations", "must be at least 1"));
         }
@@ -269,6 +473,56 @@ impl Scenario {
             }
         }
         Ok((region, spec))
+    }
+
+    /// A scenario on `map` with the paper's parameters and no robots yet: region the map's
+    /// rectangle, resolution its cell size (for obstacle polygons, use
+    /// [`ScenarioMap::obstacles`] and set `region` and `resolution` to theirs).
+    pub fn on_map(name: &str, map: ScenarioMap) -> Scenario {
+        let mut s = Scenario::paper_defaults(name, &map.map_rectangle(), Density::Uniform);
+        s.resolution = map.map.spec().resolution;
+        s.map = Some(map);
+        s
+    }
+
+    /// Checks the map against the region, resolution and cell kind; returns its grid.
+    fn validate_map(&self, m: &ScenarioMap) -> Result<GridSpec> {
+        if self.partition == Some(CellKind::Convex) {
+            return Err(Error::param(
+                "partition",
+                "\"convex\" cells ignore walls, and this scenario has a map: use \"geodesic\" \
+                 (its cells are the convex ones where nothing is in the way)",
+            ));
+        }
+        let spec = *m.map.spec();
+        if m.in_region() {
+            let covering = GridSpec::covering(&ConvexRegion::new(&self.region)?, self.resolution)?;
+            if covering != spec {
+                return Err(Error::param(
+                    "obstacles",
+                    "were rasterised for another region or resolution",
+                ));
+            }
+            return Ok(spec);
+        }
+        if self.resolution != spec.resolution {
+            return Err(Error::param(
+                "resolution",
+                format!(
+                    "the map has {} m cells, not {} m: leave resolution out (a map sets it), or \
+                     downsample the map (Map.downsample) to coarser cells",
+                    spec.resolution, self.resolution
+                ),
+            ));
+        }
+        if self.region != m.map_rectangle() {
+            return Err(Error::param(
+                "region",
+                "a scenario on a map of its own has the map's rectangle as its region: leave \
+                 region out (or give obstacles to put walls inside a region)",
+            ));
+        }
+        Ok(spec)
     }
 
     /// The density phi at each of `points` (metres), exactly as the engine weighs a frontier
@@ -362,7 +616,18 @@ impl Scenario {
             ));
         }
         let region = ConvexRegion::new(&self.region)?;
-        if min_separation > 0.0 {
+        // On a map: uniform over the ground cells (the free cells reachable from the
+        // current starts, or the largest free component without any), a disc of the robot
+        // radius clear of every other cell.
+        let ground = match &self.map {
+            Some(m) => Some(GroundSampler::new(
+                m,
+                &self.robots,
+                self.controller.robot_radius,
+            )?),
+            None => None,
+        };
+        if min_separation > 0.0 && ground.is_none() {
             let most = max_points_apart(&region, min_separation);
             if count as f64 > most {
                 return Err(Error::param(
@@ -398,12 +663,17 @@ impl Scenario {
                 placed_at_poll = robots.len();
             }
             used += 1;
-            let p = Vec2::new(
-                lo.x + rng.next_f64() * (hi.x - lo.x),
-                lo.y + rng.next_f64() * (hi.y - lo.y),
-            );
+            let (u, v) = (rng.next_f64(), rng.next_f64());
+            let p = match &ground {
+                None => Vec2::new(lo.x + u * (hi.x - lo.x), lo.y + v * (hi.y - lo.y)),
+                Some(g) => g.point(u, v),
+            };
             let heading = std::f64::consts::PI * (1.0 - 2.0 * rng.next_f64());
-            if !region.contains(p) {
+            let inside = match &ground {
+                None => region.contains(p),
+                Some(g) => g.clear(p),
+            };
+            if !inside {
                 continue;
             }
             if placed.clear_of(p) {
@@ -435,11 +705,21 @@ impl Scenario {
     /// schema, or a value out of its domain, is [`Error::InvalidParameter`] named by its key
     /// path (`robots.position`), as from every other entry point (see [`schema`]).
     pub fn from_toml_str(text: &str) -> Result<Scenario> {
+        Scenario::from_toml_str_in(text, None)
+    }
+
+    /// [`Scenario::from_toml_str`], with a relative map file path taken from `base` (the
+    /// scenario file's folder) rather than the working directory.
+    pub fn from_toml_str_in(text: &str, base: Option<&std::path::Path>) -> Result<Scenario> {
         let document = toml::Deserializer::parse(text).map_err(|e| scenario_error(&e, text))?;
-        schema::read(document, |e: &toml::de::Error| {
-            let line = e.span().map(|s| format!("line {}", line_of(text, s.start)));
-            (e.message().to_string(), line)
-        })
+        schema::read_in(
+            document,
+            |e: &toml::de::Error| {
+                let line = e.span().map(|s| format!("line {}", line_of(text, s.start)));
+                (e.message().to_string(), line)
+            },
+            base,
+        )
     }
 
     /// Reads and validates the scenario file at `path`: a regular file (a folder, a pipe
@@ -475,7 +755,7 @@ impl Scenario {
             return Err(io(too_large(bytes.len() as u64)));
         }
         let text = String::from_utf8(bytes).map_err(|e| io(format!("is not UTF-8 text ({e})")))?;
-        Scenario::from_toml_str(&text)
+        Scenario::from_toml_str_in(&text, path.parent())
     }
 
     /// The scenario as TOML text; [`Scenario::from_toml_str`] reads it back identical.
@@ -498,6 +778,10 @@ impl Scenario {
             neighbourhood,
             max_iterations,
             stall_iterations,
+            map,
+            sensor,
+            partition,
+            paths,
         } = self;
         let ControllerParams {
             theta,
@@ -552,6 +836,109 @@ impl Scenario {
         stay_in_cell.hash(state);
         neighbourhood.size().hash(state);
         (max_iterations, stall_iterations).hash(state);
+        sensor.hash(state);
+        partition.hash(state);
+        paths.hash(state);
+        if let Some(m) = map {
+            match &m.source {
+                MapSource::Builtin(name) => ("builtin", name).hash(state),
+                MapSource::Ros(path) => ("ros", path).hash(state),
+                MapSource::Image {
+                    path,
+                    resolution,
+                    origin,
+                } => ("image", path, f(*resolution), f(origin[0]), f(origin[1])).hash(state),
+                MapSource::Obstacles(polygons) => {
+                    ("obstacles", polygons.len()).hash(state);
+                    for p in polygons {
+                        p.len().hash(state);
+                        for c in p {
+                            (f(c[0]), f(c[1])).hash(state);
+                        }
+                    }
+                }
+                MapSource::Inline => "inline".hash(state),
+            }
+            let spec = m.map.spec();
+            (f(spec.origin.x), f(spec.origin.y), m.map.checksum()).hash(state);
+        }
+    }
+}
+
+/// Random points on the ground of a map (see [`Scenario::with_random_starts`]).
+struct GroundSampler {
+    spec: GridSpec,
+    cells: Vec<u32>,
+    ground: Vec<bool>,
+    radius: f64,
+}
+
+impl GroundSampler {
+    fn new(m: &ScenarioMap, robots: &[RobotStart], radius: f64) -> Result<GroundSampler> {
+        let starts: Vec<Vec2> = robots.iter().map(|r| r.position).collect();
+        let cells = if starts.is_empty() {
+            m.largest_free_component()
+        } else {
+            m.ground(&starts)?
+        };
+        if cells.is_empty() {
+            return Err(Error::param("map", "has no free cell to start in"));
+        }
+        let spec = *m.map.spec();
+        let mut ground = vec![false; spec.len()];
+        for &k in &cells {
+            ground[k as usize] = true;
+        }
+        Ok(GroundSampler {
+            spec,
+            cells,
+            ground,
+            radius,
+        })
+    }
+
+    /// The point of the ground that `u` and `v` in [0, 1) pick: `u` the cell (its integer
+    /// part of `u * cells`) and the x within it (the fraction), `v` the y.
+    fn point(&self, u: f64, v: f64) -> Vec2 {
+        let scaled = u * self.cells.len() as f64;
+        let k = (scaled as usize).min(self.cells.len() - 1);
+        let fx = (scaled - k as f64).clamp(0.0, 1.0);
+        let cell = self.cells[k] as usize;
+        let s = &self.spec;
+        let (ix, iy) = (cell % s.nx, cell / s.nx);
+        Vec2::new(
+            s.origin.x + (ix as f64 + fx) * s.resolution,
+            s.origin.y + (iy as f64 + v) * s.resolution,
+        )
+    }
+
+    /// Whether the robot's disc at `p` covers ground cells only (its own cell is one).
+    fn clear(&self, p: Vec2) -> bool {
+        let s = &self.spec;
+        let r = self.radius;
+        if r == 0.0 {
+            return true;
+        }
+        let span = |v: f64, o: f64| ((v - o) / s.resolution).floor();
+        let (x0, x1) = (span(p.x - r, s.origin.x), span(p.x + r, s.origin.x));
+        let (y0, y1) = (span(p.y - r, s.origin.y), span(p.y + r, s.origin.y));
+        for iy in y0 as i64..=y1 as i64 {
+            for ix in x0 as i64..=x1 as i64 {
+                let lo = s.origin + Vec2::new(ix as f64, iy as f64) * s.resolution;
+                let q = Vec2::new(
+                    p.x.clamp(lo.x, lo.x + s.resolution),
+                    p.y.clamp(lo.y, lo.y + s.resolution),
+                );
+                if (q - p).norm_squared() >= r * r {
+                    continue; // the disc misses this cell
+                }
+                let inside = ix >= 0 && iy >= 0 && (ix as usize) < s.nx && (iy as usize) < s.ny;
+                if !inside || !self.ground[iy as usize * s.nx + ix as usize] {
+                    return false;
+                }
+            }
+        }
+        true
     }
 }
 

@@ -15,13 +15,15 @@
 
 use crate::controller::{Decision, DisCoverage};
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::grid::{GridMap, GridSpec};
+use crate::geometry::{ConvexRegion, Vec2};
+use crate::grid::{GridMap, GridSpec, Neighbourhood};
 use crate::motion;
-use crate::partition::{Cell, ConvexPartition, MotionLimits, Partition};
+use crate::partition::{
+    Cell, ConvexPartition, GeodesicOptions, GeodesicPartition, MotionLimits, Partition,
+};
 use crate::planner::{Action, Planner, View};
-use crate::scenario::Scenario;
-use crate::sensing::{DiscSensor, Sensor, Truth};
+use crate::scenario::{CellKind, PathSpace, Scenario, SensorKind};
+use crate::sensing::{DiscSensor, LosSensor, Sensor, Truth};
 
 pub use crate::world::{
     min_pairwise_distance, EndLimits, EndReason, History, IterationMetrics, Summary, World,
@@ -70,6 +72,18 @@ pub struct Parts {
     pub partition: Option<Box<dyn Partition>>,
 }
 
+/// The cells of a map with their owners and paths ([`Simulation::paths`]), aligned.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellPaths {
+    /// Linear indices of the cells (every cell not a known obstacle).
+    pub cells: Vec<u32>,
+    /// The owner of each.
+    pub owners: Vec<u32>,
+    /// The owner's path to each: its length (metres) and first vertex after the robot;
+    /// `None` where no path reaches.
+    pub paths: Vec<Option<(f64, Vec2)>>,
+}
+
 /// One exploration run (Algorithm 1 of the paper).
 pub struct Simulation {
     scenario: Scenario,
@@ -95,9 +109,31 @@ impl Simulation {
     }
 
     /// [`Simulation::new`] with some parts brought by the caller.
+    ///
+    /// A scenario with walls (a map) explores the map's ground (its free cells reachable
+    /// from the starts) with the scenario's sensor and cells: by default line of sight and
+    /// the geodesic partition (`docs/algorithm.md` sections 10-13).
     pub fn with_parts(scenario: &Scenario, mut parts: Parts) -> Result<Simulation> {
         let (region, _) = scenario.validate()?;
-        let belief = GridMap::for_region(&region, scenario.resolution)?;
+        let positions: Vec<Vec2> = scenario.robots.iter().map(|r| r.position).collect();
+        let (truth, belief) = match &scenario.map {
+            None => (
+                Truth::KnownBorder,
+                GridMap::for_region(&region, scenario.resolution)?,
+            ),
+            Some(m) => {
+                let w = m
+                    .map
+                    .world_maps(&positions, Neighbourhood::Four)
+                    .map_err(|e| match e {
+                        Error::InvalidParameter { name, reason } if name == "starts" => {
+                            Error::param("robots.position", reason)
+                        }
+                        other => other,
+                    })?;
+                (w.truth, w.belief)
+            }
+        };
         if belief.count_states().unknown == 0 {
             return Err(Error::param(
                 "resolution",
@@ -107,17 +143,16 @@ impl Simulation {
                 ),
             ));
         }
-        let sensor: Box<dyn Sensor> = parts.sensor.take().unwrap_or_else(|| {
-            Box::new(DiscSensor {
-                radius: scenario.vision_radius,
-            })
-        });
+        let sensor: Box<dyn Sensor> = match parts.sensor.take() {
+            Some(s) => s,
+            None => default_sensor(scenario),
+        };
         let world = World::new(
-            Truth::KnownBorder,
+            truth,
             belief,
             scenario.density.clone(),
             scenario.neighbourhood,
-            scenario.robots.iter().map(|r| r.position).collect(),
+            positions,
             scenario.robots.iter().map(|r| r.heading).collect(),
             EndLimits {
                 max_iterations: scenario.max_iterations,
@@ -127,7 +162,7 @@ impl Simulation {
         )?;
         parts.sensor = Some(sensor);
         if parts.partition.is_none() {
-            parts.partition = Some(Box::new(ConvexPartition::new(region)));
+            parts.partition = Some(default_partition(scenario, region));
         }
         Simulation::with_world(scenario, world, parts)
     }
@@ -145,16 +180,13 @@ impl Simulation {
             Some(p) => p,
             None => Box::new(DisCoverage::new(params.clone())?),
         };
-        let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| {
-            Box::new(DiscSensor {
-                radius: scenario.vision_radius,
-            })
-        });
+        let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| default_sensor(scenario));
         let partition = match parts.partition {
             Some(p) => p,
-            None => Box::new(ConvexPartition::new(crate::geometry::ConvexRegion::new(
-                &scenario.region,
-            )?)),
+            None => default_partition(
+                scenario,
+                crate::geometry::ConvexRegion::new(&scenario.region)?,
+            ),
         };
         Ok(Simulation {
             scenario: scenario.clone(),
@@ -440,6 +472,51 @@ impl Simulation {
         )
     }
 
+    /// The cells of the map (every cell not a known obstacle, as linear indices), their
+    /// owners and each owner's path to it ([`Partition::paths`]: length and first vertex;
+    /// `None` where no path reaches), for the robots at their current positions.
+    pub fn paths(&mut self) -> CellPaths {
+        self.refresh_partition();
+        let belief = self.world.belief();
+        let cells: Vec<u32> = belief
+            .states()
+            .iter()
+            .enumerate()
+            .filter(|(_, &s)| s != crate::grid::state::OBSTACLE)
+            .map(|(k, _)| k as u32)
+            .collect();
+        let owners = self.partition.assign(belief.spec(), &cells, None);
+        let paths = self.partition.paths(belief.spec(), &cells, &owners);
+        CellPaths {
+            cells,
+            owners,
+            paths,
+        }
+    }
+
+    /// The truth's state of every cell (`FREE` or `OBSTACLE`): with a known border (the
+    /// paper's case), the cells not obstacles in the initial belief are free.
+    pub fn truth_states(&self) -> Vec<u8> {
+        match self.world.truth() {
+            Truth::Map(map) => map.states().to_vec(),
+            // Sensing a known border reveals free cells only: the obstacles known now
+            // are the border known at the start.
+            Truth::KnownBorder => self
+                .world
+                .belief()
+                .states()
+                .iter()
+                .map(|&s| {
+                    if s == crate::grid::state::OBSTACLE {
+                        s
+                    } else {
+                        crate::grid::state::FREE
+                    }
+                })
+                .collect(),
+        }
+    }
+
     /// `phi(q) A` of each current frontier cell (order of [`Simulation::frontier`]), A the
     /// cell area: the weights of the objective.
     pub fn frontier_weights(&self) -> Vec<f64> {
@@ -485,5 +562,31 @@ impl Clock {
             }
             None => 0.0,
         }
+    }
+}
+
+/// The scenario's sensor ([`Scenario::sensor_kind`]) with its vision radius.
+fn default_sensor(scenario: &Scenario) -> Box<dyn Sensor> {
+    let radius = scenario.vision_radius;
+    match scenario.sensor_kind() {
+        SensorKind::Disc => Box::new(DiscSensor { radius }),
+        SensorKind::LineOfSight => Box::new(LosSensor { radius }),
+    }
+}
+
+/// The scenario's cells ([`Scenario::cell_kind`]): convex Voronoi cells of `region`, or
+/// geodesic cells in it (obstacle polygons, no walls) or on the map's own rectangle, with
+/// the scenario's path space and the robot radius as clearance.
+fn default_partition(scenario: &Scenario, region: ConvexRegion) -> Box<dyn Partition> {
+    let options = GeodesicOptions {
+        known_only: scenario.paths == PathSpace::KnownFree,
+        clearance: scenario.controller.robot_radius,
+    };
+    match (scenario.cell_kind(), &scenario.map) {
+        (CellKind::Convex, _) => Box::new(ConvexPartition::new(region)),
+        (CellKind::Geodesic, Some(m)) if !m.in_region() => {
+            Box::new(GeodesicPartition::new(options))
+        }
+        (CellKind::Geodesic, _) => Box::new(GeodesicPartition::in_region(region, options)),
     }
 }

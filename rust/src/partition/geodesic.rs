@@ -1595,6 +1595,20 @@ impl Partition for GeodesicPartition {
         }
     }
 
+    fn paths(&self, _spec: &GridSpec, cells: &[u32], owners: &[u32]) -> Vec<Option<(f64, Vec2)>> {
+        cells
+            .iter()
+            .zip(owners)
+            .map(|(&c, &o)| {
+                let c = c as usize;
+                if self.owner_of(c) != Some(o as usize) {
+                    return None;
+                }
+                Some((self.path_length(c)?, self.first_waypoint(c)?))
+            })
+            .collect()
+    }
+
     /// The first vertex of robot `i`'s path to `target`: the target itself when the
     /// straight line to it is clear; where the target lies in a cell the robot owns, the
     /// first vertex of its path to that cell (the cell's centre if the centre is in sight

@@ -140,4 +140,20 @@ pub trait Partition: Send + Sync {
     fn waypoint(&self, _i: usize, target: Vec2) -> Vec2 {
         target
     }
+
+    /// The path of each of `cells` (linear indices of `spec`) from its owner `owners[k]`
+    /// (as [`Partition::assign`] gave them): its length, metres, and its first vertex after
+    /// the robot (the cell's centre where the straight line is the path); `None` where no
+    /// path reaches the cell. By default the straight line from the owner.
+    fn paths(&self, spec: &GridSpec, cells: &[u32], owners: &[u32]) -> Vec<Option<(f64, Vec2)>> {
+        let positions = self.positions();
+        cells
+            .iter()
+            .zip(owners)
+            .map(|(&c, &o)| {
+                let q = spec.centre(c as usize);
+                positions.get(o as usize).map(|&p| ((q - p).norm(), q))
+            })
+            .collect()
+    }
 }

@@ -8,10 +8,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::geometry::Vec2;
-use crate::scenario::{schema, Scenario};
+use crate::scenario::{schema, MapSource, Scenario};
 
 use super::convert::*;
 use super::errors::*;
+use super::maps::PyMap;
 use super::schema::{density_to_py, scenario_from_py, scenario_to_py, value_to_py};
 
 /// A complete description of one exploration run: region, density, robots, parameters.
@@ -37,19 +38,23 @@ impl Hash for PyScenario {
 #[pymethods]
 impl PyScenario {
     #[new]
-    #[pyo3(signature = (region, robots, **kwargs))]
+    #[pyo3(signature = (region=None, robots=None, **kwargs))]
     fn new(
         py: Python<'_>,
-        region: Bound<'_, PyAny>,
-        robots: Bound<'_, PyAny>,
+        region: Option<Bound<'_, PyAny>>,
+        robots: Option<Bound<'_, PyAny>>,
         kwargs: Option<Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let d = match kwargs {
             Some(k) => k.copy()?,
             None => PyDict::new(py),
         };
-        d.set_item("region", region)?;
-        d.set_item("robots", robots)?;
+        if let Some(region) = region {
+            d.set_item("region", region)?;
+        }
+        if let Some(robots) = robots {
+            d.set_item("robots", robots)?;
+        }
         Ok(PyScenario {
             inner: scenario_from_py(d.as_any())?,
         })
@@ -281,6 +286,43 @@ impl PyScenario {
     fn stall_iterations(&self) -> u64 {
         self.inner.stall_iterations
     }
+    /// The map explored (a `Map`), or None for the convex region without walls.
+    #[getter]
+    fn map(&self) -> Option<PyMap> {
+        self.inner.map.as_ref().map(|m| PyMap {
+            inner: (*m.map).clone(),
+        })
+    }
+    /// The obstacle polygons inside the region, each (k, 2) metres, or None.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> Option<Vec<Bound<'py, PyArray2<f64>>>> {
+        match self.inner.map.as_ref().map(|m| &m.source) {
+            Some(MapSource::Obstacles(o)) => Some(
+                o.iter()
+                    .map(|p| {
+                        let pts: Vec<Vec2> = p.iter().map(|c| Vec2::new(c[0], c[1])).collect();
+                        points_to_py(py, &pts)
+                    })
+                    .collect(),
+            ),
+            _ => None,
+        }
+    }
+    /// The sensor: "disc" or "line-of-sight" (the default: line of sight with walls).
+    #[getter]
+    fn sensor(&self) -> &'static str {
+        self.inner.sensor_kind().name()
+    }
+    /// The cells: "convex" or "geodesic" (the default: geodesic with walls).
+    #[getter]
+    fn partition(&self) -> &'static str {
+        self.inner.cell_kind().name()
+    }
+    /// Where geodesic paths run: "freespace" (unknown cells count as free) or "known-free".
+    #[getter]
+    fn paths(&self) -> &'static str {
+        self.inner.paths.name()
+    }
     /// Shape of the map grid, (ny, nx).
     #[getter]
     fn grid_shape(&self, py: Python<'_>) -> PyResult<(usize, usize)> {
@@ -296,11 +338,31 @@ impl PyScenario {
         let s = &self.inner;
         let c = &s.controller;
         format!(
-            "Scenario(name={}, robots={}, region corners={}, density={}, resolution={}, \
+            "Scenario(name={}, robots={}, {}, density={}, resolution={}, \
              vision_radius={}, speed={}, theta={}, sigma={}, heading_mode={})",
             py_quoted(&s.name),
             s.robots.len(),
-            s.region.len(),
+            match s.map.as_ref().map(|m| &m.source) {
+                None => format!("region corners={}", s.region.len()),
+                Some(MapSource::Obstacles(o)) => format!(
+                    "region corners={}, obstacles={}, sensor={}, partition={}",
+                    s.region.len(),
+                    o.len(),
+                    py_quoted(s.sensor_kind().name()),
+                    py_quoted(s.cell_kind().name())
+                ),
+                Some(source) => format!(
+                    "map={}, sensor={}, partition={}",
+                    py_quoted(&match source {
+                        MapSource::Builtin(name) => name.clone(),
+                        MapSource::Ros(path) | MapSource::Image { path, .. } =>
+                            path.display().to_string(),
+                        _ => "inline".to_string(),
+                    }),
+                    py_quoted(s.sensor_kind().name()),
+                    py_quoted(s.cell_kind().name())
+                ),
+            },
             py_quoted(s.density.kind()),
             s.resolution,
             s.vision_radius,

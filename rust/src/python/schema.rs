@@ -22,17 +22,48 @@ use serde::de::{
 };
 
 use crate::density::Density;
+use crate::map::OccupancyMap;
 use crate::scenario::{schema, Scenario};
 
 use super::convert::points_to_py;
 use super::errors::{must_propagate, OrRaise};
+use super::maps::PyMap;
 
 /// Reads a scenario from its dict form (or the keywords of `Scenario(...)`).
 pub(crate) fn scenario_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     let py = obj.py();
     let interrupt = std::cell::RefCell::new(None);
-    let read = schema::read(PyDe(obj), |e| describe(py, e, &interrupt));
+    let obj = with_map_as_table(obj)?;
+    let read = schema::read(PyDe(&obj), |e| describe(py, e, &interrupt));
     keep_interrupt(py, read, interrupt)
+}
+
+/// The document with a `Map` object under `map` replaced by its table form (`states` as
+/// an array, `resolution`, `origin`), which the schema reads.
+fn with_map_as_table<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let Ok(d) = obj.cast::<PyDict>() else {
+        return Ok(obj.clone());
+    };
+    let Some(value) = d.get_item("map")? else {
+        return Ok(obj.clone());
+    };
+    let Ok(map) = value.cast::<PyMap>() else {
+        return Ok(obj.clone());
+    };
+    let copy = d.copy()?;
+    copy.set_item("map", map_table(obj.py(), &map.get().inner)?)?;
+    Ok(copy.into_any())
+}
+
+/// A map's table form, its states as an (ny, nx) array.
+fn map_table<'py>(py: Python<'py>, m: &OccupancyMap) -> PyResult<Bound<'py, PyDict>> {
+    let spec = m.spec();
+    let t = PyDict::new(py);
+    let states = PyArray1::from_slice(py, m.states()).reshape([spec.ny, spec.nx])?;
+    t.set_item("states", states)?;
+    t.set_item("resolution", spec.resolution)?;
+    t.set_item("origin", (spec.origin.x, spec.origin.y))?;
+    Ok(t)
 }
 
 /// `read` as a Python result, unless reading met an interrupt (or `MemoryError`), which is
@@ -77,6 +108,13 @@ pub(crate) fn scenario_to_py<'py>(
         d.set_item("robots", points_to_py(py, &positions))?;
         d.set_item("headings", PyArray1::from_vec(py, headings))?;
         d.set_item("density", density_to_py(py, &s.density, true)?)?;
+        if let Some(m) = s
+            .map
+            .as_ref()
+            .filter(|m| m.source == crate::scenario::MapSource::Inline)
+        {
+            d.set_item("map", map_table(py, &m.map)?)?;
+        }
     }
     Ok(d)
 }

@@ -3,7 +3,7 @@
 use std::time::{Duration, Instant};
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -254,6 +254,55 @@ impl PySimulation {
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
         states_to_py(py, self.inner.grid())
+    }
+    /// The ground truth, shape (ny, nx), uint8: 1 free (the ground to explore), 2 obstacle
+    /// (walls, the map's unknown cells, free cells no robot can reach, and outside the
+    /// region). A snapshot.
+    #[getter]
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        let spec = *self.inner.grid().spec();
+        let flat = PyArray1::from_vec(py, self.inner.truth_states());
+        flat.reshape([spec.ny, spec.nx])
+    }
+    /// Every cell's owner and the owner's path to it, for the robots at their current
+    /// positions: a dict of `owners` (ny, nx) int64 (-1 for known obstacles), `lengths`
+    /// (ny, nx) float64 (path length, metres; inf where no path reaches) and `waypoints`
+    /// (ny, nx, 2) float64 (the path's first vertex after the robot, the cell's centre where
+    /// the straight line is the path; NaN where no path reaches). With convex cells every
+    /// path is the straight line from the owner.
+    fn paths<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let spec = *self.inner.grid().spec();
+        let crate::simulation::CellPaths {
+            cells,
+            owners,
+            paths,
+        } = self.inner.paths();
+        let mut owner = vec![-1i64; spec.len()];
+        let mut length = vec![f64::INFINITY; spec.len()];
+        let mut waypoint = vec![f64::NAN; 2 * spec.len()];
+        for ((&c, &o), p) in cells.iter().zip(&owners).zip(&paths) {
+            let c = c as usize;
+            owner[c] = i64::from(o);
+            if let Some((l, w)) = p {
+                length[c] = *l;
+                waypoint[2 * c] = w.x;
+                waypoint[2 * c + 1] = w.y;
+            }
+        }
+        let d = PyDict::new(py);
+        d.set_item(
+            "owners",
+            PyArray1::from_vec(py, owner).reshape([spec.ny, spec.nx])?,
+        )?;
+        d.set_item(
+            "lengths",
+            PyArray1::from_vec(py, length).reshape([spec.ny, spec.nx])?,
+        )?;
+        d.set_item(
+            "waypoints",
+            PyArray1::from_vec(py, waypoint).reshape([spec.ny, spec.nx, 2])?,
+        )?;
+        Ok(d)
     }
     /// Lower-left corner of cell (0, 0), metres.
     #[getter]

@@ -22,6 +22,7 @@ use serde::de::{self, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqA
 use serde::{Deserialize, Serialize, Serializer};
 use serde_path_to_error::{Path, Segment};
 
+use super::walls::{CellKind, MapSource, PathSpace, ScenarioMap, SensorKind};
 use super::{RobotStart, Scenario, DEFAULT_DENSITY_SCALE, DEFAULT_HEADING};
 use crate::controller::ControllerParams;
 use crate::density::Density;
@@ -37,9 +38,19 @@ pub fn read<'de, D: Deserializer<'de>>(
     d: D,
     describe: impl Fn(&D::Error) -> (String, Option<String>),
 ) -> Result<Scenario> {
+    read_in(d, describe, None)
+}
+
+/// [`read`], with relative map file paths taken from `base` (the scenario file's folder;
+/// without one, from the working directory).
+pub fn read_in<'de, D: Deserializer<'de>>(
+    d: D,
+    describe: impl Fn(&D::Error) -> (String, Option<String>),
+    base: Option<&std::path::Path>,
+) -> Result<Scenario> {
     let file: ScenarioFile = serde_path_to_error::deserialize(d)
         .map_err(|e| schema_error(None, e.path(), describe(e.inner())))?;
-    let scenario = file.into_scenario()?;
+    let scenario = file.into_scenario(base)?;
     scenario.validate()?;
     Ok(scenario)
 }
@@ -115,7 +126,7 @@ mod default {
         paper().name
     }
     pub(super) fn resolution() -> f64 {
-        paper().resolution
+        paper().resolution.unwrap_or(0.0)
     }
     pub(super) fn vision_radius() -> f64 {
         paper().vision_radius
@@ -162,9 +173,12 @@ mod default {
 struct ScenarioFile {
     #[serde(default = "default::name")]
     name: String,
-    region: Vec<Pair>,
-    #[serde(default = "default::resolution")]
-    resolution: f64,
+    /// Required, but for a scenario on a map of its own (whose rectangle it is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    region: Option<Vec<Pair>>,
+    /// The default's, but on a map of its own (whose cell size it is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    resolution: Option<f64>,
     #[serde(default = "default::vision_radius")]
     vision_radius: f64,
     #[serde(default = "default::speed")]
@@ -188,13 +202,84 @@ struct ScenarioFile {
     /// Replaces every robot's heading (never written: the robots carry theirs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     headings: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sensor: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    partition: Option<String>,
+    /// Written for scenarios with walls, and where it is not the default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    paths: Option<String>,
+    /// Obstacle polygons inside `region`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    obstacles: Option<Vec<Vec<Pair>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    map: Option<MapFile>,
     #[serde(default = "default::density")]
     density: DensityFile,
     robots: Vec<RobotEntry>,
 }
 
 impl ScenarioFile {
-    fn into_scenario(self) -> Result<Scenario> {
+    fn into_scenario(self, base: Option<&std::path::Path>) -> Result<Scenario> {
+        let sensor = self
+            .sensor
+            .as_deref()
+            .map(SensorKind::from_name)
+            .transpose()?;
+        let partition = self
+            .partition
+            .as_deref()
+            .map(CellKind::from_name)
+            .transpose()?;
+        let paths = match self.paths.as_deref() {
+            Some(name) => PathSpace::from_name(name)?,
+            None => PathSpace::default(),
+        };
+        let region_given = self
+            .region
+            .as_ref()
+            .map(|r| r.iter().map(|p| p.0).collect());
+        let obstacles: Option<Vec<Vec<[f64; 2]>>> = self
+            .obstacles
+            .map(|o| o.iter().map(|p| p.iter().map(|c| c.0).collect()).collect());
+        let (map, region, resolution) = match (self.map, obstacles) {
+            (Some(_), Some(_)) => {
+                return Err(Error::param(
+                    "obstacles",
+                    "go with a region, not with a map: put the walls into the map",
+                ))
+            }
+            (Some(file), None) => {
+                if region_given.is_some() {
+                    return Err(Error::param(
+                        "region",
+                        "a scenario on a map takes the map's rectangle as its region: leave \
+                         region out (or give obstacles to put walls inside a region)",
+                    ));
+                }
+                let m = file.load(base)?;
+                let resolution = self.resolution.unwrap_or(m.map.spec().resolution);
+                let region = m.map_rectangle();
+                (Some(m), region, resolution)
+            }
+            (None, obstacles) => {
+                let region: Vec<[f64; 2]> = region_given.ok_or_else(|| {
+                    Error::param(
+                        "region",
+                        "is required: the corners of a convex polygon, or give a map instead",
+                    )
+                })?;
+                let resolution = self.resolution.unwrap_or_else(default::resolution);
+                let map = match obstacles {
+                    Some(o) if !o.is_empty() => {
+                        let convex = crate::geometry::ConvexRegion::new(&region)?;
+                        Some(ScenarioMap::obstacles(&convex, o, resolution)?)
+                    }
+                    _ => None,
+                };
+                (map, region, resolution)
+            }
+        };
         let mut robots: Vec<RobotStart> = self
             .robots
             .iter()
@@ -216,10 +301,10 @@ impl ScenarioFile {
         }
         Ok(Scenario {
             name: self.name,
-            region: self.region.iter().map(|p| p.0).collect(),
+            region,
             density: self.density.0,
             robots,
-            resolution: self.resolution,
+            resolution,
             vision_radius: self.vision_radius,
             controller: ControllerParams {
                 theta: self.theta,
@@ -232,6 +317,10 @@ impl ScenarioFile {
             neighbourhood: Neighbourhood::from_size(self.neighbourhood)?,
             max_iterations: self.max_iterations,
             stall_iterations: self.stall_iterations,
+            map,
+            sensor,
+            partition,
+            paths,
         })
     }
 
@@ -240,10 +329,27 @@ impl ScenarioFile {
         let c = &s.controller;
         let density = thin(&s.density, bulk);
         let robots = if bulk { &s.robots[..] } else { &[] };
+        let own_map = s.map.as_ref().filter(|m| !m.in_region());
+        let obstacles = match s.map.as_ref().map(|m| &m.source) {
+            Some(MapSource::Obstacles(o)) => Some(
+                o.iter()
+                    .map(|p| p.iter().map(|&c| Pair(c)).collect())
+                    .collect(),
+            ),
+            _ => None,
+        };
         ScenarioFile {
             name: s.name.clone(),
-            region: s.region.iter().map(|&c| Pair(c)).collect(),
-            resolution: s.resolution,
+            region: own_map
+                .is_none()
+                .then(|| s.region.iter().map(|&c| Pair(c)).collect()),
+            resolution: own_map.is_none().then_some(s.resolution),
+            sensor: s.sensor.map(|k| k.name().to_string()),
+            partition: s.partition.map(|k| k.name().to_string()),
+            paths: (s.map.is_some() || s.paths != PathSpace::default())
+                .then(|| s.paths.name().to_string()),
+            obstacles,
+            map: own_map.map(|m| MapFile::of(m, bulk)),
             vision_radius: s.vision_radius,
             speed: c.speed,
             theta: c.theta,
@@ -267,6 +373,190 @@ impl ScenarioFile {
                 .collect(),
         }
     }
+}
+
+/// The `map` of a document: a built-in map's name or a map_server YAML file's path, or a
+/// table: an image with its cell size (`image`, `resolution`, `origin`), or the cells
+/// themselves (`states`: rows from the lowest y, 0 unknown 1 free 2 obstacle, with
+/// `resolution` and `origin`).
+#[derive(Serialize)]
+#[serde(untagged)]
+enum MapFile {
+    Name(String),
+    Table(MapTable),
+}
+
+#[derive(Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct MapTable {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    image: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    resolution: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    origin: Option<Pair>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    states: Option<Vec<Vec<f64>>>,
+}
+
+impl<'de> Deserialize<'de> for MapFile {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(MapVisitor)
+    }
+}
+
+struct MapVisitor;
+
+impl<'de> Visitor<'de> for MapVisitor {
+    type Value = MapFile;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(
+            "a map: a built-in map's name, a map_server YAML file, or a table {image, \
+             resolution, origin} or {states, resolution, origin}",
+        )
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<MapFile, E> {
+        Ok(MapFile::Name(v.to_string()))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> std::result::Result<MapFile, A::Error> {
+        MapTable::deserialize(MapAccessDeserializer::new(map)).map(MapFile::Table)
+    }
+}
+
+impl MapFile {
+    /// The document form of a scenario's own map; without `bulk`, inline cells have no
+    /// rows (the caller puts them in another way).
+    fn of(m: &ScenarioMap, bulk: bool) -> MapFile {
+        let spec = m.map.spec();
+        match &m.source {
+            MapSource::Builtin(name) => MapFile::Name(name.clone()),
+            MapSource::Ros(path) => MapFile::Name(path.display().to_string()),
+            MapSource::Image {
+                path,
+                resolution,
+                origin,
+            } => MapFile::Table(MapTable {
+                image: Some(path.display().to_string()),
+                resolution: Some(*resolution),
+                origin: Some(Pair(*origin)),
+                states: None,
+            }),
+            // Obstacles are written as `obstacles`, never as a map.
+            MapSource::Inline | MapSource::Obstacles(_) => MapFile::Table(MapTable {
+                image: None,
+                resolution: Some(spec.resolution),
+                origin: Some(Pair([spec.origin.x, spec.origin.y])),
+                states: Some(if bulk {
+                    m.map
+                        .states()
+                        .chunks_exact(spec.nx)
+                        .map(|row| row.iter().map(|&v| f64::from(v)).collect())
+                        .collect()
+                } else {
+                    Vec::new()
+                }),
+            }),
+        }
+    }
+
+    /// Reads the map the document names (files relative to `base`).
+    fn load(self, base: Option<&std::path::Path>) -> Result<ScenarioMap> {
+        match self {
+            MapFile::Name(name) => {
+                let lower = name.to_ascii_lowercase();
+                if crate::map::MAPS.iter().any(|m| m.0 == name) {
+                    ScenarioMap::builtin(&name)
+                } else if lower.ends_with(".yaml") || lower.ends_with(".yml") {
+                    ScenarioMap::ros_file(std::path::Path::new(&name), base)
+                } else if [".png", ".pgm"].iter().any(|e| lower.ends_with(e)) {
+                    Err(Error::param(
+                        "map",
+                        format!(
+                            "an image needs its cell size: map = {{ image = {name:?}, \
+                             resolution = 0.05 }} (metres), or name its map_server YAML file"
+                        ),
+                    ))
+                } else {
+                    Err(Error::param(
+                        "map",
+                        format!(
+                            "{name:?} is no built-in map (the maps are {}) and no map_server \
+                             YAML file (.yaml)",
+                            crate::map::MAPS
+                                .iter()
+                                .map(|m| m.0)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ))
+                }
+            }
+            MapFile::Table(t) => {
+                let resolution = t.resolution.ok_or_else(|| {
+                    Error::param("map.resolution", "is required: the cell side, metres")
+                })?;
+                let origin = t.origin.map_or([0.0, 0.0], |p| p.0);
+                match (t.image, t.states) {
+                    (Some(image), None) => {
+                        ScenarioMap::image(std::path::Path::new(&image), base, resolution, origin)
+                    }
+                    (None, Some(rows)) => inline_map(&rows, resolution, origin),
+                    (Some(_), Some(_)) => Err(Error::param(
+                        "map",
+                        "has both image and states: give one of them",
+                    )),
+                    (None, None) => Err(Error::param(
+                        "map",
+                        "needs image (a PNG or PGM file) or states (rows of cell states)",
+                    )),
+                }
+            }
+        }
+    }
+}
+
+/// A map of explicit rows of states (row 0 the lowest y).
+fn inline_map(rows: &[Vec<f64>], resolution: f64, origin: [f64; 2]) -> Result<ScenarioMap> {
+    let ny = rows.len();
+    let nx = rows.first().map_or(0, Vec::len);
+    if ny == 0 || nx == 0 {
+        return Err(Error::param("map.states", "has no cells"));
+    }
+    let mut states = Vec::with_capacity(nx * ny);
+    for (iy, row) in rows.iter().enumerate() {
+        if row.len() != nx {
+            return Err(Error::param(
+                "map.states",
+                format!("row {iy} has {} cells, row 0 has {nx}", row.len()),
+            ));
+        }
+        for (ix, &v) in row.iter().enumerate() {
+            if !(v == 0.0 || v == 1.0 || v == 2.0) {
+                return Err(Error::param(
+                    "map.states",
+                    format!(
+                        "cell (column {ix}, row {iy}) holds {v}; a map's states are 0 unknown, \
+                         1 free, 2 obstacle"
+                    ),
+                ));
+            }
+            states.push(v as u8);
+        }
+    }
+    let spec = crate::grid::GridSpec::new(Vec2::new(origin[0], origin[1]), resolution, nx, ny)
+        .map_err(|e| match e {
+            Error::InvalidParameter { name, reason } => Error::InvalidParameter {
+                name: format!("map.{name}"),
+                reason,
+            },
+            other => other,
+        })?;
+    Ok(ScenarioMap::inline(crate::map::OccupancyMap::from_states(
+        spec, states,
+    )?))
 }
 
 /// A point `[x, y]`: exactly two numbers (serde's `[f64; 2]` would accept and drop extra
