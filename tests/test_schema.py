@@ -112,7 +112,8 @@ def schema_keys() -> list[str]:
     """Every key of the schema, in its order, as the schema itself lists them."""
     with pytest.raises(dc.ParameterError) as e:
         dc.Scenario.from_dict({"?": 1})
-    return re.findall(r"`([^`]+)`", str(e.value))[2:]
+    keys = re.findall(r"`([^`]+)`", str(e.value))[2:]
+    return [k for k in keys if k != "neighborhood"]  # the alias of neighbourhood
 
 
 def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> None:
@@ -322,3 +323,48 @@ def test_controller_reads_its_density_through_the_same_schema() -> None:
         with pytest.raises(dc.ParameterError) as e:
             dc.Scenario(SQUARE, [[5.0, 5.0]], density=copy.deepcopy(density))
         assert e.value.parameter == key
+
+
+# --- what users write ----------------------------------------------------------------------
+
+
+def test_a_closed_ring_and_reversed_corners_are_the_same_region() -> None:
+    ccw = dc.Scenario(region=SQUARE, robots=[[5.0, 5.0]])
+    ring = dc.Scenario(region=[*SQUARE, SQUARE[0]], robots=[[5.0, 5.0]])
+    cw = dc.Scenario(region=SQUARE[::-1], robots=[[5.0, 5.0]])
+    assert ring == ccw and cw == ccw and hash(cw) == hash(ccw)
+    np.testing.assert_array_equal(ring.region, SQUARE)
+    np.testing.assert_array_equal(cw.region, SQUARE[::-1])  # kept as given
+    assert dc.Simulation(cw).run() == dc.Simulation(ccw).run()
+    fig7 = dc.Scenario.preset("paper-fig7")
+    assert fig7.replace(region=fig7.region[::-1]) == fig7
+
+
+def test_neighborhood_is_read_as_neighbourhood() -> None:
+    s = dc.Scenario(region=SQUARE, robots=[[5.0, 5.0]], neighborhood=4)
+    assert s.neighbourhood == 4
+    assert dc.Scenario.from_toml_str(as_toml(BASE) + "neighborhood = 4\n").neighbourhood == 4
+
+
+def test_a_top_level_key_after_the_robots_table_says_where_it_belongs() -> None:
+    text = as_toml({"region": SQUARE}) + "\n[[robots]]\nposition = [5, 5]\ntheta = 0.6\n"
+    with pytest.raises(dc.ParameterError, match=r"before the first \[\[robots\]\]") as e:
+        dc.Scenario.from_toml_str(text)
+    assert e.value.parameter == "robots.theta"
+
+
+def test_a_simulation_of_a_preset_by_name() -> None:
+    assert dc.Simulation("paper-fig3").scenario == dc.Scenario.preset("paper-fig3")
+    with pytest.raises(dc.UnknownPresetError):
+        dc.Simulation("paper-fig99")
+    with pytest.raises(TypeError, match="Scenario or a preset's name"):
+        dc.Simulation(3)  # type: ignore[arg-type]
+
+
+def test_best_heading_names_its_own_arguments() -> None:
+    with pytest.raises(dc.ParameterError) as e:
+        dc.best_heading([0, 0], [[1, 1]], [1.0], mode="globl")  # type: ignore[arg-type]
+    assert e.value.parameter == "mode"
+    with pytest.raises(dc.ParameterError) as e:
+        dc.best_heading([0, 0], [[1, 1]], [1.0], previous=float("nan"))
+    assert e.value.parameter == "previous"

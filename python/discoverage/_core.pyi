@@ -237,7 +237,10 @@ class Simulation:
     """One exploration run of a scenario."""
 
     def __new__(
-        cls, scenario: Scenario, *, planner: Literal["discoverage", "lloyd"] = "discoverage"
+        cls,
+        scenario: Scenario | str,
+        *,
+        planner: Literal["discoverage", "lloyd"] = "discoverage",
     ) -> Simulation: ...
     def step(self) -> _EndReason | None: ...
     def apply(

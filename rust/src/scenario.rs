@@ -60,7 +60,11 @@ pub struct RobotStart {
 }
 
 /// Everything that defines one run.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Two scenarios are equal when every field is, but for the region's corners, which may be
+/// given in reverse order: the region is the same, and so is every run (the engine reverses
+/// clockwise corners itself, [`ConvexRegion::new`]).
+#[derive(Clone, Debug)]
 pub struct Scenario {
     /// A label (presets use their name).
     pub name: String,
@@ -763,8 +767,26 @@ impl Scenario {
         schema::to_toml_string(self)
     }
 
+    /// The corners in counter-clockwise order: as given, or reversed where they wind
+    /// clockwise (shoelace sign), as [`ConvexRegion::new`] takes them.
+    fn corners_ccw(&self) -> Vec<[f64; 2]> {
+        let n = self.region.len();
+        let twice_area: f64 = (0..n)
+            .map(|k| {
+                let (a, b) = (self.region[k], self.region[(k + 1) % n]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum();
+        let mut corners = self.region.clone();
+        if twice_area < 0.0 {
+            corners.reverse();
+        }
+        corners
+    }
+
     /// Feeds every field to `state`, consistently with `==`: equal scenarios hash alike (the
-    /// two zeros of a float hash as one, as they compare equal).
+    /// two zeros of a float hash as one, as they compare equal; a region hashes in its
+    /// counter-clockwise order).
     pub fn hash_into<H: Hasher>(&self, state: &mut H) {
         // Destructured, so that a new field cannot be forgotten here.
         let Scenario {
@@ -794,7 +816,7 @@ impl Scenario {
         let f = |x: f64| if x == 0.0 { 0u64 } else { x.to_bits() };
         name.hash(state);
         region.len().hash(state);
-        for c in region {
+        for c in self.corners_ccw() {
             (f(c[0]), f(c[1])).hash(state);
         }
         density.kind().hash(state);
@@ -939,6 +961,43 @@ impl GroundSampler {
             }
         }
         true
+    }
+}
+
+impl PartialEq for Scenario {
+    fn eq(&self, other: &Self) -> bool {
+        // Destructured, so that a new field cannot be forgotten here.
+        let Scenario {
+            name,
+            region,
+            density,
+            robots,
+            resolution,
+            vision_radius,
+            controller,
+            neighbourhood,
+            max_iterations,
+            stall_iterations,
+            map,
+            sensor,
+            partition,
+            paths,
+        } = self;
+        let same_region = *region == other.region || self.corners_ccw() == other.corners_ccw();
+        same_region
+            && *name == other.name
+            && *density == other.density
+            && *robots == other.robots
+            && *resolution == other.resolution
+            && *vision_radius == other.vision_radius
+            && *controller == other.controller
+            && *neighbourhood == other.neighbourhood
+            && *max_iterations == other.max_iterations
+            && *stall_iterations == other.stall_iterations
+            && *map == other.map
+            && *sensor == other.sensor
+            && *partition == other.partition
+            && *paths == other.paths
     }
 }
 

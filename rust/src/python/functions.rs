@@ -92,10 +92,24 @@ pub(crate) fn best_heading(
         self::points(&points, "points")?,
         values1(&weights, "weights")?,
     );
-    let mode = HeadingMode::from_name(mode).or_raise(py)?;
+    // The core names its parameters as a scenario does (`heading_mode`, `headings`): say
+    // them as this function does.
+    let named = |e: crate::error::Error| match e {
+        crate::error::Error::InvalidParameter { name, reason } => {
+            let name = match name.as_str() {
+                "heading_mode" => "mode".to_string(),
+                "headings" | "heading" => "previous".to_string(),
+                _ => name,
+            };
+            crate::error::Error::InvalidParameter { name, reason }
+        }
+        other => other,
+    };
+    let mode = HeadingMode::from_name(mode).map_err(named).or_raise(py)?;
     guarded(py, move || {
         core_objective::best_heading(p, &pts, &w, previous, theta, sigma, mode)
     })?
+    .map_err(named)
     .or_raise(py)
 }
 

@@ -31,8 +31,18 @@ impl PySimulation {
     /// "lloyd" (centroidal coverage alone, DisCoverage's fallback as a planner of its own).
     #[new]
     #[pyo3(signature = (scenario, *, planner="discoverage"))]
-    fn new(py: Python<'_>, scenario: &PyScenario, planner: &str) -> PyResult<Self> {
-        let s = scenario.inner.clone();
+    fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>, planner: &str) -> PyResult<Self> {
+        // A preset's name stands for the preset.
+        let s = if let Ok(name) = scenario.extract::<String>() {
+            Scenario::preset(&name).or_raise(py)?
+        } else if let Ok(sc) = scenario.cast::<PyScenario>() {
+            sc.get().inner.clone()
+        } else {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "scenario must be a Scenario or a preset's name, not {}",
+                scenario.get_type().name()?
+            )));
+        };
         let planner: Option<Box<dyn Planner>> = match planner {
             "discoverage" => None,
             "lloyd" => Some(Box::new(Lloyd)),

@@ -189,7 +189,7 @@ struct ScenarioFile {
     sigma: f64,
     #[serde(default = "default::heading_mode")]
     heading_mode: String,
-    #[serde(default = "default::neighbourhood")]
+    #[serde(default = "default::neighbourhood", alias = "neighborhood")]
     neighbourhood: i64,
     #[serde(default = "default::stay_in_cell")]
     stay_in_cell: bool,
@@ -235,10 +235,10 @@ impl ScenarioFile {
             Some(name) => PathSpace::from_name(name)?,
             None => PathSpace::default(),
         };
-        let region_given = self
+        let region_given: Option<Vec<[f64; 2]>> = self
             .region
             .as_ref()
-            .map(|r| r.iter().map(|p| p.0).collect());
+            .map(|r| normalised_corners(r.iter().map(|p| p.0).collect()));
         let obstacles: Option<Vec<Vec<[f64; 2]>>> = self
             .obstacles
             .map(|o| o.iter().map(|p| p.iter().map(|c| c.0).collect()).collect());
@@ -557,6 +557,15 @@ fn inline_map(rows: &[Vec<f64>], resolution: f64, origin: [f64; 2]) -> Result<Sc
     Ok(ScenarioMap::inline(crate::map::OccupancyMap::from_states(
         spec, states,
     )?))
+}
+
+/// The corners of a region as users write them: a closed ring (the first corner repeated
+/// last, as GeoJSON and shapely write it) loses its last corner.
+fn normalised_corners(mut corners: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    if corners.len() > 3 && corners.first() == corners.last() {
+        corners.pop();
+    }
+    corners
 }
 
 /// A point `[x, y]`: exactly two numbers (serde's `[f64; 2]` would accept and drop extra
@@ -922,6 +931,16 @@ fn schema_error(prefix: Option<&str>, path: &Path, described: (String, Option<St
     if let Some(form) = form_of(&key).filter(|_| !missing) {
         reason = format!("must be {form}: {reason}");
     }
+    // A top-level key written after `[[robots]]` in a TOML file lands in the last robot's
+    // table: say where it belongs.
+    if let Some(field) = key.strip_prefix("robots.") {
+        if message.starts_with("unknown field") && is_top_level_key(field) {
+            reason = format!(
+                "{reason}; `{field}` is a top-level key: in a TOML file, write it before the \
+                 first [[robots]] table"
+            );
+        }
+    }
     let at = indexed.then(|| match prefix {
         Some(p) => format!("at {p}.{path}"),
         None => format!("at {path}"),
@@ -933,6 +952,23 @@ fn schema_error(prefix: Option<&str>, path: &Path, described: (String, Option<St
         reason = format!("{reason} ({})", places.join(", "));
     }
     Error::InvalidParameter { name: key, reason }
+}
+
+/// Whether `field` is a key of the document's top level.
+fn is_top_level_key(field: &str) -> bool {
+    to_value(&Scenario::paper_defaults("", &[], Density::Uniform), false)
+        .as_table()
+        .is_some_and(|t| t.contains_key(field))
+        || [
+            "map",
+            "obstacles",
+            "sensor",
+            "partition",
+            "paths",
+            "headings",
+            "region",
+        ]
+        .contains(&field)
 }
 
 /// What an array-valued key must look like, for errors about its entries.
