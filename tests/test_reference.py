@@ -1,6 +1,7 @@
-"""Tests of the numpy reference implementation (python/discoverage/reference.py).
+"""Tests of the numpy reference implementation (python/discoverage/reference/, the convex
+world of its ``__init__.py``; the walls world is tested in test_reference_walls.py).
 
-The module is loaded from its file path, so these tests run without the compiled extension.
+The package is loaded from its folder, so these tests run without the compiled extension.
 """
 
 from __future__ import annotations
@@ -16,11 +17,17 @@ import numpy as np
 import pytest
 from conftest import GOLDEN
 
-_PATH = Path(__file__).resolve().parents[1] / "python" / "discoverage" / "reference.py"
-_spec = importlib.util.spec_from_file_location("discoverage_reference_under_test", _PATH)
-ref = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = ref  # registered like a normal import
-_spec.loader.exec_module(ref)
+_FOLDER = Path(__file__).resolve().parents[1] / "python" / "discoverage" / "reference"
+_NAME = "discoverage_reference_under_test"
+if _NAME in sys.modules:  # test_reference_walls.py loaded it first
+    ref = sys.modules[_NAME]
+else:
+    _spec = importlib.util.spec_from_file_location(
+        _NAME, _FOLDER / "__init__.py", submodule_search_locations=[str(_FOLDER)]
+    )
+    ref = importlib.util.module_from_spec(_spec)
+    sys.modules[_NAME] = ref  # registered like a normal import (walls imports from it)
+    _spec.loader.exec_module(ref)
 
 PI = math.pi
 SQUARE4 = [[0, 0], [4, 0], [4, 4], [0, 4]]

@@ -1,11 +1,20 @@
 """Plain numpy reference implementation of DisCoverage: the test oracle for the Rust engine.
 
-This module follows ``docs/algorithm.md`` to the letter, section by section; every function
+This package follows ``docs/algorithm.md`` to the letter, section by section; every function
 names the section it implements. It is deliberately simple: the frontier is recomputed from
 scratch each iteration, Voronoi cells are clipped against all N-1 bisectors, ownership is a
-brute-force argmin over all robots. It is standalone (numpy and the standard library only) so
-it can be imported from its file path without the compiled extension
-(``importlib.util.spec_from_file_location``; no ``sys.modules`` registration needed).
+brute-force argmin over all robots. This module is the paper's world (a convex region,
+sections 1-9); :mod:`discoverage.reference.walls` is the world with walls (line-of-sight
+sensing, exact geodesic cells, the objective on paths: sections 10-12). The package is
+standalone (numpy and the standard library only), so it can be loaded from its folder without
+the compiled extension::
+
+    spec = importlib.util.spec_from_file_location(
+        "reference", folder / "__init__.py", submodule_search_locations=[str(folder)]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["reference"] = module  # the relative import of ``walls`` needs it
+    spec.loader.exec_module(module)
 
 Entry point: :func:`run` (a scenario mapping in the package's dict form ->
 :class:`ReferenceResult`).
@@ -34,6 +43,7 @@ __all__ = [
     "TAU",
     "UNKNOWN",
     "FrontierObjective",
+    "GeodesicPaths",
     "Grid",
     "Params",
     "ReferenceResult",
@@ -41,25 +51,31 @@ __all__ = [
     "decide",
     "density_values",
     "fallback_target",
+    "geodesic_paths",
     "global_candidates",
     "heading_global",
     "heading_local",
     "heading_step_count",
     "initial_states",
     "inside_region",
+    "line_of_sight_sense",
     "make_grid",
+    "map_grid",
     "motion_fraction",
     "normalise_region",
     "objective",
     "objective_derivative",
     "owners",
     "parse_scenario",
+    "path_objective",
     "polygon_area_centroid",
     "recompute_frontier",
     "refine_bracket",
+    "region_walls",
     "run",
     "sense",
     "voronoi_cell",
+    "walls",
     "wrap",
     "wrap_heading",
 ]
@@ -947,3 +963,15 @@ PAPER_FIG7: dict[str, Any] = {
     ],
 }
 """The paper's Fig. 7 scenario (Section IV-C), for tests and comparisons."""
+
+
+# The world with walls, last: it imports the names above.
+from . import walls  # noqa: E402
+from .walls import (  # noqa: E402
+    GeodesicPaths,
+    geodesic_paths,
+    line_of_sight_sense,
+    map_grid,
+    path_objective,
+    region_walls,
+)
