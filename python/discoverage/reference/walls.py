@@ -385,9 +385,9 @@ def _corner_graph(
         w = float(math.hypot(*(corners_m[a] - corners_m[b])))
         adj[a].append((b, w))
         adj[b].append((a, w))
+    sees_all = segments_clear(np.repeat(robots_gu, k, axis=0), np.tile(corners_gu, (n, 1)), occ)
     for r in range(n):
-        starts = np.repeat(robots_gu[r : r + 1], k, axis=0)
-        sees = segments_clear(starts, corners_gu, occ)
+        sees = sees_all[r * k : (r + 1) * k]
         heap: list[tuple[float, int, int]] = []
         for c in np.flatnonzero(sees).tolist():
             d = float(math.hypot(*(corners_m[c] - robots_m[r])))
@@ -458,41 +458,48 @@ def geodesic_paths(
     ccx = grid.cx.ravel()[cells]
     ccy = grid.cy.ravel()[cells]
     centres_gu = np.stack([cells % grid.nx + 0.5, cells // grid.nx + 0.5], axis=1)
-    # (cell, corner) visibility, computed on demand and shared by the robots: -1 not yet known
-    k = len(corners)
-    seen_from = np.full((len(cells), k), -1, dtype=np.int8)
+    ncand = len(cells)
+    # straight sight: every robot to every passable centre, in one batch
+    sees = segments_clear(
+        np.repeat(robots_gu, ncand, axis=0),
+        np.tile(centres_gu, (n, 1)),
+        occ,
+        exclude=np.tile(cells, n),
+    ).reshape(n, ncand)
     for r in range(n):
-        sees = segments_clear(
-            np.broadcast_to(robots_gu[r], centres_gu.shape), centres_gu, occ, exclude=cells
-        )
         ddx = ccx - pos[r, 0]
         ddy = ccy - pos[r, 1]
-        robot_len[r, cells[sees]] = np.sqrt(ddx * ddx + ddy * ddy)[sees]
-        last[r, cells[sees]] = -1
-        rest = np.flatnonzero(~sees)
-        reach = np.flatnonzero(np.isfinite(dist[r]))
-        if rest.size == 0 or reach.size == 0:
-            continue
-        # candidates in increasing dist(v) + |v - c|: the first one that sees c is the path
-        ex = ccx[rest, None] - corners_m[None, reach, 0]
-        ey = ccy[rest, None] - corners_m[None, reach, 1]
-        key = dist[r, reach][None, :] + np.sqrt(ex * ex + ey * ey)
+        robot_len[r, cells[sees[r]]] = np.sqrt(ddx * ddx + ddy * ddy)[sees[r]]
+        last[r, cells[sees[r]]] = -1
+    # around corners: for each (robot, cell) not in straight sight, the candidates in
+    # increasing dist_r(v) + |v - c|; the first that sees c ends the shortest path. All pairs
+    # advance one candidate per round; (cell, corner) sight is computed once, for all robots.
+    k = len(corners)
+    pr, prow = np.nonzero(~sees)
+    if pr.size and k:
+        ex = ccx[prow, None] - corners_m[None, :, 0]
+        ey = ccy[prow, None] - corners_m[None, :, 1]
+        key = dist[pr] + np.sqrt(ex * ex + ey * ey)  # inf where the corner is unreachable
         order = np.argsort(key, axis=1, kind="stable")
-        pending = np.arange(len(rest))
-        for rank in range(len(reach)):
+        seen_from = np.full((ncand, k), -1, dtype=np.int8)  # -1 not yet known
+        pending = np.arange(len(pr))
+        for rank in range(k):
+            v = order[pending, rank]
+            reachable = np.isfinite(key[pending, v])  # beyond: no path
+            pending, v = pending[reachable], v[reachable]
             if pending.size == 0:
                 break
-            v = reach[order[pending, rank]]
-            rows = rest[pending]
+            rows = prow[pending]
             todo = seen_from[rows, v] < 0
             if np.any(todo):
-                tr, tv = rows[todo], v[todo]
+                pair = np.unique(rows[todo] * k + v[todo])
+                tr, tv = pair // k, pair % k
                 ok = segments_clear(corners_gu[tv], centres_gu[tr], occ, exclude=cells[tr])
                 seen_from[tr, tv] = ok.astype(np.int8)
             hit = seen_from[rows, v] == 1
-            got = cells[rows[hit]]
-            robot_len[r, got] = key[pending[hit], order[pending[hit], rank]]
-            last[r, got] = v[hit]
+            got_r, got_c = pr[pending[hit]], cells[rows[hit]]
+            robot_len[got_r, got_c] = key[pending[hit], v[hit]]
+            last[got_r, got_c] = v[hit]
             pending = pending[~hit]
 
     own = np.full(ncells, -1, dtype=np.int64)
