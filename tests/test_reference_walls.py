@@ -531,3 +531,26 @@ def test_apparent_point_lies_along_the_first_segment_at_the_path_length():
     np.testing.assert_array_equal(pts[0], [1.0, 8.0])  # 7 m up the first segment
     np.testing.assert_array_equal(pts[1], [2.0, 1.0])  # straight: the centre itself
     assert np.isnan(pts[2]).all()  # no path
+
+
+def test_known_only_path_into_a_frontier_cell_bends_at_that_cells_own_corner():
+    # column 0 unknown (all frontier), the rest known free; the robot at (3.2, 0.5): its
+    # straight line to the centre of frontier cell (0, 3) crosses frontier cell (0, 2), and
+    # no grid point is a convex corner of the occluding cells; the shortest path bends at
+    # (1, 3), where (0, 2) and the target meet
+    states = np.full((5, 5), ref.FREE, dtype=np.uint8)
+    states[:, 0] = ref.UNKNOWN
+    ref.recompute_frontier(states)
+    assert (states[:, 0] == ref.FRONTIER).all()
+    grid = W.map_grid(states.shape, (0.0, 0.0), 1.0)
+    paths = W.geodesic_paths(states, grid, [[3.2, 0.5]], known_only=True)
+    assert len(paths.corners) == 0
+    assert paths.lengths[3, 0] == pytest.approx(
+        math.hypot(2.2, 2.5) + math.hypot(0.5, 0.5), rel=1e-15
+    )
+    np.testing.assert_array_equal(paths.waypoints[3, 0], [1.0, 3.0])
+    assert not paths.straight[3, 0]
+    # (0, 1) is in straight sight, entered through its own right edge
+    assert paths.straight[1, 0] and paths.lengths[1, 0] == pytest.approx(
+        math.hypot(2.7, 1.0), rel=1e-15
+    )

@@ -410,6 +410,81 @@ def _corner_graph(
     return dist, first
 
 
+class _Graph:
+    """The corner visibility graph of one belief, with each robot's Dijkstra distances: the
+    last leg of the shortest paths to any points."""
+
+    def __init__(
+        self,
+        robots_gu: FloatArray,
+        robots_m: FloatArray,
+        corners_gu: FloatArray,
+        corners_m: FloatArray,
+        dist: FloatArray,
+        first: IntArray,
+        occ: BoolArray,
+    ) -> None:
+        self.robots_gu, self.robots_m = robots_gu, robots_m
+        self.corners_gu, self.corners_m = corners_gu, corners_m
+        self.dist, self.first, self.occ = dist, first, occ
+
+    def last_leg(
+        self, targets_gu: FloatArray, targets_m: FloatArray, exclude: Optional[IntArray]
+    ) -> tuple[FloatArray, FloatArray, BoolArray]:
+        """For each robot and target point: the shortest length (metres, inf none), the first
+        waypoint of that path (metres; the target itself when straight), and whether the
+        path is the straight segment. ``exclude``: the target's own cell, per target."""
+        n, t, k = len(self.robots_gu), len(targets_gu), len(self.corners_gu)
+        length = np.full((n, t), math.inf)
+        wp = np.full((n, t, 2), math.nan)
+        ex = None if exclude is None else np.tile(exclude, n)
+        # straight sight: every robot to every target, in one batch
+        sees = segments_clear(
+            np.repeat(self.robots_gu, t, axis=0), np.tile(targets_gu, (n, 1)), self.occ, ex
+        ).reshape(n, t)
+        for r in range(n):
+            d = targets_m - self.robots_m[r]
+            length[r, sees[r]] = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])[sees[r]]
+            wp[r, sees[r]] = targets_m[sees[r]]
+        # around corners: for each (robot, target) not in straight sight, the candidates in
+        # increasing dist_r(v) + |v - q|; the first that sees q ends the shortest path. All
+        # pairs advance one candidate per round; (target, corner) sight is computed once, for
+        # all robots.
+        pr, prow = np.nonzero(~sees)
+        if pr.size == 0 or k == 0:
+            return length, wp, sees
+        dx = targets_m[prow, None, 0] - self.corners_m[None, :, 0]
+        dy = targets_m[prow, None, 1] - self.corners_m[None, :, 1]
+        key = self.dist[pr] + np.sqrt(dx * dx + dy * dy)  # inf where the corner is unreachable
+        order = np.argsort(key, axis=1, kind="stable")
+        seen_from = np.full((t, k), -1, dtype=np.int8)  # -1 not yet known
+        pending = np.arange(len(pr))
+        for rank in range(k):
+            v = order[pending, rank]
+            reachable = np.isfinite(key[pending, v])  # beyond: no path
+            pending, v = pending[reachable], v[reachable]
+            if pending.size == 0:
+                break
+            rows = prow[pending]
+            todo = seen_from[rows, v] < 0
+            if np.any(todo):
+                pair = np.unique(rows[todo] * k + v[todo])
+                tr, tv = pair // k, pair % k
+                ok = segments_clear(
+                    self.corners_gu[tv],
+                    targets_gu[tr],
+                    self.occ,
+                    None if exclude is None else exclude[tr],
+                )
+                seen_from[tr, tv] = ok.astype(np.int8)
+            hit = seen_from[rows, v] == 1
+            got_r, got_t, got_v = pr[pending[hit]], rows[hit], v[hit]
+            length[got_r, got_t] = key[pending[hit], got_v]
+            wp[got_r, got_t] = self.corners_m[self.first[got_r, got_v]]
+            pending = pending[~hit]
+        return length, wp, sees
+
+
 def geodesic_paths(
     belief: StateArray,
     grid: Grid,
@@ -426,10 +501,15 @@ def geodesic_paths(
     ``OBSTACLE`` of the belief, and with ``known_only`` the ``FREE`` and ``FRONTIER`` cells.
     A cell's length for robot r is ``min dist_r(v) + |v - c|`` over the nodes v (robot r and
     the convex corners) whose segment to the centre c is clear, ``dist_r`` the Dijkstra
-    distance over the corner visibility graph. Its owner: the Euclidean-nearest robot (the
-    convex partition's owner, smallest ``dx*dx + dy*dy``, lowest index) when that robot sees
-    the centre, with the length ``sqrt(dx*dx + dy*dy)``; else the robot of the shortest length,
-    ties to the lowest index."""
+    distance over the corner visibility graph; with ``known_only`` a frontier cell's path may
+    also bend last at a corner of the cell itself that is convex once the cell is left out of
+    the occluding cells (**(open)**: section 11 does not say; a shortest path into an
+    occluding end cell can bend there, around the other cell at that corner).
+
+    Its owner: the Euclidean-nearest robot (the convex partition's owner, smallest
+    ``dx*dx + dy*dy``, lowest index) when that robot sees the centre, with the length
+    ``sqrt(dx*dx + dy*dy)``; else the robot of the shortest length, ties to the lowest
+    index."""
     b = np.asarray(belief)
     pos = np.asarray(positions, dtype=float).reshape(-1, 2)
     n = len(pos)
@@ -442,7 +522,6 @@ def geodesic_paths(
     cells = np.flatnonzero(passable.ravel())
     ncells = grid.nx * grid.ny
     robot_len = np.full((n, ncells), math.inf)
-    last = np.full((n, ncells), -2, dtype=np.int64)  # -1: straight from the robot; >= 0 corner
     corners = convex_corners(occ)
     corners_gu = corners.astype(float)
     corners_m = np.stack(
@@ -458,71 +537,56 @@ def geodesic_paths(
     ccx = grid.cx.ravel()[cells]
     ccy = grid.cy.ravel()[cells]
     centres_gu = np.stack([cells % grid.nx + 0.5, cells // grid.nx + 0.5], axis=1)
-    ncand = len(cells)
-    # straight sight: every robot to every passable centre, in one batch
-    sees = segments_clear(
-        np.repeat(robots_gu, ncand, axis=0),
-        np.tile(centres_gu, (n, 1)),
-        occ,
-        exclude=np.tile(cells, n),
-    ).reshape(n, ncand)
-    for r in range(n):
-        ddx = ccx - pos[r, 0]
-        ddy = ccy - pos[r, 1]
-        robot_len[r, cells[sees[r]]] = np.sqrt(ddx * ddx + ddy * ddy)[sees[r]]
-        last[r, cells[sees[r]]] = -1
-    # around corners: for each (robot, cell) not in straight sight, the candidates in
-    # increasing dist_r(v) + |v - c|; the first that sees c ends the shortest path. All pairs
-    # advance one candidate per round; (cell, corner) sight is computed once, for all robots.
-    k = len(corners)
-    pr, prow = np.nonzero(~sees)
-    if pr.size and k:
-        ex = ccx[prow, None] - corners_m[None, :, 0]
-        ey = ccy[prow, None] - corners_m[None, :, 1]
-        key = dist[pr] + np.sqrt(ex * ex + ey * ey)  # inf where the corner is unreachable
-        order = np.argsort(key, axis=1, kind="stable")
-        seen_from = np.full((ncand, k), -1, dtype=np.int8)  # -1 not yet known
-        pending = np.arange(len(pr))
-        for rank in range(k):
-            v = order[pending, rank]
-            reachable = np.isfinite(key[pending, v])  # beyond: no path
-            pending, v = pending[reachable], v[reachable]
-            if pending.size == 0:
-                break
-            rows = prow[pending]
-            todo = seen_from[rows, v] < 0
-            if np.any(todo):
-                pair = np.unique(rows[todo] * k + v[todo])
-                tr, tv = pair // k, pair % k
-                ok = segments_clear(corners_gu[tv], centres_gu[tr], occ, exclude=cells[tr])
-                seen_from[tr, tv] = ok.astype(np.int8)
-            hit = seen_from[rows, v] == 1
-            got_r, got_c = pr[pending[hit]], cells[rows[hit]]
-            robot_len[got_r, got_c] = key[pending[hit], v[hit]]
-            last[got_r, got_c] = v[hit]
-            pending = pending[~hit]
+    centres_m = np.stack([ccx, ccy], axis=1)
+    graph = _Graph(robots_gu, pos, corners_gu, corners_m, dist, first, occ)
+    length, wp, straight_to = graph.last_leg(centres_gu, centres_m, exclude=cells)
+    if known_only and cells.size:
+        # A path into a frontier cell may bend at a corner of that cell itself, where the cell
+        # and one other occluding cell meet: a convex corner once the target is left out of
+        # the occluding cells (its own corners are not convex corners while it occludes).
+        frontier = np.flatnonzero(b.ravel()[cells] == FRONTIER)
+        pad = _padded(occ)
+        extra: dict[tuple[int, int], int] = {}
+        pairs: list[tuple[int, int]] = []
+        for row in frontier.tolist():
+            ix, iy = int(cells[row] % grid.nx), int(cells[row] // grid.nx)
+            for gx, gy in ((ix, iy), (ix + 1, iy), (ix, iy + 1), (ix + 1, iy + 1)):
+                if int(pad[gy : gy + 2, gx : gx + 2].sum()) == 2:
+                    pairs.append((row, extra.setdefault((gx, gy), len(extra))))
+        if pairs:
+            g_gu = np.array(list(extra), dtype=float).reshape(-1, 2)
+            g_m = np.stack(
+                [
+                    grid.origin[0] + g_gu[:, 0] * grid.resolution,
+                    grid.origin[1] + g_gu[:, 1] * grid.resolution,
+                ],
+                axis=1,
+            )
+            g_len, g_wp, g_straight = graph.last_leg(g_gu, g_m, exclude=None)
+            for row, gi in pairs:
+                leg = math.hypot(*(centres_m[row] - g_m[gi]))
+                for r in range(n):
+                    via = g_len[r, gi] + leg
+                    if via < length[r, row]:
+                        length[r, row] = via
+                        wp[r, row] = g_m[gi] if g_straight[r, gi] else g_wp[r, gi]
+                        straight_to[r, row] = False
+    robot_len[:, cells] = length
 
     own = np.full(ncells, -1, dtype=np.int64)
-    if n and cells.size:
-        nearest = owners(ccx, ccy, pos)
-        lens = robot_len[:, cells]
-        best = np.argmin(lens, axis=0)
-        straight_nearest = last[nearest, cells] == -1
-        choice = np.where(straight_nearest, nearest, best)
-        has = np.isfinite(lens[choice, np.arange(len(cells))])
-        own[cells[has]] = choice[has]
     lengths = np.full(ncells, math.inf)
     waypoints = np.full((ncells, 2), math.nan)
     straight = np.zeros(ncells, dtype=bool)
-    for c in np.flatnonzero(own >= 0).tolist():
-        r = int(own[c])
-        lengths[c] = robot_len[r, c]
-        v = int(last[r, c])
-        if v == -1:
-            straight[c] = True
-            waypoints[c] = (grid.cx.ravel()[c], grid.cy.ravel()[c])
-        else:
-            waypoints[c] = corners_m[first[r, v]]
+    if n and cells.size:
+        nearest = owners(ccx, ccy, pos)
+        columns = np.arange(len(cells))
+        best = np.argmin(length, axis=0)
+        choice = np.where(straight_to[nearest, columns], nearest, best)
+        has = np.isfinite(length[choice, columns])
+        own[cells[has]] = choice[has]
+        lengths[cells[has]] = length[choice, columns][has]
+        waypoints[cells[has]] = wp[choice, columns][has]
+        straight[cells[has]] = straight_to[choice, columns][has]
     shape = grid.shape
     return GeodesicPaths(
         owners=own.reshape(shape),
