@@ -375,6 +375,40 @@ def test_geodesic_lengths_equal_a_dense_visibility_graph(seed):
     assert (~paths.straight & np.isfinite(paths.lengths)).sum() >= 3  # some paths bend
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_known_only_lengths_equal_a_dense_visibility_graph_with_the_end_cell_opened(seed):
+    """With unknown cells occluding, a frontier cell's shortest path is the shortest path to
+    its centre in the free space where that one cell is opened: a dense graph per frontier
+    cell, bends anywhere on the lattice."""
+    rng = np.random.default_rng(200 + seed)
+    occ = rng.random((7, 7)) < 0.2
+    states = np.where(occ, ref.OBSTACLE, ref.FREE).astype(np.uint8)
+    states[rng.random((7, 7)) < 0.15] = ref.UNKNOWN
+    states[:, 5:] = ref.UNKNOWN  # an unknown block: column 6 is not frontier
+    states[3, 1] = ref.FREE
+    ref.recompute_frontier(states)
+    grid = W.map_grid(states.shape, (0.0, 0.0), 1.0)
+    paths = W.geodesic_paths(states, grid, [[1.3, 3.3]], known_only=True)
+    occluding = states != ref.FREE
+    free_lengths = _dense_graph_lengths(occluding, (1.3, 3.3))
+    frontier = np.argwhere(states == ref.FRONTIER)
+    assert len(frontier) >= 5
+    for iy, ix in np.argwhere(states == ref.FREE):
+        assert paths.lengths[iy, ix] == pytest.approx(free_lengths[iy, ix], rel=1e-12)
+    bent = 0
+    for iy, ix in frontier:
+        opened = occluding.copy()
+        opened[iy, ix] = False
+        expected = _dense_graph_lengths(opened, (1.3, 3.3))[iy, ix]
+        if np.isfinite(expected):
+            assert paths.lengths[iy, ix] == pytest.approx(expected, rel=1e-12)
+            bent += not paths.straight[iy, ix]
+        else:
+            assert not np.isfinite(paths.lengths[iy, ix])
+    assert (states == ref.UNKNOWN).any() and not np.isfinite(paths.lengths[states == 0]).any()
+    assert bent >= 1
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_geodesic_lengths_are_never_longer_than_a_fine_grid_path(seed):
     """The fine grid's paths keep off every occluding square (closed), so they are real paths
