@@ -115,7 +115,9 @@ CASES = [
     Case("rooms", rooms_map(), [(3.3, 3.6), (5.2, 4.1), (4.4, 7.7), (8.1, 3.2)], 14),
     Case("boxes-1", boxes_map(1), [(20.4, 20.3), (22.5, 21.2), (19.3, 23.6)], 10),
     Case("boxes-2", boxes_map(2, 32), [(3.5, 3.5), (28.2, 28.7)], 12),
-    Case("diagonal", diagonal_map(), [(8.3, 4.6), (5.4, 9.1)], 12),
+    # starts on a cell centre and on a grid point (exact in binary at 0.25 m cells): segments
+    # through grid points, the touching rules' cases, in the start's sensing and paths
+    Case("diagonal", diagonal_map(), [(8.5, 4.5), (14.0, 20.0)], 12, resolution=0.25),
     Case(
         "rooms-global",
         rooms_map(),
@@ -293,7 +295,14 @@ def _run_and_compare(case: Case, ends: bool = True) -> dict:
     truth = np.asarray(sim.truth)
     known_only = case.keys.get("paths") == "known-free"
     radius = sim.scenario.vision_radius
-    stats: dict = {"revealed": 0}
+    # the start's sensing, on the belief before it: the map's unknown cells (none in these
+    # maps) or the region's border known as obstacles, nothing else
+    start = np.full(truth.shape, ref.UNKNOWN, dtype=np.uint8)
+    if case.region is not None:
+        start[~grid.in_q] = ref.OBSTACLE
+    stats: dict = {
+        "revealed": _check_sensing(truth, start, sim.states, grid, sim.positions, radius)
+    }
     for _ in range(case.steps):
         belief = sim.states.copy()
         p0 = sim.positions.copy()
