@@ -260,12 +260,15 @@ def test_voronoi_two_robots_in_square():
     np.testing.assert_allclose(c, [4 / 3, 4 / 3], atol=1e-12)
 
 
-def test_ownership_ties_go_to_lowest_index():
+def test_ownership_ties_go_to_the_smaller_position():
     pos = [(0.0, 0.0), (2.0, 0.0), (1.0, 5.0)]
     own = ref.owners([1.0, 1.0, 1.9], [0.0, 4.0, 0.0], pos)
     assert own.tolist() == [0, 2, 1]
-    own_rev = ref.owners([1.0], [0.0], [(2.0, 0.0), (0.0, 0.0)])
-    assert own_rev.tolist() == [0]
+    # (1, 0) is as far from (2, 0) as from (0, 0): the smaller x wins, whatever the order.
+    assert ref.owners([1.0], [0.0], [(2.0, 0.0), (0.0, 0.0)]).tolist() == [1]
+    assert ref.owners([1.0], [0.0], [(0.0, 0.0), (2.0, 0.0)]).tolist() == [0]
+    # The same x: the smaller y.
+    assert ref.owners([0.0], [1.0], [(0.0, 2.0), (0.0, 0.0)]).tolist() == [1]
 
 
 # ------------------------------------------------------------------------------------------

@@ -329,6 +329,17 @@ def test_results_do_not_depend_on_robot_order(fig7: dc.Scenario, seed: int) -> N
     assert a.explored_cells.tobytes() == b.explored_cells.tobytes()
 
 
+def test_mirror_symmetric_starts_give_one_run_in_either_order() -> None:
+    """Exact ties of ownership go to the smaller position, not the lower index: this pair
+    gave 67 against 61 iterations when ties went to robot 0 (issue 16)."""
+    square = [[0, 0], [10, 0], [10, 10], [0, 10]]
+    a = dc.Simulation(dc.Scenario(region=square, robots=[[3, 5], [7, 5]])).run()
+    b = dc.Simulation(dc.Scenario(region=square, robots=[[7, 5], [3, 5]])).run()
+    assert a.iterations == b.iterations == 67
+    assert a.explored_cells.tobytes() == b.explored_cells.tobytes()
+    assert a.positions.tobytes() == b.positions[:, ::-1].tobytes()
+
+
 def test_batch_is_identical_on_one_and_two_threads(fig7: dc.Scenario) -> None:
     scenarios = [fig7.random_starts(5, seed) for seed in range(8)]
     one = dc.run_batch(scenarios, threads=1)

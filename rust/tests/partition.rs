@@ -53,7 +53,8 @@ fn brute_force_nearest(positions: &[Vec2], q: Vec2) -> usize {
         let dx = q.x - p.x;
         let dy = q.y - p.y;
         let d2 = dx * dx + dy * dy;
-        if d2 < best.0 || (d2 == best.0 && j < best.1) {
+        let before = |b: usize| b == usize::MAX || (p.x, p.y) < (positions[b].x, positions[b].y);
+        if d2 < best.0 || (d2 == best.0 && before(best.1)) {
             best = (d2, j);
         }
     }
@@ -405,15 +406,15 @@ fn large_partition_sums_to_the_region_and_keeps_each_robot_inside() {
 }
 
 #[test]
-fn nearest_breaks_exact_ties_to_the_lowest_index() {
+fn nearest_breaks_exact_ties_to_the_smaller_position() {
     let positions = [v(1.0, 1.0), v(0.0, 0.0), v(1.0, 0.0), v(0.0, 1.0)];
     let index = RobotIndex::new(&positions);
-    // The centre is equidistant from all four.
-    assert_eq!(index.nearest(v(0.5, 0.5)), 0);
-    // Midpoint of robots 1 and 2 (robots 0 and 3 are farther).
+    // The centre is equidistant from all four: (0, 0) is the smallest position.
+    assert_eq!(index.nearest(v(0.5, 0.5)), 1);
+    // Midpoint of robots 1 (0, 0) and 2 (1, 0).
     assert_eq!(index.nearest(v(0.5, 0.0)), 1);
-    // Midpoint of 2 and 0.
-    assert_eq!(index.nearest(v(1.0, 0.5)), 0);
+    // Midpoint of 2 (1, 0) and 0 (1, 1): the smaller y.
+    assert_eq!(index.nearest(v(1.0, 0.5)), 2);
     assert_eq!(index.nearest(v(0.0, 0.5)), 1);
     assert_eq!(index.nearest(v(-100.0, 0.0)), 1);
     assert_eq!(index.nearest(v(1e9, 1e9)), 0);
@@ -424,6 +425,19 @@ fn nearest_breaks_exact_ties_to_the_lowest_index() {
         None
     );
     assert_eq!(index.len(), 4);
+    // The same answers whatever the order of the robots (the ring search too: 300 robots on
+    // a lattice, every query point equidistant from several).
+    let lattice: Vec<Vec2> = (0..300)
+        .map(|k| v((k % 20) as f64, (k / 20) as f64))
+        .collect();
+    let mut reversed = lattice.clone();
+    reversed.reverse();
+    let (a, b) = (RobotIndex::new(&lattice), RobotIndex::new(&reversed));
+    for k in 0..400 {
+        let q = v((k % 40) as f64 * 0.5, (k / 40) as f64 * 0.5);
+        assert_eq!(lattice[a.nearest(q)], reversed[b.nearest(q)], "query {q:?}");
+        assert_eq!(a.nearest(q), brute_force_nearest(&lattice, q));
+    }
 }
 
 #[test]

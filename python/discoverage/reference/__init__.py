@@ -393,15 +393,24 @@ def polygon_area_centroid(poly: ArrayLike) -> tuple[float, Optional[FloatArray]]
     return a2 / 2.0, np.array([sx / (3.0 * a2), sy / (3.0 * a2)])
 
 
+def argmin_by_position(values: FloatArray, positions: ArrayLike) -> IndexArray:
+    """The robot of the smallest value in each column of ``values`` (robots along axis 0),
+    ties to the robot with the smaller position, x then y (section 4): np.argmin returns the
+    first minimum, so it runs over the robots sorted by position."""
+    pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+    order = np.lexsort((pos[:, 1], pos[:, 0]))
+    return cast(IndexArray, order[np.argmin(np.asarray(values)[order], axis=0)])
+
+
 def owners(qx: ArrayLike, qy: ArrayLike, positions: ArrayLike) -> IndexArray:
-    """Owner of each point (section 4): argmin over robots of ``dx*dx + dy*dy``; np.argmin
-    returns the first minimum, i.e. ties go to the lowest index."""
+    """Owner of each point (section 4): argmin over robots of ``dx*dx + dy*dy``, ties to the
+    smaller position (:func:`argmin_by_position`)."""
     pos = np.asarray(positions, dtype=float).reshape(-1, 2)
     qx = np.asarray(qx, dtype=float).reshape(-1)
     qy = np.asarray(qy, dtype=float).reshape(-1)
-    dx = qx[:, None] - pos[None, :, 0]
-    dy = qy[:, None] - pos[None, :, 1]
-    return cast(IndexArray, np.argmin(dx * dx + dy * dy, axis=1))
+    dx = qx[None, :] - pos[:, 0, None]
+    dy = qy[None, :] - pos[:, 1, None]
+    return argmin_by_position(dx * dx + dy * dy, pos)
 
 
 # --------------------------------------------------------------------------------------------

@@ -50,6 +50,7 @@ from . import (
     UNKNOWN,
     FrontierObjective,
     Grid,
+    argmin_by_position,
     heading_global,
     heading_local,
     owners,
@@ -346,7 +347,7 @@ class GeodesicPaths:
     """The exact geodesic partition of one belief (section 11), arrays of the grid's shape
     (ny, nx). Lengths in metres."""
 
-    owners: IntArray  # robot with the shortest path (ties: lowest index); -1 no path
+    owners: IntArray  # robot with the shortest path (ties: smaller position); -1 no path
     lengths: FloatArray  # the owner's path length; inf no path
     waypoints: FloatArray  # (ny, nx, 2) the owner's first waypoint (the centre when straight)
     robot_lengths: FloatArray  # (N, ny, nx) every robot's shortest path length; inf none
@@ -507,9 +508,9 @@ def geodesic_paths(
     occluding end cell can bend there, around the other cell at that corner).
 
     Its owner: the Euclidean-nearest robot (the convex partition's owner, smallest
-    ``dx*dx + dy*dy``, lowest index) when that robot sees the centre, with the length
-    ``sqrt(dx*dx + dy*dy)``; else the robot of the shortest length, ties to the lowest
-    index."""
+    ``dx*dx + dy*dy``, ties to the smaller position) when that robot sees the centre, with
+    the length ``sqrt(dx*dx + dy*dy)``; else the robot of the shortest length, ties to the
+    smaller position."""
     b = np.asarray(belief)
     pos = np.asarray(positions, dtype=float).reshape(-1, 2)
     n = len(pos)
@@ -580,7 +581,7 @@ def geodesic_paths(
     if n and cells.size:
         nearest = owners(ccx, ccy, pos)
         columns = np.arange(len(cells))
-        best = np.argmin(length, axis=0)
+        best = argmin_by_position(length, pos)
         choice = np.where(straight_to[nearest, columns], nearest, best)
         has = np.isfinite(length[choice, columns])
         own[cells[has]] = choice[has]

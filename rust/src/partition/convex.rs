@@ -14,7 +14,7 @@ use crate::grid::{state, GridMap, GridSpec};
 const PARALLEL_MIN_CELLS: usize = 16384;
 
 /// The Voronoi cells of the robots within a convex region, and exact nearest-robot
-/// ownership of grid cells (ties to the lowest index).
+/// ownership of grid cells (ties to the smaller position).
 #[derive(Clone, Debug)]
 pub struct ConvexPartition {
     region: ConvexRegion,
@@ -137,7 +137,7 @@ impl Partition for ConvexPartition {
         self.index.positions()
     }
 
-    /// Each cell to its nearest robot (ties: lowest index). Cells come in index order, so a
+    /// Each cell to its nearest robot (ties: the smaller position). Cells come in index order, so a
     /// run of them usually shares its owner: the hinted owner and the owners met most
     /// recently are confirmed against their Voronoi neighbours alone, the full search is
     /// the fallback.
@@ -289,7 +289,7 @@ fn owned_run(
     (ra as usize, rb as usize)
 }
 
-/// Whether robot `i` owns point `q` (nearest robot, ties to the lowest index): decided from
+/// Whether robot `i` owns point `q` (nearest robot, ties to the smaller position): decided from
 /// the cell's neighbours alone when `q` is clearly nearer to or farther from `i`, and by the
 /// exact nearest-robot search on near-ties (a point of V_i's border).
 #[inline]

@@ -13,7 +13,7 @@
 //!
 //! [`ConvexPartition`] is exact: its cells are the clipped Voronoi polygons of
 //! [`voronoi_cells`] (module `voronoi`), and ownership is the brute-force nearest robot
-//! (ties to the lowest index), found through the bucket index [`RobotIndex`].
+//! (ties to the smaller position), found through the bucket index [`RobotIndex`].
 
 mod convex;
 mod geodesic;

@@ -5,7 +5,7 @@
 //! one robot per bucket and searched in growing square rings around the query:
 //!
 //! - [`RobotIndex::nearest`] is exactly the brute-force owner (smallest `dx*dx + dy*dy`,
-//!   ties to the lowest index): rings are searched until the distance from the query to the
+//!   ties to the smaller position): rings are searched until the distance from the query to the
 //!   unsearched buckets exceeds the best distance found, and candidates compare by
 //!   `(d2, index)` lexicographically.
 //! - [`voronoi_cells`] clips each cell, starting from the region, by the bisectors of the
@@ -112,11 +112,11 @@ fn insert_sorted<T: Ord + Copy>(v: &mut Vec<T>, c: T) {
 const FIRST_BLOCK: usize = 2;
 
 /// Up to this many robots `nearest` scans them all (in index order, so a strict `<` keeps
-/// the lowest index on ties).
+/// the smaller position on ties).
 const BRUTE_FORCE_MAX: usize = 24;
 
 /// Nearest-robot lookup with the exact tie rule of `algorithm.md` section 4 (smallest
-/// `dx*dx + dy*dy`, ties to the lowest index), on a uniform bucket grid over the positions.
+/// `dx*dx + dy*dy`, ties to the smaller position), on a uniform bucket grid over the positions.
 #[derive(Clone, Debug)]
 pub struct RobotIndex {
     positions: Vec<Vec2>,
@@ -229,7 +229,7 @@ impl RobotIndex {
     }
 
     /// The owner of `q`: the robot with the smallest `dx*dx + dy*dy` (`dx = q.x - p.x`), ties
-    /// to the lowest index; exactly the brute-force answer. Returns `usize::MAX` for an empty
+    /// to the smaller position (x, then y); exactly the brute-force answer. Returns `usize::MAX` for an empty
     /// index, and some valid index (the lowest, 0) when no distance compares (NaN query).
     #[inline]
     pub fn nearest(&self, q: Vec2) -> usize {
@@ -238,6 +238,18 @@ impl RobotIndex {
             None if self.is_empty() => usize::MAX,
             None => 0,
         }
+    }
+
+    /// Whether robot `j` takes a point at exactly the same distance from it as from robot
+    /// `best` (`usize::MAX`: no robot yet): the robot with the smaller position (x, then y)
+    /// does, so the answer does not depend on the robots' order.
+    #[inline]
+    fn wins_tie(&self, j: usize, best: usize) -> bool {
+        let Some(b) = self.positions.get(best) else {
+            return true;
+        };
+        let p = self.positions[j];
+        (p.x, p.y) < (b.x, b.y)
     }
 
     /// The owner of `q` and its squared distance, or `None` when the index is empty or the
@@ -251,7 +263,7 @@ impl RobotIndex {
             let mut best = (f64::INFINITY, usize::MAX);
             for (j, &pos) in self.positions.iter().enumerate() {
                 let d2 = distance_sq(q, pos);
-                if d2 < best.0 {
+                if d2 < best.0 || (d2 == best.0 && self.wins_tie(j, best.1)) {
                     best = (d2, j);
                 }
             }
@@ -264,7 +276,7 @@ impl RobotIndex {
                 for t in range {
                     let (pos, j) = self.entries[t];
                     let d2 = distance_sq(q, pos);
-                    if d2 < best.0 || (d2 == best.0 && j < best.1) {
+                    if d2 < best.0 || (d2 == best.0 && self.wins_tie(j, best.1)) {
                         best = (d2, j);
                     }
                 }
