@@ -345,3 +345,23 @@ def test_an_interrupt_while_input_is_read_is_not_turned_into_an_input_error(call
     # Other errors of the input itself are input errors naming the parameter.
     with pytest.raises(dc.ParameterError):
         call(_Interrupting(ZeroDivisionError))
+
+
+@pytest.mark.parametrize("gap", [1e-30, 1e-20, 1e-12, 1e-8])
+def test_robots_closer_than_the_least_separation_are_refused(gap: float) -> None:
+    """Issue 16: robots 1e-20 to 1e-30 m apart gave up to 40 % of the frontier to a robot
+    that was not the nearest, and robots closer than ~1e-7 of the region's size got empty
+    cells. The least separation is 1e-6 of the region's size (its box's diagonal)."""
+    square = [[0, 0], [10, 0], [10, 10], [0, 10]]
+    with pytest.raises(dc.ParameterError, match=r"robots 0 at .* and 1 at .* apart") as e:
+        # Near x = 0 the gap is representable even at 1e-30.
+        dc.Scenario(region=square, robots=[[gap, 5], [2 * gap, 5]])
+    assert e.value.parameter == "robots.position"
+    assert "1.414e-5 m apart" in str(e.value)
+    with pytest.raises(dc.ParameterError, match="apart"):
+        dc.Controller(square).decide(
+            np.zeros((25, 25), np.int8), (0, 0), 0.4, [[5, gap], [5, 2 * gap]]
+        )
+    # Just beyond the least separation is fine, and runs.
+    ok = dc.Scenario(region=square, robots=[[5, 5], [5 + 2e-5, 5]], max_iterations=3)
+    assert dc.Simulation(ok).run().iterations == 3

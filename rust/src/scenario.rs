@@ -646,7 +646,10 @@ impl Scenario {
         }
         let (lo, hi) = region.bounding_box();
         let mut rng = SplitMix64::new(seed);
-        let sep = min_separation.max(1e-9);
+        // Never closer than the partition accepts (crate::partition::MIN_SEPARATION).
+        let sep = min_separation
+            .max(crate::partition::MIN_SEPARATION * (hi - lo).norm())
+            .max(1e-9);
         let mut placed = Buckets::new(lo, hi, sep, count);
         let mut robots: Vec<RobotStart> = Vec::new();
         let attempts = 1000 * count + 1000;

@@ -50,25 +50,71 @@ pub fn validate_positions(region: &ConvexRegion, positions: &[Vec2]) -> Result<(
             ));
         }
     }
-    let mut order: Vec<usize> = (0..positions.len()).collect();
-    order.sort_by(|&a, &b| {
-        (positions[a].x, positions[a].y)
-            .partial_cmp(&(positions[b].x, positions[b].y))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    for w in order.windows(2) {
-        if positions[w[0]] == positions[w[1]] {
-            let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
-            return Err(Error::param(
-                "positions",
+    let (lo, hi) = region.bounding_box();
+    let least = MIN_SEPARATION * (hi - lo).norm();
+    if let Some((a, b, d)) = closest_within(positions, lo, least) {
+        let (pa, pb) = (positions[a], positions[b]);
+        return Err(Error::param(
+            "positions",
+            if d == 0.0 {
                 format!(
                     "robots {a} and {b} are both at ({}, {}): positions must be distinct",
-                    positions[a].x, positions[a].y
-                ),
-            ));
-        }
+                    pa.x, pa.y
+                )
+            } else {
+                format!(
+                    "robots {a} at ({}, {}) and {b} at ({}, {}) are {d:.3e} m apart: robots must \
+                     be at least {least:.3e} m apart ({MIN_SEPARATION:e} of the region's size), \
+                     closer than that their cells lose their shape to rounding",
+                    pa.x, pa.y, pb.x, pb.y
+                )
+            },
+        ));
     }
     Ok(())
+}
+
+/// The least distance between two robots, relative to the size (bounding-box diagonal) of
+/// the region: closer robots get cells that rounding empties or misassigns.
+pub const MIN_SEPARATION: f64 = 1e-6;
+
+/// Two robots closer than `least` (the lower indices first; `least` 0: only equal
+/// positions), with their distance: a bucket grid of side `least`, so linear in the robots
+/// whatever their layout.
+fn closest_within(positions: &[Vec2], lo: Vec2, least: f64) -> Option<(usize, usize, f64)> {
+    use std::collections::HashMap;
+    let side = if least > 0.0 {
+        least
+    } else {
+        f64::MIN_POSITIVE
+    };
+    let key = |p: Vec2| {
+        (
+            ((p.x - lo.x) / side).floor() as i64,
+            ((p.y - lo.y) / side).floor() as i64,
+        )
+    };
+    let mut buckets: HashMap<(i64, i64), Vec<usize>> = HashMap::with_capacity(positions.len());
+    let mut found: Option<(usize, usize, f64)> = None;
+    for (j, &p) in positions.iter().enumerate() {
+        let (kx, ky) = key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let Some(list) = buckets.get(&(kx.saturating_add(dx), ky.saturating_add(dy)))
+                else {
+                    continue;
+                };
+                for &i in list {
+                    let d = (positions[i] - p).norm();
+                    if (d < least || d == 0.0) && found.is_none_or(|f| (i, j) < (f.0, f.1)) {
+                        found = Some((i, j, d));
+                    }
+                }
+            }
+        }
+        buckets.entry((kx, ky)).or_default().push(j);
+    }
+    found
 }
 
 /// How a robot may move within its cell: the parameters of the motion cut.
