@@ -42,6 +42,10 @@ TINY = bench.Settings(
     batch_runs=2,
     batch_repeats=1,
     memory_grids=(64, 96),
+    walls_grid=64,
+    walls_robots=4,
+    walls_iterations=1,
+    walls_campus_robots=0,
 )
 
 
@@ -152,6 +156,7 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "Voronoi partition",
         "batch of",
         "peak memory",
+        "walls: line of sight",
     ):
         assert heading in table
     assert "target" not in table and "NOT MET" not in table
@@ -217,6 +222,28 @@ def test_main_reports_a_failed_write_in_one_line_and_leaves_nothing(
     assert err[-1].startswith("discoverage-bench: error: ") and "No space left" in err[-1]
     assert not any("Traceback" in line for line in err)
     assert not out.exists()
+
+
+def test_walls_office_case_reaches_the_fraction_with_both_path_spaces(
+    tiny_report: dict[str, Any],
+) -> None:
+    office = tiny_report["results"]["walls"]["office"]
+    assert [c["paths"] for c in office] == ["freespace", "known-free"]
+    for c in office:
+        assert c["cells"] == 64 * 64 and 0 < c["ground_cells"] < c["cells"]
+        assert 0.2 <= c["explored_fraction"] < 0.3 and c["frontier_cells"] > 0
+        assert c["iterations"] == 1 and c["total_s"] >= c["partition_s"] > 0.0
+        assert math.isfinite(c["paths_s"]) and c["paths_s"] > 0.0
+    assert "campus" not in tiny_report["results"]["walls"]
+
+
+def test_walls_campus_case_profiles_the_campus_preset() -> None:
+    c = bench.walls_campus_case(12, 1, 2)
+    assert c["robots"] == 12 and c["grid_shape"] == list(
+        dc.Scenario.preset("explore-campus").grid_shape
+    )
+    assert c["iterations"] == 2 and 0.0 < c["explored_fraction"] < 0.05
+    assert c["total_s"] > 0.0
 
 
 def test_json_has_null_where_a_number_is_not_finite() -> None:

@@ -76,7 +76,7 @@ FloatArray = npt.NDArray[np.float64]
 PHASES = ("partition", "ownership", "heading", "motion", "sensing")
 
 #: The sections, in the order they run.
-SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory")
+SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory", "walls")
 
 #: Cell side of every synthetic scenario, metres (the paper's).
 RESOLUTION = 0.4
@@ -115,6 +115,15 @@ class Settings:
     batch_repeats: int = 11
     # memory: grid sides, one fresh subprocess each.
     memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
+    # walls: robots on a generated office map of `walls_grid`^2 cells (0.2 m) at the explored
+    # fraction, with freespace and known-free paths; `walls_campus_robots` robots on the
+    # built-in campus map after `walls_campus_warmup` iterations; `walls_iterations` profiled
+    # iterations each (0 campus robots: no campus case).
+    walls_grid: int = 1024
+    walls_robots: int = 100
+    walls_iterations: int = 5
+    walls_campus_robots: int = 12
+    walls_campus_warmup: int = 20
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -151,12 +160,18 @@ class Settings:
             batch_runs=64,
             batch_repeats=3,
             memory_grids=(1024, 4096),
+            walls_grid=512,
+            walls_robots=50,
+            walls_iterations=3,
+            walls_campus_warmup=5,
         )
 
 
 #: The fields of :class:`Settings` that are not counts (>= 1); explored_fraction lies in (0, 1).
 _SETTINGS_DOMAINS = {
     "warmup_iterations": checks.NONNEGATIVE,
+    "walls_campus_robots": checks.NONNEGATIVE,
+    "walls_campus_warmup": checks.NONNEGATIVE,
     "scipy_max": checks.NONNEGATIVE,  # 0: no scipy comparison
     "seed": checks.SEEDS,
 }
@@ -766,6 +781,142 @@ def bench_batch(runs: int, repeats: int, seed: int = 1) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------------------
+# Walls: line-of-sight sensing and geodesic cells on maps
+# ----------------------------------------------------------------------------------------
+
+#: Cell side of the generated office maps of the walls section, metres.
+WALLS_RESOLUTION = 0.2
+
+
+def _free_start(m: _core.Map) -> list[float]:
+    """The centre of a free cell of the largest free part of ``m`` (its middle row's first)."""
+    states = m.states
+    free = np.argwhere(states == 1)
+    middle = free[np.argmin(np.abs(free[:, 0] - states.shape[0] // 2))]
+    ground = m.reachable(
+        [
+            [
+                m.origin[0] + (middle[1] + 0.5) * m.resolution,
+                m.origin[1] + (middle[0] + 0.5) * m.resolution,
+            ]
+        ]
+    )
+    if ground.sum() < 0.25 * (states == 1).sum():  # a closed room: take the largest part
+        ground = m.reachable(
+            [
+                [
+                    m.origin[0] + (free[0][1] + 0.5) * m.resolution,
+                    m.origin[1] + (free[0][0] + 0.5) * m.resolution,
+                ]
+            ]
+        )
+    row, col = np.argwhere(ground)[0]
+    return [m.origin[0] + (col + 0.5) * m.resolution, m.origin[1] + (row + 0.5) * m.resolution]
+
+
+def walls_office_case(
+    grid: int, robots: int, fraction: float, iterations: int, paths: str, seed: int
+) -> dict[str, Any]:
+    """``robots`` seeded random robots on a generated ``grid`` x ``grid`` office map (0.2 m
+    cells), line of sight and geodesic cells with ``paths``, revealed by discs to the
+    explored ``fraction``, then ``iterations`` profiled iterations: median seconds per phase;
+    and the time of ``Simulation.paths()`` (every cell's owner, path length and first
+    waypoint, after a step moved the robots), the geodesic labelling as Python sees it."""
+    side = grid * WALLS_RESOLUTION
+    office = _core.Map.generate("office", seed=seed, width=side, height=side)
+    base = _core.Scenario(
+        map=office,
+        robots=[_free_start(office)],
+        paths=paths,
+        vision_radius=3.0,
+        speed=0.3,
+        name=f"walls-office-{grid}",
+    )
+    scenario = base.random_starts(robots, seed, min_separation=1.0)
+    sim = _core.Simulation(scenario)
+    area = sim.cells_in_region * WALLS_RESOLUTION**2
+    radius = _reveal_to_fraction(sim, fraction, area)
+    case: dict[str, Any] = {
+        "grid": grid,
+        "robots": robots,
+        "paths": paths,
+        "cells": office.shape[0] * office.shape[1],
+        "ground_cells": sim.cells_in_region,
+        "blob_radius_m": radius,
+        "explored_fraction": sim.explored_fraction,
+        "frontier_cells": len(sim.frontier_indices),
+    }
+    rows = {k: [float(x) for x in v] for k, v in sim.profile(iterations).items()}
+    case.update(_phase_summary(rows))
+    labelling = []
+    for _ in range(max(1, iterations)):
+        sim.step()
+        t0 = time.perf_counter()
+        sim.paths()
+        labelling.append(time.perf_counter() - t0)
+    case["paths_s"] = _median(labelling)
+    case["skfmm_s"] = _skfmm_distance_time(sim)
+    return case
+
+
+def _skfmm_distance_time(sim: _core.Simulation) -> float | None:
+    """Seconds of scikit-fmm's multi-source distance on the same belief (the robots'
+    cells the zero contour, known obstacles masked), where scikit-fmm is installed: a
+    first-order fast-marching distance, without owners or first waypoints."""
+    try:
+        import skfmm  # type: ignore[import-not-found]
+    except ImportError:
+        return None
+    states = sim.states
+    phi = np.ones(states.shape)
+    res, (ox, oy) = sim.resolution, sim.origin
+    for x, y in sim.positions:
+        phi[int((y - oy) / res), int((x - ox) / res)] = -1.0
+    field = np.ma.MaskedArray(phi, states == 2)
+    return median_time(lambda: skfmm.distance(field, dx=res), 3)[0]
+
+
+def walls_campus_case(robots: int, warmup: int, iterations: int) -> dict[str, Any]:
+    """The ``explore-campus`` preset with ``robots`` robots (the preset's team, or seeded
+    random ones on its ground for another count): ``warmup`` iterations, then
+    ``iterations`` profiled ones."""
+    scenario = _core.Scenario.preset("explore-campus")
+    if robots != scenario.num_robots:
+        scenario = scenario.random_starts(robots, 1, min_separation=1.0)
+    sim = _core.Simulation(scenario)
+    for _ in range(warmup):
+        sim.step()
+    case: dict[str, Any] = {"robots": robots, "grid_shape": list(scenario.grid_shape)}
+    rows = {k: [float(x) for x in v] for k, v in sim.profile(iterations).items()}
+    case["explored_fraction"] = sim.explored_fraction
+    case.update(_phase_summary(rows))
+    return case
+
+
+def bench_walls(settings: Settings) -> dict[str, Any]:
+    """The walls cases: the office map with both path spaces, and the campus."""
+    out: dict[str, Any] = {"office": []}
+    for paths in ("freespace", "known-free"):
+        _log(f"walls: {settings.walls_robots} robots on a {settings.walls_grid}^2 office, {paths}")
+        out["office"].append(
+            walls_office_case(
+                settings.walls_grid,
+                settings.walls_robots,
+                settings.explored_fraction,
+                settings.walls_iterations,
+                paths,
+                settings.seed,
+            )
+        )
+    if settings.walls_campus_robots > 0:
+        _log(f"walls: {settings.walls_campus_robots} robots on the campus")
+        out["campus"] = walls_campus_case(
+            settings.walls_campus_robots, settings.walls_campus_warmup, settings.walls_iterations
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------------------
 # Memory: peak RSS per grid cell
 # ----------------------------------------------------------------------------------------
 
@@ -886,6 +1037,8 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
             )
         elif section == "memory":
             results[section] = bench_memory(settings.memory_grids)
+        elif section == "walls":
+            results[section] = bench_walls(settings)
         timings[section] = time.perf_counter() - t0
         others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
     results["section_seconds"] = timings
@@ -1102,6 +1255,36 @@ def render(report: dict[str, Any]) -> str:
                 ],
             )
             lines.append("")
+    if "walls" in results:
+        w = results["walls"]
+        lines.append(
+            "walls: line of sight and geodesic cells on a generated office map (median ms per "
+            "iteration; paths() = every cell's owner, path and waypoint, from Python)"
+        )
+        lines += _table(
+            ("grid", "robots", "paths", "explored", "iteration", "partition", "paths()", "skfmm"),
+            [
+                [
+                    f"{c['grid']}^2",
+                    str(c["robots"]),
+                    c["paths"],
+                    f"{100 * c['explored_fraction']:.0f} %",
+                    _ms(c["total_s"]),
+                    _ms(c["partition_s"]),
+                    _ms(c["paths_s"]),
+                    _ms(c["skfmm_s"]) if c["skfmm_s"] is not None else "not installed",
+                ]
+                for c in w["office"]
+            ],
+        )
+        if "campus" in w:
+            c = w["campus"]
+            lines.append(
+                f"campus ({c['grid_shape'][0]} x {c['grid_shape'][1]} cells, {c['robots']} "
+                f"robots, {100 * c['explored_fraction']:.0f} % explored): median iteration "
+                f"{_ms(c['total_s'])} ms (partition {_ms(c['partition_s'])} ms)"
+            )
+        lines.append("")
     return "\n".join(lines) + "\n"
 
 
