@@ -22,7 +22,10 @@ def occupancy(unknown: int = -1) -> np.ndarray:
 
 
 def decide(grid: np.ndarray) -> dc.ControlDecision:
-    return dc.Controller(REGION).decide(grid, (0.0, 0.0), 0.4, POSITIONS, [0.0, 0.5])
+    # Convex cells: robot 1 stands in an unknown cell, which geodesic cells (the default on
+    # this grid with its wall) refuse; reading the grid is the same for both.
+    ctrl = dc.Controller(REGION, cells="convex")
+    return ctrl.decide(grid, (0.0, 0.0), 0.4, POSITIONS, [0.0, 0.5])
 
 
 def assert_same(a: dc.ControlDecision, b: dc.ControlDecision) -> None:

@@ -109,6 +109,28 @@ def test_controller_round_trips_through_pickle_and_copy_and_decides_the_same() -
     assert pickle.loads(pickle.dumps(grid)) == grid
 
 
+@pytest.mark.parametrize(
+    ("cells", "paths"),
+    [("geodesic", "known-free"), ("convex", "freespace"), ("auto", "known-free")],
+)
+def test_controller_models_round_trip_through_pickle(cells: str, paths: str) -> None:
+    controller = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], cells=cells, paths=paths)
+    back = pickle.loads(pickle.dumps(controller))
+    assert (back.cells, back.paths) == (cells, paths)
+    assert back == controller and copy.deepcopy(controller) == controller
+    assert back != dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]])
+    # A wall in the region: the geodesic decision survives the round trip too.
+    occupancy = np.full((40, 50), -1, dtype=np.int8)
+    occupancy[5:35, 5:30] = 0
+    occupancy[5:30, 20] = 100
+    args = dict(origin=(0.0, 0.0), resolution=0.2, positions=[[2.0, 4.0], [2.6, 4.2]])
+    expected = controller.decide(occupancy, **args)
+    d = back.decide(occupancy, **args)
+    assert d.cell_model == expected.cell_model == ("convex" if cells == "convex" else "geodesic")
+    assert d.next_positions.tobytes() == expected.next_positions.tobytes()
+    assert d.targets.tobytes() == expected.targets.tobytes()
+
+
 def summary_of(scenario: dc.Scenario) -> dict[str, Any]:
     """What a worker process sends back (module level, so a spawned process finds it)."""
     return dc.Simulation(scenario).run().summary

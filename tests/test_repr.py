@@ -33,5 +33,6 @@ def test_controller_exposes_and_shows_its_settings() -> None:
     assert repr(c) == (
         "Controller(region corners=4, density='uniform', theta=0.6, sigma=2, speed=0.4, "
         "heading_mode='local', neighbourhood=4, stay_in_cell=True, robot_radius=0.1, "
-        "free_threshold=25, occupied_threshold=65)"
+        "free_threshold=25, occupied_threshold=65, cells='auto', paths='freespace')"
     )
+    assert (c.cells, c.paths) == ("auto", "freespace")

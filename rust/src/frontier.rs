@@ -6,7 +6,21 @@
 //! index, so every sum over them has one fixed order (results do not depend on the order in
 //! which robots sensed).
 
+use rayon::prelude::*;
+
 use crate::grid::{state, GridMap, Neighbourhood};
+
+/// Grids of at least this many cells are scanned in bands of rows on all threads (below,
+/// waking the threads costs more than it saves).
+pub(crate) const PARALLEL_MIN_CELLS: usize = 1 << 18;
+
+/// Cells per band of rows when scanning in parallel (about a band per 64 KiB of states).
+pub(crate) const BAND_CELLS: usize = 1 << 16;
+
+/// Rows per band for a grid `nx` cells wide.
+pub(crate) fn band_rows(nx: usize) -> usize {
+    (BAND_CELLS / nx.max(1)).max(1)
+}
 
 /// What a world keeps of each frontier cell, aligned with [`Frontier::cells`]: its weight,
 /// computed once when the cell joins the frontier, and its owner in the last decision,
@@ -39,34 +53,33 @@ impl Frontier {
 
     /// Computes the frontier of `grid` from scratch (one pass over the grid), marking the
     /// frontier cells `FRONTIER` and every other unknown cell `UNKNOWN`.
+    ///
+    /// Row by row, with byte-wise masks the compiler vectorises, and on large grids in
+    /// bands of rows on all threads: the cells are the same, in the same order, whatever the
+    /// number of threads.
     pub fn scan(grid: &mut GridMap, neighbourhood: Neighbourhood) -> Frontier {
         let spec = *grid.spec();
-        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
-        let offsets = neighbourhood.offsets();
-        let mut cells = Vec::new();
         let states = grid.states_mut();
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let i = (iy * nx + ix) as usize;
-                if states[i] != state::UNKNOWN && states[i] != state::FRONTIER {
-                    continue;
-                }
-                let touches_free = offsets.iter().any(|&(dx, dy)| {
-                    let (jx, jy) = (ix + dx as i64, iy + dy as i64);
-                    jx >= 0
-                        && jy >= 0
-                        && jx < nx
-                        && jy < ny
-                        && states[(jy * nx + jx) as usize] == state::FREE
-                });
-                if touches_free {
-                    states[i] = state::FRONTIER;
-                    cells.push(i as u32);
-                } else {
-                    states[i] = state::UNKNOWN;
-                }
-            }
+        for s in states.iter_mut() {
+            // FRONTIER (3) back to UNKNOWN (0), branch-free.
+            *s &= !(u8::from(*s == state::FRONTIER) * state::FRONTIER);
         }
+        let cells = frontier_cells(states, spec.nx, spec.ny, neighbourhood);
+        for &c in &cells {
+            states[c as usize] = state::FRONTIER;
+        }
+        Frontier {
+            neighbourhood,
+            cells,
+            added: Vec::new(),
+        }
+    }
+
+    /// The frontier made of `cells`, already marked `FRONTIER` in their grid (increasing
+    /// linear index): what [`Frontier::scan`] gives, for a caller that found the cells
+    /// itself ([`frontier_cells`]).
+    pub(crate) fn from_cells(neighbourhood: Neighbourhood, cells: Vec<u32>) -> Frontier {
+        debug_assert!(cells.windows(2).all(|w| w[0] < w[1]));
         Frontier {
             neighbourhood,
             cells,
@@ -186,6 +199,136 @@ impl Frontier {
     /// The neighbourhood of the frontier rule.
     pub fn neighbourhood(&self) -> Neighbourhood {
         self.neighbourhood
+    }
+}
+
+/// The frontier cells of `states` (a grid `nx` x `ny`, row-major): the `UNKNOWN` or
+/// `FRONTIER` cells with a `FREE` neighbour (neighbours off the grid do not exist), in
+/// increasing linear index. Large grids are scanned in bands of rows in parallel; the bands'
+/// cells are joined in order, so the list does not depend on the number of threads.
+pub(crate) fn frontier_cells(
+    states: &[u8],
+    nx: usize,
+    ny: usize,
+    neighbourhood: Neighbourhood,
+) -> Vec<u32> {
+    debug_assert_eq!(states.len(), nx * ny);
+    if nx == 0 || ny == 0 {
+        return Vec::new();
+    }
+    let band = |rows: std::ops::Range<usize>| -> Vec<u32> {
+        let mut scan = RowScan::new(nx);
+        let mut out = Vec::new();
+        for iy in rows {
+            scan.row(states, nx, ny, iy, neighbourhood, &mut out);
+        }
+        out
+    };
+    if states.len() < PARALLEL_MIN_CELLS {
+        return band(0..ny);
+    }
+    let rows = band_rows(nx);
+    let parts: Vec<Vec<u32>> = (0..ny.div_ceil(rows))
+        .into_par_iter()
+        .map(|b| band(b * rows..((b + 1) * rows).min(ny)))
+        .collect();
+    parts.concat()
+}
+
+/// The buffers of a row-wise frontier scan: per column (padded by one on each side) whether
+/// a neighbour in the rows above and below (and, for the 8-neighbourhood, in the row itself)
+/// is free; the hits of the row.
+struct RowScan {
+    near: Vec<u8>,
+    side: Vec<u8>,
+    hit: Vec<u8>,
+}
+
+impl RowScan {
+    fn new(nx: usize) -> RowScan {
+        RowScan {
+            near: vec![0; nx + 2],
+            side: vec![0; nx + 2],
+            hit: vec![0; nx],
+        }
+    }
+
+    /// Appends the frontier cells of row `iy` to `out`. Every loop is a byte-wise map over
+    /// the row (vectorised); only the columns of nonzero 8-byte words of hits are visited
+    /// one by one.
+    fn row(
+        &mut self,
+        states: &[u8],
+        nx: usize,
+        ny: usize,
+        iy: usize,
+        neighbourhood: Neighbourhood,
+        out: &mut Vec<u32>,
+    ) {
+        let free = |s: u8| u8::from(s == state::FREE);
+        let mid = &states[iy * nx..(iy + 1) * nx];
+        let near = &mut self.near[1..=nx];
+        near.fill(0);
+        if iy > 0 {
+            for (n, &s) in near.iter_mut().zip(&states[(iy - 1) * nx..iy * nx]) {
+                *n |= free(s);
+            }
+        }
+        if iy + 1 < ny {
+            for (n, &s) in near.iter_mut().zip(&states[(iy + 1) * nx..(iy + 2) * nx]) {
+                *n |= free(s);
+            }
+        }
+        let hit = &mut self.hit[..];
+        let unknown = |s: u8| u8::from(s == state::UNKNOWN) | u8::from(s == state::FRONTIER);
+        match neighbourhood {
+            Neighbourhood::Eight => {
+                for (n, &s) in near.iter_mut().zip(mid) {
+                    *n |= free(s);
+                }
+                // A free cell among the three columns x - 1, x, x + 1 of the three rows.
+                let near = &self.near;
+                let (left, centre, right) = (&near[..nx], &near[1..=nx], &near[2..nx + 2]);
+                for ((((h, &s), &l), &c), &r) in
+                    hit.iter_mut().zip(mid).zip(left).zip(centre).zip(right)
+                {
+                    *h = unknown(s) & (l | c | r);
+                }
+            }
+            Neighbourhood::Four => {
+                let side = &mut self.side[1..=nx];
+                for (n, &s) in side.iter_mut().zip(mid) {
+                    *n = free(s);
+                }
+                let (near, side) = (&self.near[1..=nx], &self.side);
+                let (left, right) = (&side[..nx], &side[2..nx + 2]);
+                for ((((h, &s), &n), &l), &r) in
+                    hit.iter_mut().zip(mid).zip(near).zip(left).zip(right)
+                {
+                    *h = unknown(s) & (n | l | r);
+                }
+            }
+        }
+        let base = iy * nx;
+        let mut words = hit.chunks_exact(8);
+        let mut x0 = 0;
+        for word in &mut words {
+            if u64::from_ne_bytes(word.try_into().unwrap_or([0; 8])) != 0 {
+                push_hits(word, base + x0, out);
+            }
+            x0 += 8;
+        }
+        push_hits(words.remainder(), base + x0, out);
+    }
+}
+
+/// Appends `first + k` for every nonzero `hits[k]`.
+#[inline]
+fn push_hits(hits: &[u8], first: usize, out: &mut Vec<u32>) {
+    for (k, &h) in hits.iter().enumerate() {
+        if h != 0 {
+            out.push((first + k) as u32);
+        }
     }
 }
 

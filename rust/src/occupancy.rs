@@ -6,9 +6,12 @@
 //! `UNKNOWN`. Cells whose centre lies outside the region are `OBSTACLE` whatever their value
 //! (the controller's world is the region), so their values are neither read nor checked.
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
+use crate::frontier::{frontier_cells, Frontier, PARALLEL_MIN_CELLS};
 use crate::geometry::ConvexRegion;
-use crate::grid::{state, GridMap, GridSpec};
+use crate::grid::{state, GridMap, GridSpec, Neighbourhood};
 
 /// Where occupancy probabilities turn free and occupied (values 0..=100).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -90,6 +93,10 @@ mod sealed {
 pub trait OccupancyValue: Copy + Send + Sync + std::fmt::Display + sealed::Sealed {
     /// `value + 1` for a value in -1..=100, else `None`.
     fn table_index(self) -> Option<usize>;
+
+    /// The value clamped to -2..=101 (so -2 and 101 stand for every value out of range),
+    /// as an `i16`: branch-free, for the vectorised conversion of a row.
+    fn saturate(self) -> i16;
 }
 
 macro_rules! occupancy_value {
@@ -102,6 +109,15 @@ macro_rules! occupancy_value {
                     Ok(v @ -1..=100) => Some((v + 1) as usize),
                     _ => None,
                 }
+            }
+
+            #[inline]
+            #[allow(unused_comparisons, clippy::cast_possible_wrap)]
+            fn saturate(self) -> i16 {
+                // `as` after the clamp is exact: -2..=101 fits every type (unsigned types
+                // have no value below 0, so their lower clamp never applies).
+                let low = if <$t>::MIN < 0 { -2i16 as $t } else { 0 };
+                (if self > 101 { 101 } else if self < low { low } else { self }) as i16
             }
         }
     )*};
@@ -162,29 +178,86 @@ impl GridMap {
 
     /// [`GridMap::from_occupancy`] for values in any row layout: `row(iy)` is row `iy`,
     /// `spec.nx` values (a row of a strided array, say: rows need not be adjacent).
+    ///
+    /// Large grids are read in bands of rows on all threads; the map, and the error for a
+    /// grid with bad values (the first in row-major order), do not depend on their number.
     pub fn from_occupancy_rows<'a, T: OccupancyValue + 'a>(
         spec: GridSpec,
         region: &ConvexRegion,
-        row: impl Fn(usize) -> &'a [T],
+        row: impl Fn(usize) -> &'a [T] + Sync,
         thresholds: OccupancyThresholds,
     ) -> Result<GridMap> {
-        let mut states = vec![state::OBSTACLE; spec.len()];
-        for (iy, out) in states.chunks_exact_mut(spec.nx).enumerate() {
-            let values = row(iy);
-            if values.len() != spec.nx {
-                return Err(Error::param(
-                    "occupancy",
-                    format!("row {iy} has {} values, expected {}", values.len(), spec.nx),
-                ));
-            }
-            read_row(&spec, region, iy, values, &thresholds, out)?;
-        }
-        GridMap::from_states(spec, states)
+        GridMap::from_states(spec, read_states(&spec, region, &row, &thresholds)?)
     }
 }
 
-/// Reads row `iy` into `out` (all `OBSTACLE` on entry): the region's sure run without an
-/// inside test, the few candidates near its ends with one.
+/// [`GridMap::from_occupancy_rows`] and [`Frontier::scan`] of the map in one call: the map
+/// with its frontier cells marked `FRONTIER`, and the frontier (the same as the two calls
+/// give, in two passes over the grid that are each vectorised and, on large grids,
+/// parallel over bands of rows).
+pub fn read_with_frontier<'a, T: OccupancyValue + 'a>(
+    spec: GridSpec,
+    region: &ConvexRegion,
+    row: impl Fn(usize) -> &'a [T] + Sync,
+    thresholds: OccupancyThresholds,
+    neighbourhood: Neighbourhood,
+) -> Result<(GridMap, Frontier)> {
+    let states = read_states(&spec, region, &row, &thresholds)?;
+    let cells = frontier_cells(&states, spec.nx, spec.ny, neighbourhood);
+    let mut map = GridMap::from_states(spec, states)?;
+    let marked = map.states_mut();
+    for &c in &cells {
+        marked[c as usize] = state::FRONTIER;
+    }
+    Ok((map, Frontier::from_cells(neighbourhood, cells)))
+}
+
+/// The states of the occupancy grid whose rows `row` gives (module docs), in bands of rows
+/// on all threads for a large grid.
+fn read_states<'a, T: OccupancyValue + 'a>(
+    spec: &GridSpec,
+    region: &ConvexRegion,
+    row: &(impl Fn(usize) -> &'a [T] + Sync),
+    thresholds: &OccupancyThresholds,
+) -> Result<Vec<u8>> {
+    let nx = spec.nx;
+    // Zeroed memory comes untouched from the allocator; every row writes all its cells.
+    let mut states = vec![0u8; spec.len()];
+    if nx == 0 {
+        return Ok(states);
+    }
+    let band_rows = crate::frontier::band_rows(nx);
+    let read_band = |(band, out): (usize, &mut [u8])| -> Result<()> {
+        for (k, out) in out.chunks_exact_mut(nx).enumerate() {
+            let iy = band * band_rows + k;
+            let values = row(iy);
+            if values.len() != nx {
+                return Err(Error::param(
+                    "occupancy",
+                    format!("row {iy} has {} values, expected {nx}", values.len()),
+                ));
+            }
+            read_row(spec, region, iy, values, thresholds, out)?;
+        }
+        Ok(())
+    };
+    if states.len() < PARALLEL_MIN_CELLS {
+        read_band((0, &mut states[..]))?;
+    } else {
+        let results: Vec<Result<()>> = states
+            .par_chunks_mut(band_rows * nx)
+            .enumerate()
+            .map(read_band)
+            .collect();
+        // The first band's error is the first in row-major order.
+        results.into_iter().collect::<Result<Vec<()>>>()?;
+    }
+    Ok(states)
+}
+
+/// Reads row `iy` into `out` (every cell written): the region's sure run without an inside
+/// test and branch-free (vectorised), the few candidates near its ends with one, the rest
+/// `OBSTACLE`. The error names the first bad value of the row's cells in the region.
 fn read_row<T: OccupancyValue>(
     spec: &GridSpec,
     region: &ConvexRegion,
@@ -203,20 +276,48 @@ fn read_row<T: OccupancyValue>(
         )
     };
     let row = spec.region_row(region, iy);
+    out[..row.candidates.start].fill(state::OBSTACLE);
+    out[row.candidates.end..].fill(state::OBSTACLE);
     let tested = |range: std::ops::Range<usize>, out: &mut [u8]| -> Result<()> {
         for ix in range {
-            if region.contains(spec.centre_of(ix, iy)) {
-                out[ix] = thresholds.state_of(values[ix]).ok_or_else(|| bad(ix))?;
-            }
+            out[ix] = if region.contains(spec.centre_of(ix, iy)) {
+                thresholds.state_of(values[ix]).ok_or_else(|| bad(ix))?
+            } else {
+                state::OBSTACLE
+            };
         }
         Ok(())
     };
     tested(row.candidates.start..row.inside.start, out)?;
     let sure = row.inside.clone();
-    for (ix, (s, &v)) in out[sure.clone()].iter_mut().zip(&values[sure]).enumerate() {
-        *s = thresholds
-            .state_of(v)
-            .ok_or_else(|| bad(row.inside.start + ix))?;
+    if !classify(&values[sure.clone()], &mut out[sure.clone()], thresholds) {
+        let first = values[sure.clone()]
+            .iter()
+            .position(|&v| thresholds.state_of(v).is_none())
+            .unwrap_or(0);
+        return Err(bad(sure.start + first));
     }
     tested(row.inside.end..row.candidates.end, out)
+}
+
+/// The states of `values` into `out` (the same length); false if a value is not -1 or
+/// 0..=100 (then `out` holds garbage). Branch-free, so that it vectorises: the states are
+/// `FREE` (1) for `0..=free`, `OBSTACLE` (2) for `occupied..=100`, `UNKNOWN` (0) otherwise.
+#[inline]
+fn classify<T: OccupancyValue>(
+    values: &[T],
+    out: &mut [u8],
+    thresholds: &OccupancyThresholds,
+) -> bool {
+    const _: () = assert!(state::UNKNOWN == 0 && state::FREE == 1 && state::OBSTACLE == 2);
+    let (free, occupied) = (i16::from(thresholds.free), i16::from(thresholds.occupied));
+    let mut bad = 0u8;
+    for (s, &v) in out.iter_mut().zip(values) {
+        let v = v.saturate();
+        let is_free = u8::from(v >= 0) & u8::from(v <= free);
+        let is_occupied = u8::from(v >= occupied) & u8::from(v <= 100);
+        bad |= u8::from(v < -1) | u8::from(v > 100);
+        *s = is_free | (is_occupied << 1);
+    }
+    bad == 0
 }

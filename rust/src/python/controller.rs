@@ -4,8 +4,7 @@ use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
-use crate::controller::{Controller, ControllerParams, Decision};
-use crate::frontier::Frontier;
+use crate::controller::{CellModel, Controller, ControllerParams, Decision, PathModel};
 use crate::geometry::Vec2;
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::objective::HeadingMode;
@@ -46,6 +45,9 @@ pub(crate) struct PyDecision {
     frontier: Py<PyArray2<f64>>,
     #[pyo3(get)]
     frontier_owners: Py<PyArray1<u32>>,
+    /// The cells decided on: "convex" or "geodesic" (the choice of `cells="auto"`).
+    #[pyo3(get)]
+    cell_model: &'static str,
 }
 
 #[pymethods]
@@ -58,11 +60,12 @@ impl PyController {
         neighbourhood=Whole::from(i64::from(Neighbourhood::default().size())),
         stay_in_cell=ControllerParams::default().stay_in_cell,
         robot_radius=ControllerParams::default().robot_radius,
-        free_threshold=Whole::from(25), occupied_threshold=Whole::from(65)),
+        free_threshold=Whole::from(25), occupied_threshold=Whole::from(65),
+        cells=CellModel::default().name(), paths=PathModel::default().name()),
         // The thresholds' defaults, shown (a default of a Rust type shows as `...`).
         text_signature = "(region, *, density=None, theta=..., sigma=..., speed=..., \
             heading_mode=..., neighbourhood=..., stay_in_cell=..., robot_radius=..., \
-            free_threshold=25, occupied_threshold=65)")]
+            free_threshold=25, occupied_threshold=65, cells='auto', paths='freespace')")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -77,6 +80,8 @@ impl PyController {
         robot_radius: f64,
         free_threshold: Whole,
         occupied_threshold: Whole,
+        cells: &str,
+        paths: &str,
     ) -> PyResult<Self> {
         let region = region_from_py(&region)?;
         let thresholds = OccupancyThresholds::new(
@@ -93,8 +98,13 @@ impl PyController {
             robot_radius,
         };
         let density = density_from_py(density.as_ref())?;
+        let cells = CellModel::from_name(cells).or_raise(py)?;
+        let paths = PathModel::from_name(paths).or_raise(py)?;
         Ok(PyController {
-            inner: Controller::new(region, density, params).or_raise(py)?,
+            inner: Controller::new(region, density, params)
+                .or_raise(py)?
+                .with_cells(cells)
+                .with_paths(paths),
             neighbourhood: Neighbourhood::from_size(neighbourhood.i64(py, "neighbourhood")?)
                 .or_raise(py)?,
             thresholds,
@@ -105,6 +115,8 @@ impl PyController {
     /// convention: shape (height, width), row 0 at `origin` (the lower-left corner), values
     /// -1 unknown, 0..=100 occupancy probability (<= free_threshold free, >=
     /// occupied_threshold occupied, between: unknown). Cells outside the region are ignored.
+    /// With geodesic cells (`cells`; by default where the region holds an occupied cell)
+    /// robots are sent around the walls and never into an occupied or unknown cell.
     #[pyo3(signature = (occupancy, origin, resolution, positions, headings=None))]
     fn decide(
         &self,
@@ -130,8 +142,8 @@ impl PyController {
         let decided = guarded(
             py,
             move || -> crate::error::Result<(Decision, Vec<Vec2>)> {
-                let mut map = view.read(spec, controller.region(), thresholds)?;
-                let frontier = Frontier::scan(&mut map, neighbourhood);
+                let (map, frontier) =
+                    view.read_with_frontier(spec, controller.region(), thresholds, neighbourhood)?;
                 let d = controller.decide(&map, frontier.cells(), &positions, &headings)?;
                 Ok((d, spec.centres(frontier.cells())))
             },
@@ -145,6 +157,7 @@ impl PyController {
             cells: cells_to_py(py, &d.cells)?.unbind(),
             frontier: points_to_py(py, &centres).unbind(),
             frontier_owners: PyArray1::from_vec(py, d.owners).unbind(),
+            cell_model: if d.geodesic { "geodesic" } else { "convex" },
         })
     }
 
@@ -185,6 +198,16 @@ impl PyController {
     fn occupied_threshold(&self) -> u8 {
         self.thresholds.occupied()
     }
+    /// "auto", "convex" or "geodesic": the cells decided on.
+    #[getter]
+    fn cells(&self) -> &'static str {
+        self.inner.cells().name()
+    }
+    /// "freespace" or "known-free": where the geodesic paths run.
+    #[getter]
+    fn paths(&self) -> &'static str {
+        self.inner.paths().name()
+    }
     /// Corners of the region, counter-clockwise, shape (k, 2).
     #[getter]
     fn region<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -196,7 +219,7 @@ impl PyController {
         format!(
             "Controller(region corners={}, density={}, theta={}, sigma={}, speed={}, \
              heading_mode={}, neighbourhood={}, stay_in_cell={}, robot_radius={}, \
-             free_threshold={}, occupied_threshold={})",
+             free_threshold={}, occupied_threshold={}, cells={}, paths={})",
             self.inner.region().corners().len(),
             py_quoted(self.inner.density().kind()),
             p.theta,
@@ -207,7 +230,9 @@ impl PyController {
             if p.stay_in_cell { "True" } else { "False" },
             p.robot_radius,
             self.thresholds.free(),
-            self.thresholds.occupied()
+            self.thresholds.occupied(),
+            py_quoted(self.inner.cells().name()),
+            py_quoted(self.inner.paths().name())
         )
     }
 
@@ -232,6 +257,8 @@ impl PyController {
         settings.set_item("robot_radius", p.robot_radius)?;
         settings.set_item("free_threshold", self.thresholds.free())?;
         settings.set_item("occupied_threshold", self.thresholds.occupied())?;
+        settings.set_item("cells", self.inner.cells().name())?;
+        settings.set_item("paths", self.inner.paths().name())?;
         let region = points_to_py(py, self.inner.region().corners());
         Ok(((region,), settings))
     }
@@ -244,6 +271,7 @@ impl PyController {
                 && self.inner.params() == o.inner.params()
                 && self.inner.density() == o.inner.density()
                 && self.neighbourhood == o.neighbourhood
+                && (self.inner.cells(), self.inner.paths()) == (o.inner.cells(), o.inner.paths())
                 && (self.thresholds.free(), self.thresholds.occupied())
                     == (o.thresholds.free(), o.thresholds.occupied())
         })
@@ -253,6 +281,10 @@ impl PyController {
 #[pymethods]
 impl PyDecision {
     fn __repr__(&self, py: Python<'_>) -> String {
-        format!("ControlDecision(robots={})", self.headings.bind(py).len())
+        format!(
+            "ControlDecision(robots={}, cell_model={})",
+            self.headings.bind(py).len(),
+            py_quoted(self.cell_model)
+        )
     }
 }

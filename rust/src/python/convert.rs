@@ -8,9 +8,10 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
+use crate::frontier::Frontier;
 use crate::geometry::{ConvexRegion, Vec2};
-use crate::grid::{GridMap, GridSpec};
-use crate::occupancy::{OccupancyThresholds, OccupancyValue};
+use crate::grid::{GridMap, GridSpec, Neighbourhood};
+use crate::occupancy::{read_with_frontier, OccupancyThresholds, OccupancyValue};
 use crate::partition::Cell;
 
 use super::errors::*;
@@ -212,16 +213,20 @@ impl<'py> OccupancyArray<'py> {
 }
 
 impl OccupancyView<'_> {
-    /// The map of this grid (`GridMap::from_occupancy`), read where it lies when its rows
-    /// are contiguous (C order, also flipped or row-sliced); other layouts (a transposed
-    /// array, a column step) are first copied to C order in their own dtype.
-    pub(crate) fn read(
+    /// The map of this grid and its frontier ([`crate::occupancy::read_with_frontier`]),
+    /// read where it lies when its rows are contiguous (C order, also flipped or
+    /// row-sliced: no copy); other layouts (a transposed array, a column step) are first
+    /// copied to C order in their own dtype.
+    pub(crate) fn read_with_frontier(
         &self,
         spec: GridSpec,
         region: &ConvexRegion,
         thresholds: OccupancyThresholds,
-    ) -> crate::error::Result<GridMap> {
-        each_dtype!(OccupancyView, self, v => read_view(*v, spec, region, thresholds))
+        neighbourhood: Neighbourhood,
+    ) -> crate::error::Result<(GridMap, Frontier)> {
+        each_dtype!(OccupancyView, self, v => {
+            read_view(*v, spec, region, thresholds, neighbourhood)
+        })
     }
 }
 
@@ -230,14 +235,18 @@ fn read_view<T: OccupancyValue>(
     spec: GridSpec,
     region: &ConvexRegion,
     thresholds: OccupancyThresholds,
-) -> crate::error::Result<GridMap> {
+    neighbourhood: Neighbourhood,
+) -> crate::error::Result<(GridMap, Frontier)> {
     if view.strides()[1] == 1 || view.ncols() <= 1 {
         // `to_slice` cannot fail for a row of unit stride; an empty row would be reported.
         let row = |iy: usize| view.index_axis_move(Axis(0), iy).to_slice().unwrap_or(&[]);
-        GridMap::from_occupancy_rows(spec, region, row, thresholds)
+        read_with_frontier(spec, region, row, thresholds, neighbourhood)
     } else {
         let c_order = view.as_standard_layout();
-        GridMap::from_occupancy(spec, region, c_order.as_slice().unwrap_or(&[]), thresholds)
+        let values = c_order.as_slice().unwrap_or(&[]);
+        // A row past the values (which the shape rules out) would be reported, not read.
+        let row = |iy: usize| values.get(iy * spec.nx..(iy + 1) * spec.nx).unwrap_or(&[]);
+        read_with_frontier(spec, region, row, thresholds, neighbourhood)
     }
 }
 
