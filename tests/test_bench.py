@@ -42,6 +42,11 @@ TINY = bench.Settings(
     batch_runs=2,
     batch_repeats=1,
     memory_grids=(64, 96),
+    controller_grid=64,
+    controller_geodesic_grid=100,
+    controller_robots=3,
+    controller_repeats=2,
+    controller_geodesic_repeats=1,
 )
 
 
@@ -118,6 +123,38 @@ def test_batch_gives_the_same_runs_on_every_thread_count() -> None:
     assert batch["median_s"]["1"] == statistics.median(times["1"])
 
 
+def test_controller_bench_decides_on_convex_and_geodesic_cells_and_times_each_phase() -> None:
+    result = bench.bench_controller(80, 100, robots=4, repeats=3, geodesic_repeats=2, seed=2)
+    cases = result["cases"]
+    assert [c["case"] for c in cases] == ["convex", "geodesic freespace", "geodesic known-free"]
+    assert [c["cell_model"] for c in cases] == ["convex", "geodesic", "geodesic"]
+    assert [c["paths"] for c in cases] == ["freespace", "freespace", "known-free"]
+    assert [c["grid"] for c in cases] == [[80, 80], [100, 100], [100, 100]]
+    for c, repeats in zip(cases, (3, 2, 2)):
+        assert c["robots"] == 4 and c["frontier_cells"] > 0
+        assert 0.45 <= c["known_fraction"] <= 0.55
+        assert len(c["times_s"]) == repeats
+        assert c["median_s"] == statistics.median(c["times_s"])
+        for p in bench.CONTROLLER_PHASES:
+            raw = c["phase_times_s"][p]
+            assert len(raw) == repeats and all(math.isfinite(x) and x >= 0.0 for x in raw)
+            assert c["phases_s"][p] == statistics.median(raw)
+        # The phases are laps inside one decision: together no longer than it.
+        for k in range(repeats):
+            inside = sum(c["phase_times_s"][p][k] for p in bench.CONTROLLER_PHASES)
+            assert inside <= c["times_s"][k] * (1 + 1e-9)
+    # Known-free paths leave the unknown half out of the labelling; the frontier is the
+    # grid's, the same for both.
+    assert cases[1]["frontier_cells"] == cases[2]["frontier_cells"]
+
+
+def test_quick_settings_keep_the_controller_section_on_smaller_geodesic_grids() -> None:
+    quick, full = bench.Settings.quick(), bench.Settings.full()
+    assert "controller" in bench.SECTIONS
+    assert quick.controller_grid == full.controller_grid == 2000
+    assert quick.controller_geodesic_grid < full.controller_geodesic_grid == 2000
+
+
 def test_paired_speedup_cancels_a_drift_that_the_ratio_of_medians_keeps() -> None:
     # Each two-thread batch takes half the one-thread batch just before it, but the
     # machine slows down 3x in the middle of the third repeat.
@@ -152,6 +189,7 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "Voronoi partition",
         "batch of",
         "peak memory",
+        "Controller.decide",
     ):
         assert heading in table
     assert "target" not in table and "NOT MET" not in table

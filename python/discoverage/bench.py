@@ -13,6 +13,9 @@ Sections (each a function below, so they can be run and tested on their own):
   ``scipy.spatial.Voronoi`` (optional) with the cells bounded to the region.
 - ``batch``: a batch of independent runs on 1 thread against 2 (and all) threads.
 - ``memory``: peak resident memory per grid cell, from fresh subprocesses.
+- ``controller``: :meth:`Controller.decide` on a robot stack's occupancy grid (int8, ROS
+  values), half of it known: convex cells on a square, geodesic cells on a generated office
+  map (paths through free space and through known free cells), the time split into phases.
 
 Every time is a median over repeats; compared things are measured in the same run, close
 together in time (interleaved where cheap), because the machine may be busy. The bench
@@ -52,6 +55,7 @@ __all__ = [
     "SECTIONS",
     "Settings",
     "bench_batch",
+    "bench_controller",
     "bench_fixed_frontier",
     "bench_memory",
     "bench_paper_fig7",
@@ -76,7 +80,7 @@ FloatArray = npt.NDArray[np.float64]
 PHASES = ("partition", "ownership", "heading", "motion", "sensing")
 
 #: The sections, in the order they run.
-SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory")
+SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory", "controller")
 
 #: Cell side of every synthetic scenario, metres (the paper's).
 RESOLUTION = 0.4
@@ -115,6 +119,13 @@ class Settings:
     batch_repeats: int = 11
     # memory: grid sides, one fresh subprocess each.
     memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
+    # controller: Controller.decide on a grid x grid occupancy grid (convex cells), and on
+    # a geodesic_grid x geodesic_grid office map (geodesic cells), robots in the known half.
+    controller_grid: int = 2000
+    controller_geodesic_grid: int = 2000
+    controller_robots: int = 10
+    controller_repeats: int = 15
+    controller_geodesic_repeats: int = 3
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -151,6 +162,9 @@ class Settings:
             batch_runs=64,
             batch_repeats=3,
             memory_grids=(1024, 4096),
+            controller_repeats=5,
+            controller_geodesic_grid=1000,
+            controller_geodesic_repeats=1,
         )
 
 
@@ -832,6 +846,103 @@ def bench_memory(grids: Sequence[int]) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------------------
+# Controller: one decision on a robot stack's occupancy grid
+# ----------------------------------------------------------------------------------------
+
+#: The phases of :attr:`ControlDecision.times`, in order.
+CONTROLLER_PHASES = ("read", "check", "partition", "ownership", "heading", "motion")
+
+
+def _decide_case(
+    name: str,
+    controller: _core.Controller,
+    occupancy: npt.NDArray[np.int8],
+    resolution: float,
+    positions: FloatArray,
+    repeats: int,
+) -> dict[str, Any]:
+    """Times ``controller.decide`` on ``occupancy`` (after one warm-up decision, which also
+    sets up a geodesic partition for the grid, as a robot stack's first decision does):
+    the wall-clock median from Python, and the median of each phase inside Rust."""
+    _log(f"controller: {name}, {occupancy.shape[1]} x {occupancy.shape[0]}")
+    first = controller.decide(occupancy, (0.0, 0.0), resolution, positions)
+    totals: list[float] = []
+    phases: dict[str, list[float]] = {p: [] for p in CONTROLLER_PHASES}
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        d = controller.decide(occupancy, (0.0, 0.0), resolution, positions)
+        totals.append(time.perf_counter() - t0)
+        for p in CONTROLLER_PHASES:
+            phases[p].append(d.times[p])
+    return {
+        "case": name,
+        "grid": [int(occupancy.shape[1]), int(occupancy.shape[0])],
+        "cells": controller.cells,
+        "paths": controller.paths,
+        "cell_model": first.cell_model,
+        "robots": len(positions),
+        "known_fraction": float((occupancy >= 0).mean()),
+        "frontier_cells": len(first.frontier),
+        "fallback_robots": int(first.fallback.sum()),
+        "median_s": statistics.median(totals),
+        "times_s": totals,
+        "phases_s": {p: statistics.median(v) for p, v in phases.items()},
+        "phase_times_s": phases,
+    }
+
+
+def bench_controller(
+    grid: int,
+    geodesic_grid: int,
+    robots: int,
+    repeats: int,
+    geodesic_repeats: int,
+    seed: int = 1,
+) -> dict[str, Any]:
+    """:meth:`Controller.decide` on int8 occupancy grids (ROS values), the left half known,
+    the right half unknown (-1), ``robots`` robots at random known free cells of the left
+    half (``cells="auto"`` throughout):
+
+    - ``convex``: a square of ``grid`` x ``grid`` cells of 0.05 m, the known half free (no
+      wall: convex cells);
+    - ``geodesic``: a generated office map (``Map.generate("office")``, 0.2 m cells,
+      ``geodesic_grid`` x ``geodesic_grid``), its walls 100 and its floor 0 in the known
+      half (walls: geodesic cells), with paths through free space and, ``known-free``,
+      through known free cells only."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    res = 0.05
+    side = grid * res
+    occupancy = np.full((grid, grid), -1, dtype=np.int8)
+    occupancy[:, : grid // 2] = 0
+    iy, ix = np.nonzero(occupancy == 0)
+    k = rng.choice(len(ix), robots, replace=False)
+    positions = np.column_stack([(ix[k] + 0.5) * res, (iy[k] + 0.5) * res])
+    controller = _core.Controller(_square(side))
+    cases.append(_decide_case("convex", controller, occupancy, res, positions, repeats))
+    res = 0.2
+    office = _core.Map.generate(
+        "office", seed=seed, width=geodesic_grid * res, height=geodesic_grid * res, resolution=res
+    )
+    states = office.states
+    ny, nx = states.shape
+    occupancy = np.where(states == 1, 0, 100).astype(np.int8)
+    occupancy[:, nx // 2 :] = -1
+    iy, ix = np.nonzero(occupancy == 0)
+    k = rng.choice(len(ix), robots, replace=False)
+    positions = np.column_stack([(ix[k] + 0.5) * res, (iy[k] + 0.5) * res])
+    region = [[0.0, 0.0], [nx * res, 0.0], [nx * res, ny * res], [0.0, ny * res]]
+    for paths in ("freespace", "known-free"):
+        controller = _core.Controller(region, paths=paths)
+        cases.append(
+            _decide_case(
+                f"geodesic {paths}", controller, occupancy, res, positions, geodesic_repeats
+            )
+        )
+    return {"cases": cases}
+
+
+# ----------------------------------------------------------------------------------------
 # The run, the table
 # ----------------------------------------------------------------------------------------
 
@@ -886,6 +997,15 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
             )
         elif section == "memory":
             results[section] = bench_memory(settings.memory_grids)
+        elif section == "controller":
+            results[section] = bench_controller(
+                settings.controller_grid,
+                settings.controller_geodesic_grid,
+                settings.controller_robots,
+                settings.controller_repeats,
+                settings.controller_geodesic_repeats,
+                settings.seed,
+            )
         timings[section] = time.perf_counter() - t0
         others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
     results["section_seconds"] = timings
@@ -1102,6 +1222,29 @@ def render(report: dict[str, Any]) -> str:
                 ],
             )
             lines.append("")
+    if "controller" in results:
+        cases = results["controller"]["cases"]
+        lines.append(
+            "Controller.decide on an int8 occupancy grid, half known (median ms; total = "
+            "wall clock from Python, numpy out included; phases inside Rust; read = the grid "
+            "and its frontier)"
+        )
+        lines += _table(
+            ("case", "grid", "cells", "frontier", "fallback", *CONTROLLER_PHASES, "total"),
+            [
+                [
+                    c["case"],
+                    f"{c['grid'][0]}x{c['grid'][1]}",
+                    c["cell_model"],
+                    str(c["frontier_cells"]),
+                    str(c["fallback_robots"]),
+                    *(_ms(c["phases_s"][p]) for p in CONTROLLER_PHASES),
+                    _ms(c["median_s"]),
+                ]
+                for c in cases
+            ],
+        )
+        lines.append("")
     return "\n".join(lines) + "\n"
 
 
@@ -1111,8 +1254,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         description=(
             "Measure the discoverage engine side by side in one run (medians over repeats): "
             "paper-fig7 against the numpy reference, one iteration by phase at scale, the "
-            "partition against scipy, batch threads, memory per cell (the targets they are "
-            "held against are in benches/RESULTS.md)."
+            "partition against scipy, batch threads, memory per cell, the Controller on a "
+            "large occupancy grid (the targets they are held against are in "
+            "benches/RESULTS.md)."
         ),
     )
     parser.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")

@@ -127,6 +127,23 @@ pub struct Decision {
     /// Whether the decision was made on geodesic cells ([`CellModel`]; `cells` is then
     /// empty: geodesic cells are sets of grid cells, not polygons).
     pub geodesic: bool,
+    /// Where a [`Controller::decide`] spent its time (zero for other decisions).
+    pub times: DecisionTimes,
+}
+
+/// Wall-clock seconds of each phase of a [`Controller::decide`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DecisionTimes {
+    /// Checks, and the choice of cells (a pass over the region's rows for `Auto`).
+    pub check: f64,
+    /// The partition's update for the positions.
+    pub partition: f64,
+    /// The owners of the frontier cells.
+    pub ownership: f64,
+    /// The planner: heading search, apparent points, centroids.
+    pub heading: f64,
+    /// The motion law, and the targets.
+    pub motion: f64,
 }
 
 impl Decision {
@@ -145,6 +162,7 @@ impl Decision {
             cells,
             owners,
             geodesic: false,
+            times: DecisionTimes::default(),
         }
     }
 }
@@ -418,15 +436,27 @@ impl Controller {
         positions: &[Vec2],
         headings: &[f64],
     ) -> Result<Decision> {
+        let mut clock = Clock::start();
         validate_robots(&self.region, positions, headings)?;
         self.density.validate_for(grid.spec())?;
         if !self.is_geodesic_on(grid) {
+            let check = clock.lap();
             let mut partition = ConvexPartition::new(self.region.clone());
-            let mut d = self.decide_on(&mut partition, grid, frontier, positions, headings)?;
+            let mut d = self.decide_on(
+                &mut partition,
+                grid,
+                frontier,
+                positions,
+                headings,
+                &mut clock,
+            )?;
             d.cells = partition.take_cells();
+            d.times.check = check;
+            d.times.motion += clock.lap();
             return Ok(d);
         }
         validate_on_grid(grid, positions)?;
+        let check = clock.lap();
         let cached = self
             .geodesic
             .lock()
@@ -436,7 +466,14 @@ impl Controller {
         let mut partition = cached
             .filter(|g| g.options() == options)
             .unwrap_or_else(|| GeodesicPartition::in_region(self.region.clone(), options));
-        let decided = self.decide_on(&mut partition, grid, frontier, positions, headings);
+        let decided = self.decide_on(
+            &mut partition,
+            grid,
+            frontier,
+            positions,
+            headings,
+            &mut clock,
+        );
         if let Ok(mut c) = self.geodesic.lock() {
             *c = Some(partition);
         }
@@ -448,6 +485,8 @@ impl Controller {
             }
         }
         d.geodesic = true;
+        d.times.check = check;
+        d.times.motion += clock.lap();
         Ok(d)
     }
 
@@ -459,9 +498,12 @@ impl Controller {
         frontier: &[u32],
         positions: &[Vec2],
         headings: &[f64],
+        clock: &mut Clock,
     ) -> Result<Decision> {
         partition.update(grid, positions);
+        let partition_time = clock.lap();
         let owners = partition.assign(grid.spec(), frontier, None);
+        let ownership = clock.lap();
         let params = self.planner.params();
         let view = View {
             belief: grid,
@@ -476,9 +518,35 @@ impl Controller {
         };
         let mut actions = Vec::with_capacity(positions.len());
         self.planner.clone().plan(&view, &mut actions)?;
+        let heading = clock.lap();
         let moves = motion::moves_in(&actions, &*partition, headings, params.speed);
         let next = motion::next_positions(&moves, &*partition, &params.motion_limits());
-        Ok(Decision::new(&moves, next, Vec::new(), owners))
+        let mut d = Decision::new(&moves, next, Vec::new(), owners);
+        d.times = DecisionTimes {
+            check: 0.0,
+            partition: partition_time,
+            ownership,
+            heading,
+            motion: clock.lap(),
+        };
+        Ok(d)
+    }
+}
+
+/// Laps of a wall clock.
+struct Clock(std::time::Instant);
+
+impl Clock {
+    fn start() -> Clock {
+        Clock(std::time::Instant::now())
+    }
+
+    /// Seconds since the start or the last lap.
+    fn lap(&mut self) -> f64 {
+        let now = std::time::Instant::now();
+        let seconds = (now - self.0).as_secs_f64();
+        self.0 = now;
+        seconds
     }
 }
 

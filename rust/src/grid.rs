@@ -358,6 +358,14 @@ impl GridMap {
         Ok(GridMap { spec, states })
     }
 
+    /// A grid from states its maker guarantees to be `UNKNOWN`, `FREE` or `OBSTACLE`, one
+    /// per cell of `spec` (the occupancy reader's: no second pass over the grid to check).
+    pub(crate) fn from_valid_states(spec: GridSpec, states: Vec<u8>) -> Self {
+        debug_assert_eq!(states.len(), spec.len());
+        debug_assert!(states.iter().all(|&s| s <= state::OBSTACLE));
+        GridMap { spec, states }
+    }
+
     /// The cell geometry.
     pub fn spec(&self) -> &GridSpec {
         &self.spec

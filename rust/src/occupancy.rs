@@ -187,7 +187,8 @@ impl GridMap {
         row: impl Fn(usize) -> &'a [T] + Sync,
         thresholds: OccupancyThresholds,
     ) -> Result<GridMap> {
-        GridMap::from_states(spec, read_states(&spec, region, &row, &thresholds)?)
+        let states = read_states(&spec, region, &row, &thresholds)?;
+        Ok(GridMap::from_valid_states(spec, states))
     }
 }
 
@@ -204,7 +205,7 @@ pub fn read_with_frontier<'a, T: OccupancyValue + 'a>(
 ) -> Result<(GridMap, Frontier)> {
     let states = read_states(&spec, region, &row, &thresholds)?;
     let cells = frontier_cells(&states, spec.nx, spec.ny, neighbourhood);
-    let mut map = GridMap::from_states(spec, states)?;
+    let mut map = GridMap::from_valid_states(spec, states);
     let marked = map.states_mut();
     for &c in &cells {
         marked[c as usize] = state::FRONTIER;

@@ -2,7 +2,7 @@
 
 use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyList;
+use pyo3::types::{PyDict, PyList};
 
 use crate::controller::{CellModel, Controller, ControllerParams, Decision, PathModel};
 use crate::geometry::Vec2;
@@ -48,6 +48,10 @@ pub(crate) struct PyDecision {
     /// The cells decided on: "convex" or "geodesic" (the choice of `cells="auto"`).
     #[pyo3(get)]
     cell_model: &'static str,
+    /// Wall-clock seconds of each phase: read (the grid and its frontier), check,
+    /// partition, ownership, heading, motion.
+    #[pyo3(get)]
+    times: Py<PyDict>,
 }
 
 #[pymethods]
@@ -141,14 +145,28 @@ impl PyController {
             (&self.inner, self.thresholds, self.neighbourhood);
         let decided = guarded(
             py,
-            move || -> crate::error::Result<(Decision, Vec<Vec2>)> {
+            move || -> crate::error::Result<(Decision, Vec<Vec2>, f64)> {
+                let start = std::time::Instant::now();
                 let (map, frontier) =
                     view.read_with_frontier(spec, controller.region(), thresholds, neighbourhood)?;
+                let read = start.elapsed().as_secs_f64();
                 let d = controller.decide(&map, frontier.cells(), &positions, &headings)?;
-                Ok((d, spec.centres(frontier.cells())))
+                Ok((d, spec.centres(frontier.cells()), read))
             },
         )?;
-        let (d, centres) = decided.or_raise(py)?;
+        let (d, centres, read) = decided.or_raise(py)?;
+        let times = PyDict::new(py);
+        let t = d.times;
+        for (name, seconds) in [
+            ("read", read),
+            ("check", t.check),
+            ("partition", t.partition),
+            ("ownership", t.ownership),
+            ("heading", t.heading),
+            ("motion", t.motion),
+        ] {
+            times.set_item(name, seconds)?;
+        }
         Ok(PyDecision {
             headings: PyArray1::from_vec(py, d.headings).unbind(),
             fallback: PyArray1::from_vec(py, d.fallback).unbind(),
@@ -158,6 +176,7 @@ impl PyController {
             frontier: points_to_py(py, &centres).unbind(),
             frontier_owners: PyArray1::from_vec(py, d.owners).unbind(),
             cell_model: if d.geodesic { "geodesic" } else { "convex" },
+            times: times.unbind(),
         })
     }
 
