@@ -266,27 +266,29 @@ impl RowScan {
         out: &mut Vec<u32>,
     ) {
         let free = |s: u8| u8::from(s == state::FREE);
-        let mid = &states[iy * nx..(iy + 1) * nx];
-        let near = &mut self.near[1..=nx];
-        near.fill(0);
-        if iy > 0 {
-            for (n, &s) in near.iter_mut().zip(&states[(iy - 1) * nx..iy * nx]) {
-                *n |= free(s);
-            }
-        }
-        if iy + 1 < ny {
-            for (n, &s) in near.iter_mut().zip(&states[(iy + 1) * nx..(iy + 2) * nx]) {
-                *n |= free(s);
-            }
-        }
-        let hit = &mut self.hit[..];
         let unknown = |s: u8| u8::from(s == state::UNKNOWN) | u8::from(s == state::FRONTIER);
+        let mid = &states[iy * nx..(iy + 1) * nx];
+        // A missing row (off the grid) stands in as the row itself: its free cells are
+        // neighbours already (8) or only ever the cell itself, which a hit is not (4).
+        let up = if iy > 0 {
+            &states[(iy - 1) * nx..iy * nx]
+        } else {
+            mid
+        };
+        let down = if iy + 1 < ny {
+            &states[(iy + 1) * nx..(iy + 2) * nx]
+        } else {
+            mid
+        };
+        let hit = &mut self.hit[..];
         match neighbourhood {
             Neighbourhood::Eight => {
-                for (n, &s) in near.iter_mut().zip(mid) {
-                    *n |= free(s);
+                // A free cell among the three rows, column by column; then the three
+                // columns x - 1, x, x + 1 of those.
+                let near = &mut self.near[1..=nx];
+                for (((n, &u), &m), &d) in near.iter_mut().zip(up).zip(mid).zip(down) {
+                    *n = free(u) | free(m) | free(d);
                 }
-                // A free cell among the three columns x - 1, x, x + 1 of the three rows.
                 let near = &self.near;
                 let (left, centre, right) = (&near[..nx], &near[1..=nx], &near[2..nx + 2]);
                 for ((((h, &s), &l), &c), &r) in
@@ -296,9 +298,16 @@ impl RowScan {
                 }
             }
             Neighbourhood::Four => {
-                let side = &mut self.side[1..=nx];
-                for (n, &s) in side.iter_mut().zip(mid) {
-                    *n = free(s);
+                let (near, side) = (&mut self.near[1..=nx], &mut self.side[1..=nx]);
+                for ((((n, e), &u), &m), &d) in near
+                    .iter_mut()
+                    .zip(side.iter_mut())
+                    .zip(up)
+                    .zip(mid)
+                    .zip(down)
+                {
+                    *n = free(u) | free(d);
+                    *e = free(m);
                 }
                 let (near, side) = (&self.near[1..=nx], &self.side);
                 let (left, right) = (&side[..nx], &side[2..nx + 2]);
