@@ -97,6 +97,24 @@ pub trait OccupancyValue: Copy + Send + Sync + std::fmt::Display + sealed::Seale
     /// The value clamped to -2..=101 (so -2 and 101 stand for every value out of range),
     /// as an `i16`: branch-free, for the vectorised conversion of a row.
     fn saturate(self) -> i16;
+
+    /// The states of `values` into `out` (the same length) for the thresholds `free` and
+    /// `occupied`; false if a value is not -1 or 0..=100 (then `out` holds garbage).
+    /// Branch-free, so that it vectorises: `FREE` (1) for `0..=free`, `OBSTACLE` (2) for
+    /// `occupied..=100`, `UNKNOWN` (0) otherwise.
+    #[inline]
+    fn classify_run(values: &[Self], out: &mut [u8], free: u8, occupied: u8) -> bool {
+        let (free, occupied) = (i16::from(free), i16::from(occupied));
+        let mut bad = 0u8;
+        for (s, &v) in out.iter_mut().zip(values) {
+            let v = v.saturate();
+            let is_free = u8::from(v >= 0) & u8::from(v <= free);
+            let is_occupied = u8::from(v >= occupied) & u8::from(v <= 100);
+            bad |= u8::from(v < -1) | u8::from(v > 100);
+            *s = is_free | (is_occupied << 1);
+        }
+        bad == 0
+    }
 }
 
 macro_rules! occupancy_value {
@@ -122,7 +140,37 @@ macro_rules! occupancy_value {
         }
     )*};
 }
-occupancy_value!(i8, i16, i32, i64, u8, u16, u32, u64);
+occupancy_value!(i16, i32, i64, u8, u16, u32, u64);
+
+impl sealed::Sealed for i8 {}
+impl OccupancyValue for i8 {
+    #[inline]
+    fn table_index(self) -> Option<usize> {
+        (-1..=100)
+            .contains(&self)
+            .then(|| (self as i64 + 1) as usize)
+    }
+
+    #[inline]
+    fn saturate(self) -> i16 {
+        i16::from(self).clamp(-2, 101)
+    }
+
+    /// The ROS type: compared as bytes, 16 or more to a vector instruction (thresholds
+    /// are at most 100, so they fit an `i8`).
+    #[inline]
+    fn classify_run(values: &[i8], out: &mut [u8], free: u8, occupied: u8) -> bool {
+        let (free, occupied) = (free as i8, occupied as i8);
+        let mut bad = 0u8;
+        for (s, &v) in out.iter_mut().zip(values) {
+            let is_free = u8::from(v >= 0) & u8::from(v <= free);
+            let is_occupied = u8::from(v >= occupied) & u8::from(v <= 100);
+            bad |= u8::from(v < -1) | u8::from(v > 100);
+            *s = is_free | (is_occupied << 1);
+        }
+        bad == 0
+    }
+}
 
 impl GridMap {
     /// The map of an occupancy grid of shape `spec` given row-major in `values` (row 0 at
@@ -301,9 +349,7 @@ fn read_row<T: OccupancyValue>(
     tested(row.inside.end..row.candidates.end, out)
 }
 
-/// The states of `values` into `out` (the same length); false if a value is not -1 or
-/// 0..=100 (then `out` holds garbage). Branch-free, so that it vectorises: the states are
-/// `FREE` (1) for `0..=free`, `OBSTACLE` (2) for `occupied..=100`, `UNKNOWN` (0) otherwise.
+/// [`OccupancyValue::classify_run`] with the thresholds.
 #[inline]
 fn classify<T: OccupancyValue>(
     values: &[T],
@@ -311,14 +357,5 @@ fn classify<T: OccupancyValue>(
     thresholds: &OccupancyThresholds,
 ) -> bool {
     const _: () = assert!(state::UNKNOWN == 0 && state::FREE == 1 && state::OBSTACLE == 2);
-    let (free, occupied) = (i16::from(thresholds.free), i16::from(thresholds.occupied));
-    let mut bad = 0u8;
-    for (s, &v) in out.iter_mut().zip(values) {
-        let v = v.saturate();
-        let is_free = u8::from(v >= 0) & u8::from(v <= free);
-        let is_occupied = u8::from(v >= occupied) & u8::from(v <= 100);
-        bad |= u8::from(v < -1) | u8::from(v > 100);
-        *s = is_free | (is_occupied << 1);
-    }
-    bad == 0
+    T::classify_run(values, out, thresholds.free, thresholds.occupied)
 }
