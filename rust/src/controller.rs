@@ -457,9 +457,11 @@ impl Controller {
         }
         validate_on_grid(grid, positions)?;
         let check = clock.lap();
+        // `try_lock`, never waiting: a decision running at the same time (or a lock held
+        // across a fork) only means a partition built afresh.
         let cached = self
             .geodesic
-            .lock()
+            .try_lock()
             .map(|mut c| c.take())
             .unwrap_or_default();
         let options = self.geodesic_options();
@@ -474,7 +476,7 @@ impl Controller {
             headings,
             &mut clock,
         );
-        if let Ok(mut c) = self.geodesic.lock() {
+        if let Ok(mut c) = self.geodesic.try_lock() {
             *c = Some(partition);
         }
         let mut d = decided?;
