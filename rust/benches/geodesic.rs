@@ -11,7 +11,13 @@
 //!   Dijkstra labelling (owner and grid length) of the same passable cells, written here as
 //!   the baseline;
 //! - `iteration`: one `Simulation::step` with DisCoverage, line-of-sight sensing and the
-//!   geodesic partition on the same map.
+//!   geodesic partition on the same map, and (`discoverage_los_geodesic_campus/12`) on the
+//!   built-in `campus` map (0.16 m cells, 944 x 1369): 12 robots exploring it from seeded
+//!   free cells, vision radius 4 m, speed 0.3 m per iteration (each sample goes on from the
+//!   last, a new run when one ends);
+//! - `decide`: what `Controller.decide` with geodesic cells costs on a 2000 x 2000 office
+//!   half known with 10 robots: `GeodesicPartition::update` and `assign` of the frontier
+//!   cells.
 //!
 //! Inputs are built outside the timed part. Timings are measured, never asserted in tests.
 
@@ -20,12 +26,13 @@ use std::collections::BinaryHeap;
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use discoverage::frontier::Frontier;
 use discoverage::grid::{state, GridMap, GridSpec, Neighbourhood};
 use discoverage::random::SplitMix64;
 use discoverage::sensing::Truth;
 use discoverage::{
-    Density, EndLimits, GeodesicOptions, GeodesicPartition, LosSensor, Partition, Parts,
-    RobotStart, Scenario, Simulation, Vec2, World,
+    Density, EndLimits, GeodesicOptions, GeodesicPartition, LosSensor, OccupancyMap, Partition,
+    Parts, RobotStart, Scenario, Simulation, Vec2, World,
 };
 
 /// Cell side of the office maps, metres.
@@ -262,5 +269,129 @@ fn bench_iteration(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_labelling, bench_iteration);
+/// 12 robots exploring the built-in `campus` map with line-of-sight sensing (4 m) and the
+/// geodesic partition of the map: one iteration per sample, the run going on.
+fn bench_campus(c: &mut Criterion) {
+    let mut group = c.benchmark_group("iteration");
+    group.sample_size(30);
+    let map = OccupancyMap::builtin("campus").unwrap();
+    let spec = *map.spec();
+    // Seeded free cells of the map's largest part (the first start's component).
+    let mut rng = SplitMix64::new(11);
+    let mut starts: Vec<Vec2> = Vec::new();
+    let first = loop {
+        let c = (rng.next_f64() * spec.len() as f64) as usize;
+        if map.states()[c] == state::FREE {
+            break spec.centre(c) + Vec2::new(0.011, -0.009);
+        }
+    };
+    let reach = map.world_maps(&[first], Neighbourhood::Four).unwrap();
+    let Truth::Map(ground) = &reach.truth else {
+        unreachable!("a map's truth is a map")
+    };
+    starts.push(first);
+    while starts.len() < 12 {
+        let c = (rng.next_f64() * spec.len() as f64) as usize;
+        let q = spec.centre(c) + Vec2::new(0.011, -0.009);
+        if ground.state(c) == state::FREE && !starts.contains(&q) {
+            starts.push(q);
+        }
+    }
+    let (lo, hi) = map.bounds();
+    let mut scenario = Scenario::preset("paper-fig7").unwrap();
+    scenario.region = vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]];
+    scenario.density = Density::Uniform;
+    scenario.resolution = spec.resolution;
+    scenario.vision_radius = 4.0;
+    scenario.controller.speed = 0.3;
+    scenario.robots = starts
+        .iter()
+        .map(|&p| RobotStart {
+            position: p,
+            heading: 0.0,
+        })
+        .collect();
+    let sensor = LosSensor { radius: 4.0 };
+    let world = || {
+        let w = map.world_maps(&starts, Neighbourhood::Four).unwrap();
+        World::new(
+            w.truth,
+            w.belief,
+            Density::Uniform,
+            Neighbourhood::Eight,
+            starts.clone(),
+            vec![0.0; starts.len()],
+            EndLimits {
+                max_iterations: 1_000_000,
+                stall_iterations: 1_000_000,
+            },
+            &sensor,
+        )
+        .unwrap()
+    };
+    let parts = || Parts {
+        partition: Some(Box::new(GeodesicPartition::new(GeodesicOptions::default()))),
+        sensor: Some(Box::new(sensor)),
+        ..Parts::default()
+    };
+    let mut sim = Simulation::with_world(&scenario, world(), parts()).unwrap();
+    group.bench_function(
+        BenchmarkId::new("discoverage_los_geodesic_campus", 12),
+        |b| {
+            b.iter(|| {
+                if sim.end_reason().is_some() {
+                    sim = Simulation::with_world(&scenario, world(), parts()).unwrap();
+                }
+                sim.step().unwrap()
+            })
+        },
+    );
+    group.finish();
+}
+
+/// `Controller.decide`'s partition work with geodesic cells: `update` and `assign` of the
+/// frontier cells on a 2000 x 2000 office, the left half known, 10 robots.
+fn bench_decide(c: &mut Criterion) {
+    let mut group = c.benchmark_group("decide");
+    group.sample_size(10);
+    let (n, robots_count) = (2000, 10);
+    let mut rng = SplitMix64::new(7);
+    let truth = office(n, &mut rng);
+    let mut belief = half_known(&truth);
+    let frontier = Frontier::scan(&mut belief, Neighbourhood::Eight);
+    let positions = robots(&truth, robots_count, &mut rng);
+    let mut geodesic = GeodesicPartition::new(GeodesicOptions::default());
+    group.bench_function(
+        BenchmarkId::new("geodesic_update_assign", format!("{n}/{robots_count}")),
+        |b| {
+            b.iter(|| {
+                geodesic.update(black_box(&belief), black_box(&positions));
+                geodesic.assign(belief.spec(), black_box(frontier.cells()), None)
+            })
+        },
+    );
+    let (mut owner, mut dist) = (Vec::new(), Vec::new());
+    group.bench_function(
+        BenchmarkId::new("dijkstra8_binary_heap", format!("{n}/{robots_count}")),
+        |b| {
+            b.iter(|| {
+                dijkstra8(
+                    black_box(&belief),
+                    black_box(&positions),
+                    &mut owner,
+                    &mut dist,
+                )
+            })
+        },
+    );
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_labelling,
+    bench_iteration,
+    bench_campus,
+    bench_decide
+);
 criterion_main!(benches);
