@@ -26,8 +26,11 @@
 //!    the apex sees; a settled corner is the apex of the cells around it and offers the
 //!    path along each wall face it starts to the corner at the face's far end; a blocked
 //!    neighbour bends at a labelled corner around the blocking cell or of the two cells.
-//!    An improved node is queued again, so the order within a bucket sets the work, not
-//!    the result.
+//!    An improved node is queued again. The queue keeps the exact order of its buckets
+//!    (one per half cell of length, however far apart the seeds' lengths are), so nodes
+//!    come out nearly in order of length and most are expanded once. The order is part of
+//!    the algorithm: a corner's label reaches only the cells relaxed after it, so another
+//!    order can give a few cells other (valid) paths.
 //!
 //! Sight tests jump through open space (a Chebyshev distance-to-occluder map per update)
 //! and walk cell by cell only near walls. A corner apex sits `CORNER_OFFSET` (a thousandth
@@ -73,10 +76,6 @@ const CORNER_OFFSET: f64 = 1e-3;
 const MOTION_MARGIN: f64 = 1e-6;
 /// Bucket width of the search queue, cells.
 const BUCKET_CELLS: f64 = 0.5;
-/// Buckets of the circular queue (a candidate is within two cells of the length of the
-/// cell it comes from, so a window of 32 cells is never outrun; a farther key waits in the
-/// last bucket, which changes the order only, not the result).
-const RING: usize = 64;
 
 /// Cell flags (one byte per cell, rebuilt per update).
 mod flag {
@@ -159,6 +158,8 @@ pub struct GeodesicPartition {
     /// Whether the region is larger than the grid (a grid too small for a region's
     /// tolerances): then the cells outside the grid stop the motion.
     padded: bool,
+    /// The search's queue (kept between updates for its memory).
+    queue: Buckets,
 }
 
 impl GeodesicPartition {
@@ -198,6 +199,7 @@ impl GeodesicPartition {
             clearance: Vec::new(),
             offset: CORNER_OFFSET,
             padded: false,
+            queue: Buckets::default(),
         }
     }
 
@@ -618,7 +620,8 @@ impl GeodesicPartition {
     fn search(&mut self, spec: &GridSpec, positions: &[Vec2], labelled: &[u32]) {
         let (nx, ny) = (spec.nx, spec.ny);
         let cells = spec.len() as u32;
-        let mut queue = Buckets::new(BUCKET_CELLS * spec.resolution);
+        let mut queue = std::mem::take(&mut self.queue);
+        queue.reset(BUCKET_CELLS * spec.resolution);
         // Seeds: the final cells next to a pending one ...
         for &c in labelled {
             let c = c as usize;
@@ -707,6 +710,7 @@ impl GeodesicPartition {
         for f in &mut self.flags {
             *f &= !flag::SEED;
         }
+        self.queue = queue;
     }
 
     #[inline]
@@ -1620,48 +1624,50 @@ impl Partition for GeodesicPartition {
     }
 }
 
-/// A circular bucket queue on path length (Dial's): a window of `RING` buckets from the
-/// current one. A key below the current bucket moves the window down when everything queued
-/// still fits (the seeds come in any order), else it goes into the current bucket; a key
-/// beyond the window goes into its last bucket. The search corrects labels, so the order
-/// sets only the work, not the result.
+/// A bucket queue on path length (Dial's): one bucket per `width` of length, indexed by the
+/// absolute bucket number, grown on demand (keys past `MAX_BUCKETS` wait in the last
+/// bucket, which changes the order only). Entries come out in order of bucket, last in
+/// first out within one; a key below the current bucket moves the scan back to it. The
+/// search corrects labels, so the order sets only the work, not the result; an exact order
+/// of buckets keeps the corrections few (each node is expanded about once).
+#[derive(Clone, Debug, Default)]
 struct Buckets {
     width: f64,
-    ring: Vec<Vec<(u32, f64)>>,
-    /// The bucket being emptied, as an absolute number.
-    current: u64,
-    /// The largest bucket holding an entry.
-    highest: u64,
+    buckets: Vec<Vec<(u32, f64)>>,
+    /// No bucket below this one holds an entry.
+    current: usize,
     len: usize,
 }
 
+/// The most buckets of the queue (a path of 4 million half cells).
+const MAX_BUCKETS: usize = 1 << 23;
+
 impl Buckets {
-    fn new(width: f64) -> Buckets {
-        Buckets {
-            width,
-            ring: (0..RING).map(|_| Vec::new()).collect(),
-            current: 0,
-            highest: 0,
-            len: 0,
+    /// Empties the queue for buckets of `width` (the buckets' memory is kept).
+    fn reset(&mut self, width: f64) {
+        for b in &mut self.buckets {
+            b.clear();
         }
+        self.width = width;
+        self.current = 0;
+        self.len = 0;
     }
 
     fn push(&mut self, cell: u32, length: f64) {
         let key = (length / self.width).floor();
         let key = if key.is_finite() && key > 0.0 {
-            key.min((u64::MAX / 4) as f64) as u64
+            key.min((MAX_BUCKETS - 1) as f64) as usize
         } else {
             0
         };
-        if self.len == 0 {
-            self.current = key;
-            self.highest = key;
-        } else if key < self.current && self.highest < key + RING as u64 {
+        if key >= self.buckets.len() {
+            let grown = (key + 1).max(2 * self.buckets.len()).min(MAX_BUCKETS);
+            self.buckets.resize_with(grown, Vec::new);
+        }
+        if self.len == 0 || key < self.current {
             self.current = key;
         }
-        let key = key.clamp(self.current, self.current + RING as u64 - 1);
-        self.highest = self.highest.max(key);
-        self.ring[(key % RING as u64) as usize].push((cell, length));
+        self.buckets[key].push((cell, length));
         self.len += 1;
     }
 
@@ -1670,8 +1676,7 @@ impl Buckets {
             return None;
         }
         loop {
-            let slot = (self.current % RING as u64) as usize;
-            if let Some(entry) = self.ring[slot].pop() {
+            if let Some(entry) = self.buckets[self.current].pop() {
                 self.len -= 1;
                 return Some(entry);
             }
