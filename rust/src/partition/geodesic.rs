@@ -94,6 +94,26 @@ mod flag {
     pub const SEED: u8 = 32;
 }
 
+/// A cell's label: its path's length, owner and apex, together (the search reads and
+/// writes the three at once).
+#[derive(Clone, Copy, Debug)]
+struct Label {
+    /// Path length, metres (infinite where no path reaches).
+    dist: f64,
+    /// The owner (`NONE` where no path reaches).
+    owner: u32,
+    /// The apex code (`NONE` where no path reaches).
+    apex: u32,
+}
+
+impl Label {
+    const NONE: Label = Label {
+        dist: f64::INFINITY,
+        owner: NONE,
+        apex: NONE,
+    };
+}
+
 /// A corner apex: a grid point where one of the four cells around occludes.
 #[derive(Clone, Copy, Debug)]
 struct Corner {
@@ -134,12 +154,8 @@ pub struct GeodesicPartition {
     /// Robot positions, grid units.
     at: Vec<Vec2>,
     flags: Vec<u8>,
-    /// Path length per cell, metres (infinite where no path reaches).
-    dist: Vec<f64>,
-    /// Owner per cell (`NONE` where no path reaches).
-    owner: Vec<u32>,
-    /// Apex code per cell.
-    apex: Vec<u32>,
+    /// The label of each cell.
+    labels: Vec<Label>,
     corners: Vec<Corner>,
     /// Per grid point `Y * (nx + 1) + X`: its index in `corners`, or `NONE`.
     corner_slot: Vec<u32>,
@@ -158,6 +174,8 @@ pub struct GeodesicPartition {
     /// Whether the region is larger than the grid (a grid too small for a region's
     /// tolerances): then the cells outside the grid stop the motion.
     padded: bool,
+    /// Per grid point `Y * (nx + 1) + X`: its convex corner code ([`AWAY`]), per update.
+    corner_kind: Vec<u8>,
     /// The search's queue (kept between updates for its memory).
     queue: Buckets,
 }
@@ -187,9 +205,7 @@ impl GeodesicPartition {
             border: Vec::new(),
             at: Vec::new(),
             flags: Vec::new(),
-            dist: Vec::new(),
-            owner: Vec::new(),
-            apex: Vec::new(),
+            labels: Vec::new(),
             corners: Vec::new(),
             corner_slot: Vec::new(),
             start: Vec::new(),
@@ -200,6 +216,7 @@ impl GeodesicPartition {
             offset: CORNER_OFFSET,
             padded: false,
             queue: Buckets::default(),
+            corner_kind: Vec::new(),
         }
     }
 
@@ -211,23 +228,26 @@ impl GeodesicPartition {
     /// The owner of the cell with linear index `cell` after the last update, if a path
     /// reaches it.
     pub fn owner_of(&self, cell: usize) -> Option<usize> {
-        self.owner
+        self.labels
             .get(cell)
-            .filter(|&&o| o != NONE)
-            .map(|&o| o as usize)
+            .filter(|l| l.owner != NONE)
+            .map(|l| l.owner as usize)
     }
 
     /// The length of the owner's shortest path to the centre of `cell`, metres, if a path
     /// reaches it.
     pub fn path_length(&self, cell: usize) -> Option<f64> {
-        self.dist.get(cell).copied().filter(|d| d.is_finite())
+        self.labels
+            .get(cell)
+            .map(|l| l.dist)
+            .filter(|d| d.is_finite())
     }
 
     /// The first vertex after the robot of the owner's path to `cell` (metres): the cell's
     /// centre where the straight line is the path. `None` where no path reaches.
     pub fn first_waypoint(&self, cell: usize) -> Option<Vec2> {
         let spec = self.spec?;
-        let apex = *self.apex.get(cell)?;
+        let apex = self.labels.get(cell)?.apex;
         if apex == NONE {
             None
         } else if apex & ROBOT != 0 {
@@ -243,7 +263,7 @@ impl GeodesicPartition {
         let (Some(spec), Some(inner)) = (&self.spec, &self.inner) else {
             return Vec::new();
         };
-        let Some(&apex) = self.apex.get(cell).filter(|&&a| a != NONE) else {
+        let Some(apex) = self.labels.get(cell).map(|l| l.apex).filter(|&a| a != NONE) else {
             return Vec::new();
         };
         let mut out = vec![spec.centre(cell)];
@@ -505,6 +525,7 @@ impl GeodesicPartition {
         self.occluders = occluders;
         if occluders > 0 {
             self.clearance = chebyshev_clearance(&self.flags, spec.nx, spec.ny);
+            self.build_corner_kinds(&spec);
         }
         // 1. Straight sight from the Euclidean-nearest robot.
         let labelled: Vec<u32> = (0..len as u32)
@@ -534,12 +555,8 @@ impl GeodesicPartition {
                 .map(sight)
                 .collect()
         };
-        self.dist.clear();
-        self.dist.resize(len, f64::INFINITY);
-        self.owner.clear();
-        self.owner.resize(len, NONE);
-        self.apex.clear();
-        self.apex.resize(len, NONE);
+        self.labels.clear();
+        self.labels.resize(len, Label::NONE);
         self.reset_corners(&spec);
         let mut voronoi = vec![0usize; n];
         let mut pending = 0usize;
@@ -549,9 +566,9 @@ impl GeodesicPartition {
                 voronoi[o as usize] += 1;
             }
             if seen {
-                self.dist[c] = distance_sq(spec.centre(c), positions[o as usize]).sqrt();
-                self.owner[c] = o;
-                self.apex[c] = ROBOT | o;
+                self.labels[c].dist = distance_sq(spec.centre(c), positions[o as usize]).sqrt();
+                self.labels[c].owner = o;
+                self.labels[c].apex = ROBOT | o;
                 self.flags[c] |= flag::FINAL;
             } else {
                 pending += 1;
@@ -567,7 +584,7 @@ impl GeodesicPartition {
         self.start.resize(n + 1, 0);
         let mut in_sight_count = vec![0usize; n];
         for &c in &labelled {
-            let o = self.owner[c as usize];
+            let o = self.labels[c as usize].owner;
             if o != NONE {
                 self.start[o as usize + 1] += 1;
                 if self.flags[c as usize] & flag::FINAL != 0 {
@@ -582,7 +599,7 @@ impl GeodesicPartition {
         self.by_owner.resize(self.start[n], 0);
         let mut fill = self.start.clone();
         for &c in &labelled {
-            let o = self.owner[c as usize];
+            let o = self.labels[c as usize].owner;
             if o != NONE {
                 self.by_owner[fill[o as usize]] = c;
                 fill[o as usize] += 1;
@@ -611,7 +628,8 @@ impl GeodesicPartition {
     /// Whether a candidate `(length, owner)` beats the label of `cell`.
     #[inline]
     fn improves(&self, cell: usize, length: f64, owner: u32) -> bool {
-        length < self.dist[cell] || (length == self.dist[cell] && owner < self.owner[cell])
+        length < self.labels[cell].dist
+            || (length == self.labels[cell].dist && owner < self.labels[cell].owner)
     }
 
     /// The label-correcting search from the final cells into the others. Its nodes are the
@@ -639,7 +657,7 @@ impl GeodesicPartition {
                     == flag::FINAL | flag::EXPANDS
                 {
                     self.flags[m] |= flag::SEED;
-                    queue.push(m as u32, self.dist[m]);
+                    queue.push(m as u32, self.labels[m].dist);
                 }
             }
         }
@@ -688,7 +706,15 @@ impl GeodesicPartition {
                     }
                     let c = cy as usize * nx + cx as usize;
                     if self.flags[c] & flag::FINAL != 0 {
-                        self.offer_corner(spec, positions, self.apex[c], x, y, away, &mut queue);
+                        self.offer_corner(
+                            spec,
+                            positions,
+                            self.labels[c].apex,
+                            x,
+                            y,
+                            away,
+                            &mut queue,
+                        );
                     }
                 }
             }
@@ -702,7 +728,7 @@ impl GeodesicPartition {
                 continue;
             }
             let c = node as usize;
-            if length != self.dist[c] || self.flags[c] & flag::EXPANDS == 0 {
+            if length != self.labels[c].dist || self.flags[c] & flag::EXPANDS == 0 {
                 continue; // superseded, or the end of a path
             }
             self.expand(spec, positions, c, &mut queue);
@@ -715,9 +741,9 @@ impl GeodesicPartition {
 
     #[inline]
     fn set(&mut self, cell: usize, length: f64, apex: u32) {
-        self.dist[cell] = length;
-        self.apex[cell] = apex;
-        self.owner[cell] = self.apex_owner(apex);
+        self.labels[cell].dist = length;
+        self.labels[cell].apex = apex;
+        self.labels[cell].owner = self.apex_owner(apex);
     }
 
     /// Offers cell `c`'s apex to each neighbour (where it sees the neighbour's centre) and
@@ -725,9 +751,11 @@ impl GeodesicPartition {
     fn expand(&mut self, spec: &GridSpec, positions: &[Vec2], c: usize, queue: &mut Buckets) {
         let (nx, ny) = (spec.nx, spec.ny);
         let (cx, cy) = (c % nx, c / nx);
-        let apex = self.apex[c];
-        let owner = self.owner[c];
+        let apex = self.labels[c].apex;
+        let owner = self.labels[c].owner;
         let (a_grid, a_metres, a_length) = self.apex_geometry(apex, positions);
+        // (No corner is made before the neighbours are done: this holds for all eight.)
+        let near_c = self.near_corner(cx, cy);
         for (ddx, ddy) in EIGHT {
             let (x, y) = (cx as i64 + ddx, cy as i64 + ddy);
             if x < 0 || y < 0 || x >= nx as i64 || y >= ny as i64 {
@@ -738,21 +766,24 @@ impl GeodesicPartition {
             if f & flag::LABELLED == 0 || f & flag::FINAL != 0 {
                 continue;
             }
-            let direct = a_length + (spec.centre(m) - a_metres).norm();
-            let centre = cell_centre(m, nx);
-            let target = (centre, spec.centre(m), false);
+            let m_metres = spec.centre_of(x as usize, y as usize);
+            let direct = a_length + (m_metres - a_metres).norm();
+            let centre = Vec2::new(x as f64 + 0.5, y as f64 + 0.5);
+            let target = (centre, m_metres, false);
             // The corners of c and m: a corner already reached may give m a shorter path
             // than c's apex does, where the cell centres near the corner lie on the other
             // side of an ownership boundary and so never carry it as their apex.
-            let mut extra = [(0, 0); 8];
-            for (k, (qx, qy)) in [(cx as i64, cy as i64), (x, y)].into_iter().enumerate() {
-                extra[4 * k..4 * k + 4].copy_from_slice(&[
-                    (qx, qy),
-                    (qx + 1, qy),
-                    (qx, qy + 1),
-                    (qx + 1, qy + 1),
-                ]);
-            }
+            let (qx, qy) = (cx as i64, cy as i64);
+            let extra = [
+                (qx, qy),
+                (qx + 1, qy),
+                (qx, qy + 1),
+                (qx + 1, qy + 1),
+                (x, y),
+                (x + 1, y),
+                (x, y + 1),
+                (x + 1, y + 1),
+            ];
             let mut choice: Option<(f64, u32)> = None;
             // (A bend of c's path is never shorter than its straight line.)
             if self.improves(m, direct, owner) {
@@ -762,15 +793,15 @@ impl GeodesicPartition {
                     // cell that blocks the straight line (where a shadow starts, however
                     // far from the cells that border it).
                     Some(b) => {
-                        let beat = (self.dist[m], self.owner[m]);
+                        let beat = (self.labels[m].dist, self.labels[m].owner);
                         self.best_bend(spec, Some(b), &extra, target, apex, beat)
                     }
                 };
             }
-            if self.near_corner(cx, cy) || self.near_corner(x as usize, y as usize) {
+            if near_c || self.near_corner(x as usize, y as usize) {
                 let beat = match choice {
                     Some((l, a)) => (l, self.apex_owner(a)),
-                    None => (self.dist[m], self.owner[m]),
+                    None => (self.labels[m].dist, self.labels[m].owner),
                 };
                 if let Some(better) = self.best_bend(spec, None, &extra, target, NONE, beat) {
                     choice = Some(better);
@@ -985,7 +1016,18 @@ impl GeodesicPartition {
     /// The direction from grid point `(gx, gy)` into the free cell diagonally opposite its
     /// one occluding cell, when exactly one of the four cells around it occludes (a convex
     /// corner of the obstacles, where shortest paths bend).
+    #[inline]
     fn convex_corner(&self, gx: i64, gy: i64) -> Option<Vec2> {
+        if let Some(spec) = &self.spec {
+            if gx >= 0 && gy >= 0 && gx <= spec.nx as i64 && gy <= spec.ny as i64 {
+                return away_of(self.corner_kind[gy as usize * (spec.nx + 1) + gx as usize]);
+            }
+        }
+        self.convex_corner_of(gx, gy)
+    }
+
+    /// [`GeodesicPartition::convex_corner`] from the cells around the point.
+    fn convex_corner_of(&self, gx: i64, gy: i64) -> Option<Vec2> {
         let around = [
             (self.occludes(gx - 1, gy - 1), Vec2::new(1.0, 1.0)),
             (self.occludes(gx, gy - 1), Vec2::new(-1.0, 1.0)),
@@ -1002,6 +1044,31 @@ impl GeodesicPartition {
             }
         }
         found
+    }
+
+    /// The convex corner table of the update's flags: per grid point its code in [`AWAY`].
+    fn build_corner_kinds(&mut self, spec: &GridSpec) {
+        let stride = spec.nx + 1;
+        let mut kinds = std::mem::take(&mut self.corner_kind);
+        kinds.clear();
+        kinds.resize(stride * (spec.ny + 1), 0);
+        let this = &*self;
+        kinds
+            .par_chunks_mut(stride)
+            .with_min_len(64)
+            .enumerate()
+            .for_each(|(gy, row)| {
+                for (gx, k) in row.iter_mut().enumerate() {
+                    let away = this.convex_corner_of(gx as i64, gy as i64);
+                    *k = match away {
+                        None => 0,
+                        Some(a) => (1..AWAY.len())
+                            .find(|&j| away_of(j as u8) == Some(a))
+                            .unwrap_or(0) as u8,
+                    };
+                }
+            });
+        self.corner_kind = kinds;
     }
 
     /// The corner table's entry for grid point `(gx, gy)`, made when new.
@@ -1047,12 +1114,15 @@ impl GeodesicPartition {
             c.owner = owner;
             c.first = first;
         }
-        for c in 0..self.apex.len() {
-            let a = self.apex[c];
-            if a != NONE {
-                self.owner[c] = self.apex_owner(a);
-            }
-        }
+        let corners = &self.corners;
+        self.labels
+            .par_iter_mut()
+            .with_min_len(1 << 14)
+            .for_each(|l| match l.apex {
+                NONE => {}
+                a if a & ROBOT != 0 => l.owner = a & !ROBOT,
+                a => l.owner = corners[a as usize].owner,
+            });
     }
 
     /// Whether the point `q` (metres) is robot `i`'s: in a cell it owns, or in straight
@@ -1070,7 +1140,7 @@ impl GeodesicPartition {
         if self.flags.get(c).is_none_or(|f| f & flag::LABELLED == 0) || i >= self.at.len() {
             return false;
         }
-        self.owner[c] == i as u32
+        self.labels[c].owner == i as u32
             || (inner.index().nearest(q) == i && self.sees(self.at[i], g, true))
     }
 
@@ -1208,7 +1278,7 @@ impl GeodesicPartition {
                 return true;
             }
             if limits.stay_in_cell && f & flag::LABELLED != 0 {
-                let o = self.owner[c];
+                let o = self.labels[c].owner;
                 return o == NONE || (o as usize != i && !sees(o as usize));
             }
             false
@@ -1321,6 +1391,25 @@ fn chebyshev_clearance(flags: &[u8], nx: usize, ny: usize) -> Vec<u8> {
 #[inline]
 fn cell_centre(c: usize, nx: usize) -> Vec2 {
     Vec2::new((c % nx) as f64 + 0.5, (c / nx) as f64 + 0.5)
+}
+
+/// The codes of the convex corner table: none, then the direction away from the one
+/// occluding cell (into the free cell diagonally opposite).
+const AWAY: [(f64, f64); 5] = [
+    (0.0, 0.0),
+    (1.0, 1.0),
+    (-1.0, 1.0),
+    (1.0, -1.0),
+    (-1.0, -1.0),
+];
+
+/// The direction of a code of [`AWAY`], `None` for 0.
+#[inline]
+fn away_of(code: u8) -> Option<Vec2> {
+    match AWAY.get(code as usize) {
+        Some(&(x, y)) if code != 0 => Some(Vec2::new(x, y)),
+        _ => None,
+    }
 }
 
 /// The 8-neighbourhood.
@@ -1475,8 +1564,8 @@ impl Partition for GeodesicPartition {
         let same = self.spec.as_ref() == Some(spec);
         cells
             .iter()
-            .map(|&c| match self.owner.get(c as usize) {
-                Some(&o) if same && o != NONE => o,
+            .map(|&c| match self.labels.get(c as usize).map(|l| l.owner) {
+                Some(o) if same && o != NONE => o,
                 _ => inner.index().nearest(spec.centre(c as usize)) as u32,
             })
             .collect()
@@ -1575,8 +1664,8 @@ impl Partition for GeodesicPartition {
         let (ix, iy) = spec.clamped_cell_of(q);
         let c = iy * spec.nx + ix;
         let (Some(&apex), Some(&owner), Some(&p)) = (
-            self.apex.get(c),
-            self.owner.get(c),
+            self.labels.get(c).map(|l| &l.apex),
+            self.labels.get(c).map(|l| &l.owner),
             inner.positions().get(i),
         ) else {
             return q;
@@ -1593,7 +1682,7 @@ impl Partition for GeodesicPartition {
         let d = w - p;
         let length = d.norm();
         if length > 0.0 {
-            p + d * (self.dist[c] / length)
+            p + d * (self.labels[c].dist / length)
         } else {
             q
         }
@@ -1617,7 +1706,7 @@ impl Partition for GeodesicPartition {
             return target;
         }
         let c = ey as usize * spec.nx + ex as usize;
-        if self.owner.get(c) != Some(&(i as u32)) {
+        if self.labels.get(c).map(|l| l.owner) != Some(i as u32) {
             return target;
         }
         self.first_waypoint(c).unwrap_or(target)
