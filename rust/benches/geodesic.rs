@@ -25,7 +25,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use discoverage::frontier::Frontier;
 use discoverage::grid::{state, GridMap, GridSpec, Neighbourhood};
 use discoverage::random::SplitMix64;
@@ -273,7 +273,8 @@ fn bench_iteration(c: &mut Criterion) {
 /// geodesic partition of the map: one iteration per sample, the run going on.
 fn bench_campus(c: &mut Criterion) {
     let mut group = c.benchmark_group("iteration");
-    group.sample_size(30);
+    // One step per sample: a step of this map costs about a second.
+    group.sample_size(10).sampling_mode(SamplingMode::Flat);
     let map = OccupancyMap::builtin("campus").unwrap();
     let spec = *map.spec();
     // Seeded free cells of the map's largest part (the first start's component).
@@ -353,7 +354,7 @@ fn bench_campus(c: &mut Criterion) {
 /// frontier cells on a 2000 x 2000 office, the left half known, 10 robots.
 fn bench_decide(c: &mut Criterion) {
     let mut group = c.benchmark_group("decide");
-    group.sample_size(10);
+    group.sample_size(10).sampling_mode(SamplingMode::Flat);
     let (n, robots_count) = (2000, 10);
     let mut rng = SplitMix64::new(7);
     let truth = office(n, &mut rng);
