@@ -10,8 +10,8 @@
 //! (`docs/algorithm.md` section 11 has the why):
 //!
 //! 1. **Straight sight (exact).** Every cell gets its Euclidean-nearest robot, exactly as
-//!    [`ConvexPartition::assign`] gives it (smallest `dx*dx + dy*dy`, ties to the lowest
-//!    index). When the segment from that robot to the cell's centre crosses no occluding
+//!    [`ConvexPartition::assign`] gives it (smallest `dx*dx + dy*dy`, ties to the smaller
+//!    position). When the segment from that robot to the cell's centre crosses no occluding
 //!    cell ([`crate::sensing::segment_clear`]'s rules), that robot owns the cell with the
 //!    Euclidean distance: no path to the cell is shorter than a straight line, nor is
 //!    another robot's, so the label is final. On a map without occluding cells this is the
@@ -144,6 +144,9 @@ struct Corner {
 #[derive(Clone, Debug)]
 pub struct GeodesicPartition {
     options: GeodesicOptions,
+    /// Each robot's rank in position order (x, then y): exact ties of length go to the
+    /// smaller rank, as in the convex partition, so no answer depends on the robots' order.
+    rank: Vec<u32>,
     /// The region given, if any (else the grid's rectangle, built at the first update).
     region: Option<ConvexRegion>,
     /// The Euclidean partition underneath (the region's or the rectangle's Voronoi cells).
@@ -199,6 +202,7 @@ impl GeodesicPartition {
     fn build(region: Option<ConvexRegion>, options: GeodesicOptions) -> GeodesicPartition {
         GeodesicPartition {
             options,
+            rank: Vec::new(),
             region,
             inner: None,
             spec: None,
@@ -629,7 +633,15 @@ impl GeodesicPartition {
     #[inline]
     fn improves(&self, cell: usize, length: f64, owner: u32) -> bool {
         length < self.labels[cell].dist
-            || (length == self.labels[cell].dist && owner < self.labels[cell].owner)
+            || (length == self.labels[cell].dist && self.before(owner, self.labels[cell].owner))
+    }
+
+    /// Whether robot `a` takes an exact tie of length from robot `b` (`NONE`: no robot):
+    /// the smaller position does.
+    #[inline]
+    fn before(&self, a: u32, b: u32) -> bool {
+        let rank = |o: u32| self.rank.get(o as usize).copied().unwrap_or(u32::MAX);
+        rank(a) < rank(b)
     }
 
     /// The label-correcting search from the final cells into the others. Its nodes are the
@@ -841,7 +853,7 @@ impl GeodesicPartition {
         let key = y as usize * (spec.nx + 1) + x as usize;
         if let Some(&slot) = self.corner_slot.get(key).filter(|&&s| s != NONE) {
             let k = &self.corners[slot as usize];
-            if !(length < k.length || (length == k.length && owner < k.owner)) {
+            if !(length < k.length || (length == k.length && self.before(owner, k.owner))) {
                 return;
             }
         }
@@ -1543,6 +1555,16 @@ fn first_contact(p: Vec2, s: Vec2, rho: f64, a: Vec2, b: Vec2) -> Option<f64> {
 
 impl Partition for GeodesicPartition {
     fn update(&mut self, belief: &GridMap, positions: &[Vec2]) {
+        let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+        order.sort_by(|&a, &b| {
+            let (p, q) = (positions[a as usize], positions[b as usize]);
+            p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y))
+        });
+        self.rank.clear();
+        self.rank.resize(positions.len(), 0);
+        for (r, &i) in order.iter().enumerate() {
+            self.rank[i as usize] = r as u32;
+        }
         self.prepare(belief.spec());
         self.label(belief, positions);
     }
