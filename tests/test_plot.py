@@ -205,3 +205,210 @@ def test_animate_a_simulation_shows_its_iterations_so_far(tmp_path: Path) -> Non
     sim.run(max_steps=2)
     assert plot.animate(sim, tmp_path / "a.gif", dpi=20, figsize=(2, 2)) == 3
     assert sim.iteration == 2  # the simulation itself is not moved on
+
+
+# --------------------------------------------------------------------------------------------
+# Worlds with walls
+# --------------------------------------------------------------------------------------------
+
+
+def _hex(colour: str, alpha: int = 255) -> list[int]:
+    c = colour.lstrip("#")
+    return [int(c[k : k + 2], 16) for k in (0, 2, 4)] + [alpha]
+
+
+def small_world() -> dc.Scenario:
+    """24 x 16 cells of 0.5 m: walled in, a wall at column 12 with a gap in rows 11-14 and
+    a void (the map's unknown cells) in the top right corner; two robots on the left."""
+    states = np.ones((16, 24), dtype=np.uint8)
+    states[[0, -1], :] = 2
+    states[:, [0, -1]] = 2
+    states[0:11, 12] = 2
+    states[12:, 20:] = 0
+    m = dc.Map.from_array(states, 0.5)
+    return dc.Scenario(map=m, robots=[[2.0, 2.0], [3.0, 6.0]], vision_radius=2.0, speed=0.3)
+
+
+@pytest.fixture(scope="module")
+def walled() -> dc.Simulation:
+    sim = dc.Simulation(small_world())
+    sim.run(max_steps=4)
+    return sim
+
+
+def test_world_rgba_draws_walls_dark_unknown_grey_free_white_frontier_and_outside(
+    walled: dc.Simulation,
+) -> None:
+    snap = plot.snapshot(walled)
+    assert snap.outside is not None and snap.outside.sum() == 16  # the 4 x 4 void
+    img = plot.world_rgba(snap)
+    assert img.shape == (16, 24, 4) and img.dtype == np.uint8
+    st = walled.states
+    colours = plot.WORLD_COLOURS
+    iy, ix = np.argwhere((st == dc.OBSTACLE) & ~snap.outside)[0]  # a wall seen
+    assert img[iy, ix].tolist() == _hex(colours["wall"])
+    assert st[15, 23] == dc.OBSTACLE and img[15, 23].tolist() == _hex(colours["outside"])
+    assert st[14, 16] == 0 and img[14, 16].tolist() == _hex(colours["unknown"])
+    iy, ix = np.argwhere(st == dc.FREE)[0]
+    assert img[iy, ix].tolist() == _hex(colours["free"])
+    iy, ix = np.argwhere(st == 3)[0]
+    assert img[iy, ix].tolist() == _hex(colours["frontier"])
+    # the truth's walls not yet seen: parts of the ring and of the wall at column 12
+    hidden = (st == 0) & (walled.truth == dc.OBSTACLE) & ~snap.outside
+    assert hidden[:, 12].any() and hidden.sum() > 20
+    faint = plot.world_rgba(snap, truth=True)
+    assert (faint[hidden] == _hex(colours["hidden_wall"])).all()
+    assert faint[14, 16].tolist() == _hex(colours["unknown"])  # ground stays grey
+    same = (st != 0) & (st != 3)
+    assert np.array_equal(faint[same], img[same])
+
+
+def test_cells_are_filled_in_the_robots_colours_from_the_owners(walled: dc.Simulation) -> None:
+    owners = walled.paths()["owners"]
+    _, ax = plt.subplots()
+    plot.plot_map(walled, ax=ax)  # geodesic cells: filled by default
+    assert [im.get_gid() for im in ax.images] == ["states", "cells"]
+    cells = np.asarray(ax.images[1].get_array())
+    st = walled.states
+    a_free = round(255 * plot.CELL_ALPHA)
+    for robot in (0, 1):
+        colour = plot.ROBOT_COLOURS[robot]
+        free = (owners == robot) & (st == dc.FREE)
+        unknown = (owners == robot) & (st == 0)
+        assert free.any() and unknown.any()
+        assert (cells[free] == _hex(colour, a_free)).all()
+        assert (cells[unknown] == _hex(colour, round(255 * plot.CELL_ALPHA / 2))).all()
+    clear = (owners < 0) | (st == dc.OBSTACLE) | (st == 3)
+    assert clear.any() and (cells[clear][:, 3] == 0).all()
+    assert np.array_equal(
+        np.asarray(ax.images[0].get_array()), plot.world_rgba(plot.snapshot(walled))
+    )
+
+
+def test_each_robots_path_runs_to_its_frontier_cell_through_the_first_waypoint(
+    walled: dc.Simulation,
+) -> None:
+    paths = walled.paths()
+    _, ax = plt.subplots()
+    plot.plot_map(walled, ax=ax)
+    drawn = {line.get_gid(): np.asarray(line.get_xydata()) for line in ax.lines if line.get_gid()}
+    routes = plot.robot_paths(plot.snapshot(walled))
+    assert sorted(drawn) == [f"path {i}" for i, r in enumerate(routes) if r is not None]
+    assert drawn, "at least one robot heads for a frontier cell"
+    res, (ox, oy) = walled.resolution, walled.origin
+    for gid, xy in drawn.items():
+        i = int(gid.split()[1])
+        np.testing.assert_array_equal(xy[0], walled.positions[i])
+        target = xy[-1]
+        k = np.flatnonzero((walled.frontier == target).all(axis=1))
+        assert len(k) == 1 and walled.frontier_owners[k[0]] == i  # its own frontier cell
+        ix, iy = int((target[0] - ox) / res), int((target[1] - oy) / res)
+        waypoint = paths["waypoints"][iy, ix]
+        if len(xy) == 3:
+            np.testing.assert_array_equal(xy[1], waypoint)
+        else:
+            np.testing.assert_allclose(waypoint, target)  # in sight: robot -> cell
+
+
+def test_a_rendered_walled_map_has_its_colours_at_the_cells_places(
+    walled: dc.Simulation, tmp_path: Path
+) -> None:
+    from PIL import Image
+
+    fig = plt.figure(figsize=(4.8, 3.2), dpi=100)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    plot.plot_map(walled, ax=ax, cells=False, paths=False, trajectories=False, headings=False)
+    ax.set_xlim(0, 12)
+    ax.set_ylim(0, 8)
+    ax.set_aspect("auto")
+    ax.set_axis_off()
+    ax.set_title("")
+    fig.savefig(tmp_path / "w.png", dpi=100)
+    with Image.open(tmp_path / "w.png") as im:
+        rgb = np.asarray(im.convert("RGB"))
+    assert rgb.shape == (320, 480, 3)  # 20 pixels a cell
+
+    def at(ix: int, iy: int) -> list[int]:
+        return rgb[320 - 1 - (20 * iy + 10), 20 * ix + 10].tolist()
+
+    iy, ix = np.argwhere((walled.states == dc.OBSTACLE) & (walled.truth == dc.OBSTACLE))[0]
+    assert (iy, ix) != (15, 23) and at(int(ix), int(iy)) == _hex(plot.WORLD_COLOURS["wall"])[:3]
+    assert at(22, 14) == [255, 255, 255]  # outside the world
+    assert at(16, 14) == _hex(plot.WORLD_COLOURS["unknown"])[:3]
+    iy, ix = np.argwhere(walled.states == dc.FREE)[5]
+    assert at(int(ix), int(iy)) == [255, 255, 255]
+    iy, ix = np.argwhere(walled.states == 3)[0]
+    assert at(int(ix), int(iy)) == _hex(plot.WORLD_COLOURS["frontier"])[:3]
+
+
+def test_convex_runs_keep_their_look_and_fill_cells_only_when_asked(
+    fig7_result: dc.RunResult,
+) -> None:
+    _, ax = plt.subplots()
+    plot.plot_map(fig7_result, 10, ax=ax)
+    assert len(ax.images) == 1 and not any(line.get_gid() for line in ax.lines)
+    sim = dc.Simulation(fig7_result.scenario)
+    sim.run(max_steps=10)
+    _, ax2 = plt.subplots()
+    plot.plot_map(sim, ax=ax2, cells=True, paths=True)
+    assert [im.get_gid() for im in ax2.images] == [None, "cells"]
+    cells = np.asarray(ax2.images[1].get_array())
+    owners = sim.paths()["owners"]
+    free = (sim.states == dc.FREE) & (owners == 3)
+    assert free.any() and (cells[free] == _hex(plot.ROBOT_COLOURS[3], 102)).all()
+    # convex cells: every path is a straight line, robot -> frontier cell
+    routes = [line for line in ax2.lines if line.get_gid()]
+    assert routes and all(len(line.get_xydata()) == 2 for line in routes)
+
+
+def test_missing_paths_and_bad_recorder_options_name_the_parameter(
+    walled: dc.Simulation,
+) -> None:
+    bare = plot.Snapshot.of_simulation(walled, paths=False)
+    assert bare.owners is None
+    with pytest.raises(dc.InputError, match=r"^cells"):
+        plot.plot_map(bare)
+    with pytest.raises(dc.InputError, match=r"^paths"):
+        plot.plot_map(bare, cells=False)
+    plot.plot_map(bare, cells=False, paths=False)  # states and trails need no paths
+    with pytest.raises(dc.InputError, match=r"^fps"):
+        plot.GifRecorder(walled.scenario, fps=0)
+    with pytest.raises(dc.InputError, match=r"^dpi"):
+        plot.GifRecorder(walled.scenario, dpi=1.5)  # type: ignore[arg-type]
+    with pytest.raises(dc.InputError, match=r"^frames"):
+        plot.GifRecorder(walled.scenario).gif()
+
+
+def test_gif_recorder_draws_a_frame_per_add_in_the_worlds_proportions() -> None:
+    from PIL import Image
+
+    scenario = small_world()
+    rec = plot.GifRecorder(scenario, dpi=20)
+    sim = dc.Simulation(scenario)
+    rec.add(sim)
+    sim.run(max_steps=2)
+    rec.add(sim)
+    data = rec.gif()
+    assert data[:6] == b"GIF89a" and rec.frames == 2
+    with pytest.raises(dc.InputError, match="finished"):
+        rec.add(sim)
+    import io
+
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.n_frames == 2
+        # 6 inches wide, 6 * 8 / 12 + 0.6 = 4.6 inches high, at 20 dpi
+        assert im.size == (120, 92)
+
+
+def test_animate_a_walled_run_draws_walls_and_cells_in_every_frame(tmp_path: Path) -> None:
+    from PIL import Image
+
+    sim = dc.Simulation(small_world())
+    sim.run(max_steps=3)
+    assert plot.animate(sim, tmp_path / "w.gif", dpi=20) == 4
+    with Image.open(tmp_path / "w.gif") as im:
+        assert im.n_frames == 4 and im.size == (120, 92)
+        im.seek(3)
+        rgb = np.asarray(im.convert("RGB")).reshape(-1, 3)
+    wall = _hex(plot.WORLD_COLOURS["wall"])[:3]
+    assert (np.abs(rgb.astype(int) - wall).sum(axis=1) < 30).sum() > 20  # the walls are drawn

@@ -40,14 +40,20 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "CELL_ALPHA",
     "MAP_COLOURS",
+    "ROBOT_COLOURS",
     "STATE_COLOURS",
+    "WORLD_COLOURS",
+    "GifRecorder",
     "ObjectiveCurve",
     "Snapshot",
     "animate",
+    "cells_rgba",
     "density_at",
     "figure_png",
     "gif_bytes",
+    "has_walls",
     "new_axes",
     "objective_curve",
     "plot_angular_component",
@@ -56,8 +62,11 @@ __all__ = [
     "plot_objective",
     "plot_occupancy",
     "require_matplotlib",
+    "robot_paths",
     "snapshot",
     "time_optimal_curve",
+    "world_outside",
+    "world_rgba",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -67,6 +76,19 @@ Source = Union[_core.Simulation, _core.RunResult]
 STATE_COLOURS = ("#c8c8c8", "#ffffff", "#ffffff", "#e6550d")
 #: Colours of a map's cell states 0 unknown, 1 free, 2 obstacle (:func:`plot_occupancy`).
 MAP_COLOURS = ("#9a9a9a", "#ffffff", "#000000")
+#: Colours of a world with walls (:func:`plot_map`, :func:`world_rgba`): cells outside the
+#: world (a map's unknown cells, a region's outside), unknown, known free, known wall,
+#: frontier, and (``truth=True``) a wall of the truth not yet seen.
+WORLD_COLOURS = {
+    "outside": "#ffffff",
+    "unknown": "#c8c8c8",
+    "free": "#ffffff",
+    "wall": "#262626",
+    "frontier": "#e6550d",
+    "hidden_wall": "#a0a0a0",
+}
+#: Opacity of the robots' cells over known free space (half of it over unknown space).
+CELL_ALPHA = 0.4
 ROBOT_COLOURS = (
     "#1f77b4",
     "#2ca02c",
@@ -130,10 +152,33 @@ class Snapshot:
     #: ``phi(q) * res²`` of each frontier cell, where given (None: computed from the
     #: scenario's density, as the figures of ``reproduce`` were made).
     weights: FloatArray | None = None
+    #: The ground truth (1 ground to explore, 2 obstacle), where taken.
+    truth: npt.NDArray[np.uint8] | None = None
+    #: ``Simulation.paths()``, where taken: every cell's owner (-1: a known obstacle), the
+    #: owner's path length (inf: no path) and first waypoint, shapes (ny, nx), (ny, nx) and
+    #: (ny, nx, 2).
+    owners: npt.NDArray[np.int64] | None = None
+    lengths: FloatArray | None = None
+    waypoints: FloatArray | None = None
+    #: The cells outside the world (ny, nx): a map's unknown cells, the outside of a region;
+    #: known obstacles from the start (:func:`world_outside`). None: not taken.
+    outside: npt.NDArray[np.bool_] | None = None
 
     @staticmethod
-    def of_simulation(sim: _core.Simulation) -> Snapshot:
-        """The current state of ``sim``."""
+    def of_simulation(
+        sim: _core.Simulation,
+        paths: bool | None = None,
+        outside: npt.NDArray[np.bool_] | None = None,
+    ) -> Snapshot:
+        """The current state of ``sim``. ``paths``: take ``sim.paths()`` too (None: for
+        geodesic cells, whose figures fill the cells and draw the paths); ``outside``: the
+        scenario's :func:`world_outside`, when already known (computed for a world with
+        walls otherwise)."""
+        sc = sim.scenario
+        take_paths = sc.partition == "geodesic" if paths is None else bool(paths)
+        cell_paths = sim.paths() if take_paths else None
+        if outside is None and has_walls(sc):
+            outside = world_outside(sc)
         return Snapshot(
             scenario=sim.scenario,
             iteration=sim.iteration,
@@ -148,6 +193,11 @@ class Snapshot:
             frontier_owners=sim.frontier_owners,
             explored_fraction=sim.explored_fraction,
             trajectories=sim.result().positions,
+            truth=sim.truth,
+            owners=None if cell_paths is None else cell_paths["owners"],
+            lengths=None if cell_paths is None else cell_paths["lengths"],
+            waypoints=None if cell_paths is None else cell_paths["waypoints"],
+            outside=outside,
         )
 
     def frontier_weights(self) -> FloatArray:
@@ -159,15 +209,18 @@ class Snapshot:
         return phi * self.resolution**2
 
 
-def snapshot(source: Source, iteration: int | None = None) -> Snapshot:
-    """The state of a Simulation now, or of a RunResult at ``iteration`` (None: the last)."""
+def snapshot(
+    source: Source, iteration: int | None = None, *, paths: bool | None = None
+) -> Snapshot:
+    """The state of a Simulation now, or of a RunResult at ``iteration`` (None: the last);
+    ``paths`` as in :meth:`Snapshot.of_simulation`."""
     if isinstance(source, _core.Simulation):
         if iteration is not None and iteration != source.iteration:
             raise InputError(
                 f"iteration: a Simulation is at iteration {source.iteration}, got {iteration}; "
                 "pass its RunResult (sim.result()) to look back"
             )
-        return Snapshot.of_simulation(source)
+        return Snapshot.of_simulation(source, paths)
     last = source.iterations
     k = last if iteration is None else int(iteration)
     if not 0 <= k <= last:
@@ -180,7 +233,7 @@ def snapshot(source: Source, iteration: int | None = None) -> Snapshot:
             f"iteration: rerunning the result's scenario does not reach the recorded state of "
             f"iteration {k} (a result from another version of the engine?)"
         )
-    return Snapshot.of_simulation(sim)
+    return Snapshot.of_simulation(sim, paths)
 
 
 def density_at(
@@ -443,6 +496,116 @@ def plot_angular_component(thetas: Sequence[float] = (0.5, 2.0), ax: Axes | None
 # --------------------------------------------------------------------------------------------
 
 
+def has_walls(scenario: _core.Scenario) -> bool:
+    """Whether the scenario explores a world with walls: a map, or obstacles in its region."""
+    return scenario.map is not None or bool(scenario.obstacles)
+
+
+def world_outside(scenario: _core.Scenario) -> npt.NDArray[np.bool_]:
+    """The cells outside the world the scenario explores, (ny, nx): a map's unknown cells,
+    or the cells whose centre lies outside the region (``docs/maps.md``: the robots know
+    them as obstacles from the start; they are no ground and no wall to draw)."""
+    ny, nx = scenario.grid_shape
+    m = scenario.map
+    if m is not None and m.shape == (ny, nx):
+        return np.asarray(m.states == _UNKNOWN)
+    ox, oy = _core.Simulation(scenario).origin
+    res = scenario.resolution
+    xs = ox + res * (np.arange(nx) + 0.5)
+    ys = oy + res * (np.arange(ny) + 0.5)
+    gx, gy = np.meshgrid(xs, ys)
+    region = _counter_clockwise(np.asarray(scenario.region, dtype=float))
+    inside = _core.region_contains(region, np.column_stack([gx.ravel(), gy.ravel()]))
+    return np.asarray(~inside.reshape(ny, nx))
+
+
+_UNKNOWN, _FREE, _OBSTACLE, _FRONTIER = 0, 1, 2, 3
+
+
+def _rgba(colour: str, alpha: float = 1.0) -> npt.NDArray[np.uint8]:
+    """A ``#rrggbb`` colour as RGBA bytes."""
+    c = colour.lstrip("#")
+    rgb = [int(c[k : k + 2], 16) for k in (0, 2, 4)]
+    return np.array([*rgb, round(255 * alpha)], dtype=np.uint8)
+
+
+def world_rgba(snap: Snapshot, truth: bool = False) -> npt.NDArray[np.uint8]:
+    """The belief of a world with walls as an RGBA image (ny, nx, 4), row 0 the lowest y, in
+    :data:`WORLD_COLOURS`: outside the world, unknown, known free, known wall (an obstacle
+    cell inside the world), frontier; with ``truth``, the truth's walls not yet seen are drawn
+    faintly over the unknown cells (``hidden_wall``)."""
+    st = snap.states
+    outside = snap.outside if snap.outside is not None else np.zeros(st.shape, dtype=bool)
+    if outside.shape != st.shape:
+        raise InputError(f"outside: shape {outside.shape} is not the grid's {st.shape}")
+    img = np.empty((*st.shape, 4), dtype=np.uint8)
+    img[...] = _rgba(WORLD_COLOURS["unknown"])
+    img[st == _FREE] = _rgba(WORLD_COLOURS["free"])
+    img[(st == _OBSTACLE) & ~outside] = _rgba(WORLD_COLOURS["wall"])
+    if truth:
+        if snap.truth is None:
+            raise InputError("truth: this snapshot holds no truth (take it from a Simulation)")
+        hidden = (snap.truth == _OBSTACLE) & ~outside & ((st == _UNKNOWN) | (st == _FRONTIER))
+        img[hidden] = _rgba(WORLD_COLOURS["hidden_wall"])
+    img[st == _FRONTIER] = _rgba(WORLD_COLOURS["frontier"])
+    img[outside & (st == _OBSTACLE)] = _rgba(WORLD_COLOURS["outside"])
+    return img
+
+
+def cells_rgba(snap: Snapshot, alpha: float = CELL_ALPHA) -> npt.NDArray[np.uint8]:
+    """The robots' cells as a translucent RGBA image (ny, nx, 4): each cell a robot owns
+    (``Simulation.paths()["owners"]``) in that robot's colour (:data:`ROBOT_COLOURS`), at
+    opacity ``alpha`` on known free cells and ``alpha / 2`` on unknown ones (geodesic cells
+    reach into unknown space: the freespace assumption); the frontier (it stays orange),
+    obstacles and unowned cells transparent."""
+    if snap.owners is None:
+        raise InputError("cells: this snapshot holds no paths (Snapshot.of_simulation(sim, True))")
+    if not 0.0 <= alpha <= 1.0:
+        raise InputError(f"alpha: must be in [0, 1], got {alpha}")
+    owners = snap.owners
+    img = np.zeros((*owners.shape, 4), dtype=np.uint8)
+    for state, a in ((_FREE, alpha), (_UNKNOWN, alpha / 2)):
+        palette = np.array([_rgba(c, a) for c in ROBOT_COLOURS], dtype=np.uint8)
+        mine = (owners >= 0) & (snap.states == state)
+        img[mine] = palette[owners[mine] % len(ROBOT_COLOURS)]
+    return img
+
+
+def robot_paths(snap: Snapshot) -> list[FloatArray | None]:
+    """Per robot, the path it is on, as a polyline (k, 2): robot -> first waypoint -> the
+    frontier cell it heads for, where that cell is the robot's frontier cell with the largest
+    term of H at the robot's heading (eq. 4-5 on paths, ``docs/algorithm.md`` section 12:
+    ``w_q exp(-alpha²/(2 theta²)) exp(-L²/(2 sigma²))``, alpha the angle between the heading
+    and the first waypoint, L the path length). The waypoint is left out where it is the cell
+    itself (in sight). None for a robot with no frontier cell that a path reaches (it falls
+    back to its centroid, which a snapshot does not hold)."""
+    if snap.lengths is None or snap.waypoints is None:
+        raise InputError("paths: this snapshot holds no paths (Snapshot.of_simulation(sim, True))")
+    sc = snap.scenario
+    lengths = snap.lengths.ravel()
+    waypoints = snap.waypoints.reshape(-1, 2)
+    weights = snap.frontier_weights()
+    idx = np.asarray(snap.frontier_indices, dtype=np.intp)
+    out: list[FloatArray | None] = []
+    for i, p in enumerate(snap.positions):
+        mine = np.flatnonzero(snap.frontier_owners == i)
+        length = lengths[idx[mine]]
+        ok = np.isfinite(length) & (weights[mine] > 0)
+        if not np.any(ok):
+            out.append(None)
+            continue
+        mine, length = mine[ok], length[ok]
+        wp = waypoints[idx[mine]]
+        angle = np.arctan2(wp[:, 1] - p[1], wp[:, 0] - p[0]) - float(snap.headings[i])
+        angle = (angle + math.pi) % (2 * math.pi) - math.pi
+        score = np.log(weights[mine]) - angle**2 / (2 * sc.theta**2) - length**2 / (2 * sc.sigma**2)
+        best = int(np.argmax(score))
+        q, w = snap.frontier[mine[best]], wp[best]
+        corners = [p, q] if np.allclose(w, q) else [p, w, q]
+        out.append(np.array(corners, dtype=float))
+    return out
+
+
 def plot_map(
     source: Source | Snapshot,
     iteration: int | None = None,
@@ -451,6 +614,9 @@ def plot_map(
     states: bool = True,
     grid_lines: bool = False,
     voronoi: bool = True,
+    cells: bool | None = None,
+    paths: bool | None = None,
+    truth: bool = False,
     density: bool = True,
     trajectories: bool = True,
     headings: bool = True,
@@ -458,39 +624,102 @@ def plot_map(
     title: str | None = None,
     density_levels: int = 8,
 ) -> Axes:
-    """The map of one iteration: cell states (grey unknown, white free, orange frontier), the
-    region, Voronoi cells (dashed), density contours (green), trajectories from the start
-    (hollow circle) to now (filled circle, with an arrow along the heading)."""
-    snap = source if isinstance(source, Snapshot) else snapshot(source, iteration)
+    """The map of one iteration: cell states, the region, the robots' cells, density
+    contours (green), trajectories from the start (hollow circle) to now (filled circle,
+    with an arrow along the heading), one colour per robot (:data:`ROBOT_COLOURS`).
+
+    The states: in a world without walls (the paper's) grey unknown, white free, orange
+    frontier (:data:`STATE_COLOURS`), the region's outline in black; in a world with walls
+    (a map, or obstacles in the region) known walls dark, unknown grey, known free white,
+    the frontier orange and the outside of the world white (:data:`WORLD_COLOURS`,
+    :func:`world_rgba`), each an image of the whole grid (one ``imshow``, so a campus of a
+    million cells draws in a fraction of a second).
+
+    Options (the defaults keep the look of the paper's figures):
+
+    - ``voronoi``: the edges of the Voronoi cells, dashed (convex cells; geodesic cells have
+      no polygons).
+    - ``cells``: the robots' cells filled in their colours, translucent, from
+      ``Simulation.paths()["owners"]`` (:func:`cells_rgba`). None: for geodesic cells.
+    - ``paths``: each robot's path to the frontier cell it heads for (:func:`robot_paths`),
+      dotted, with a cross at the cell. None: for geodesic cells.
+    - ``truth``: the truth's walls not yet seen, faintly behind the belief (worlds with walls).
+    - ``states``, ``grid_lines``, ``density``, ``trajectories``, ``headings``, ``vision``
+      (the vision discs): draw these or not; ``title``: None for name, iteration and explored
+      share.
+    """
+    sc = source.scenario
+    geodesic = sc.partition == "geodesic"
+    draw_cells = geodesic if cells is None else bool(cells)
+    draw_paths = geodesic if paths is None else bool(paths)
+    need_paths = draw_cells or draw_paths
+    if isinstance(source, Snapshot):
+        snap = source
+        if need_paths and snap.owners is None:
+            raise InputError(
+                f"{'cells' if draw_cells else 'paths'}: this snapshot holds no paths "
+                "(take it with Snapshot.of_simulation(sim, paths=True))"
+            )
+    else:
+        snap = snapshot(source, iteration, paths=need_paths or None)
     plt = require_matplotlib()
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
-    ax = new_axes(ax, (6.0, 5.0))
-    sc = snap.scenario
+    walls = has_walls(sc)
     region = _counter_clockwise(np.asarray(sc.region, dtype=float))
     ny, nx = snap.states.shape
     ox, oy = snap.origin
     res = snap.resolution
     extent = (ox, ox + nx * res, oy, oy + ny * res)
+    lo, hi = region.min(axis=0), region.max(axis=0)
+    if walls and snap.outside is not None and not np.all(snap.outside):
+        rows = np.flatnonzero(~np.all(snap.outside, axis=1))
+        cols = np.flatnonzero(~np.all(snap.outside, axis=0))
+        lo = np.array([ox + res * cols[0], oy + res * rows[0]])
+        hi = np.array([ox + res * (cols[-1] + 1), oy + res * (rows[-1] + 1)])
+    if ax is None and walls:
+        w, h = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+        ax = new_axes(None, (6.0, min(12.0, max(3.0, 6.0 * h / max(w, 1e-9) + 0.6))))
+    ax = new_axes(ax, (6.0, 5.0))
     if states:
-        cmap = ListedColormap(list(STATE_COLOURS))
-        norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N)
+        if walls:
+            ax.imshow(
+                world_rgba(snap, truth),
+                origin="lower",
+                extent=extent,
+                interpolation="antialiased",
+                zorder=0,
+                gid="states",
+            )
+        else:
+            cmap = ListedColormap(list(STATE_COLOURS))
+            norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N)
+            ax.imshow(
+                snap.states,
+                origin="lower",
+                extent=extent,
+                cmap=cmap,
+                norm=norm,
+                interpolation="nearest",
+                zorder=0,
+            )
+    if draw_cells:
         ax.imshow(
-            snap.states,
+            cells_rgba(snap),
             origin="lower",
             extent=extent,
-            cmap=cmap,
-            norm=norm,
-            interpolation="nearest",
-            zorder=0,
+            interpolation="antialiased" if walls else "nearest",
+            zorder=0.5,
+            gid="cells",
         )
     if grid_lines:
         xs = ox + res * np.arange(nx + 1)
         ys = oy + res * np.arange(ny + 1)
         ax.vlines(xs, extent[2], extent[3], colors="0.85", linewidth=0.3, zorder=1)
         ax.hlines(ys, extent[0], extent[1], colors="0.85", linewidth=0.3, zorder=1)
-    closed = np.vstack([region, region[:1]])
-    ax.plot(closed[:, 0], closed[:, 1], color="black", linewidth=1.2, zorder=4)
+    if sc.map is None:  # a map's rectangle bounds nothing: its walls do
+        closed = np.vstack([region, region[:1]])
+        ax.plot(closed[:, 0], closed[:, 1], color="black", linewidth=1.2, zorder=4)
     if density:
         _density_contours(ax, sc, region, extent, density_levels)
     if voronoi:
@@ -499,6 +728,10 @@ def plot_map(
                 poly = np.vstack([cell, cell[:1]])
                 ax.plot(poly[:, 0], poly[:, 1], color="0.2", linestyle="--", linewidth=0.8)
     n = len(snap.positions)
+    heading_length = 2.0 * sc.speed
+    if walls:  # arrows and markers readable on a large map
+        heading_length = max(heading_length, 0.02 * float(np.max(hi - lo)))
+    routes = robot_paths(snap) if draw_paths else [None] * n
     for i in range(n):
         colour = ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
         if trajectories:
@@ -513,14 +746,27 @@ def plot_map(
                 markersize=6,
                 zorder=6,
             )
+        route = routes[i]
+        if route is not None:
+            ax.plot(
+                route[:, 0],
+                route[:, 1],
+                color=colour,
+                linestyle=":",
+                linewidth=1.2,
+                marker="x",
+                markevery=[len(route) - 1],
+                markersize=5,
+                zorder=6,
+                gid=f"path {i}",
+            )
         x, y = snap.positions[i]
         ax.plot(x, y, "o", color=colour, markersize=6, zorder=7)
         if headings:
-            length = 2.0 * sc.speed
             h = float(snap.headings[i])
             ax.annotate(
                 "",
-                xy=(x + length * math.cos(h), y + length * math.sin(h)),
+                xy=(x + heading_length * math.cos(h), y + heading_length * math.sin(h)),
                 xytext=(x, y),
                 arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.2},
                 zorder=7,
@@ -528,7 +774,6 @@ def plot_map(
         if vision:
             circle = plt.Circle((x, y), sc.vision_radius, fill=False, color=colour, lw=0.6)
             ax.add_patch(circle)
-    lo, hi = region.min(axis=0), region.max(axis=0)
     margin = 0.03 * float(np.max(hi - lo))
     ax.set_xlim(lo[0] - margin, hi[0] + margin)
     ax.set_ylim(lo[1] - margin, hi[1] + margin)
@@ -710,12 +955,16 @@ def animate(
     fps: int = 6,
     max_frames: int = 150,
     dpi: int = 80,
-    figsize: tuple[float, float] = (6.0, 5.0),
+    figsize: tuple[float, float] | None = None,
 ) -> int:
     """Writes a GIF of a run (a result; a simulation: its iterations so far; a scenario: run
     to its end) to ``path``: every iteration, or every n-th so that at most ``max_frames``
     frames are drawn, the last iteration always included. Returns the number of frames. The
-    run is replayed from its scenario, one frame per drawn iteration."""
+    run is replayed from its scenario, one frame per drawn iteration, each drawn by
+    :func:`plot_map` with its defaults (in a world with walls: walls, unknown space, the
+    filled cells and the paths). ``figsize``: None for (6, 5), or the world's proportions
+    in a world with walls. A long run on a large map costs a second run; :class:`GifRecorder`
+    draws the frames while the run goes on instead."""
     plt = require_matplotlib()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
@@ -732,14 +981,15 @@ def animate(
     if frames[-1] != last:
         frames.append(last)
     sim = _core.Simulation(scenario)
-    fig = plt.figure(figsize=figsize)
+    outside = world_outside(scenario) if has_walls(scenario) else None
+    fig = plt.figure(figsize=_frame_size(scenario, outside) if figsize is None else figsize)
     ax = fig.add_subplot(1, 1, 1)
 
     def draw(k: int) -> list[Any]:
         if k > sim.iteration:
             sim.run(max_steps=k - sim.iteration)
         ax.clear()
-        plot_map(Snapshot.of_simulation(sim), ax=ax)
+        plot_map(Snapshot.of_simulation(sim, outside=outside), ax=ax)
         return []
 
     try:
@@ -748,6 +998,111 @@ def animate(
     finally:
         plt.close(fig)
     return len(frames)
+
+
+def _frame_size(
+    scenario: _core.Scenario, outside: npt.NDArray[np.bool_] | None
+) -> tuple[float, float]:
+    """(6, 5) inches, or 6 inches wide in the proportions of a world with walls (the cells
+    inside the world), the height within [3, 12]."""
+    if outside is None or np.all(outside):
+        return (6.0, 5.0)
+    rows = np.flatnonzero(~np.all(outside, axis=1))
+    cols = np.flatnonzero(~np.all(outside, axis=0))
+    h, w = rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1
+    return (6.0, min(12.0, max(3.0, 6.0 * float(h) / float(w) + 0.6)))
+
+
+class GifRecorder:
+    """A GIF drawn while a simulation runs: :meth:`add` draws its current state as the next
+    frame (:func:`plot_map` with ``plot_options``), :meth:`gif` returns the file's bytes. No
+    second run, unlike :func:`animate`; which iterations become frames is the caller's
+    choice (every n-th, say, and the last).
+
+    >>> rec = GifRecorder(dc.Scenario.preset("explore-maze-1"), dpi=50)  # doctest: +SKIP
+    >>> sim = dc.Simulation(rec.scenario)                                 # doctest: +SKIP
+    >>> while not sim.done and sim.iteration < 40:                        # doctest: +SKIP
+    ...     if sim.iteration % 5 == 0:
+    ...         rec.add(sim)
+    ...     sim.step()
+    >>> rec.add(sim); data = rec.gif()                                    # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        scenario: _core.Scenario,
+        *,
+        fps: int = 6,
+        dpi: int = 80,
+        figsize: tuple[float, float] | None = None,
+        **plot_options: Any,
+    ) -> None:
+        require_matplotlib()
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1:
+            raise InputError(f"fps: must be an integer >= 1, got {fps!r}")
+        if isinstance(dpi, bool) or not isinstance(dpi, int) or dpi < 1:
+            raise InputError(f"dpi: must be an integer >= 1, got {dpi!r}")
+        self.scenario = scenario
+        self.outside = world_outside(scenario) if has_walls(scenario) else None
+        self.plot_options = plot_options
+        self.fps = fps
+        self.dpi = dpi
+        size = _frame_size(scenario, self.outside) if figsize is None else figsize
+        # a figure of its own, not pyplot's: nothing to close if the recorder is dropped
+        self._fig = Figure(figsize=size)
+        FigureCanvasAgg(self._fig)
+        self._ax = self._fig.add_subplot(1, 1, 1)
+        self._frames: list[Any] = []
+        self._data: bytes | None = None
+        #: The number of frames added.
+        self.frames = 0
+
+    def add(self, source: _core.Simulation | Snapshot) -> None:
+        """Draws ``source`` (a simulation of the recorder's scenario, or a snapshot of one)
+        as the next frame, as matplotlib's PillowWriter grabs one (an RGBA frame)."""
+        import io
+
+        from PIL import Image
+
+        if self._data is not None:
+            raise InputError("source: the GIF is finished; start a new GifRecorder")
+        snap = (
+            source
+            if isinstance(source, Snapshot)
+            else Snapshot.of_simulation(source, outside=self.outside)
+        )
+        self._ax.clear()
+        plot_map(snap, ax=self._ax, **self.plot_options)
+        buf = io.BytesIO()
+        self._fig.savefig(buf, format="rgba", dpi=self.dpi)
+        w, h = (round(v * self.dpi) for v in self._fig.get_size_inches())
+        self._frames.append(Image.frombuffer("RGBA", (w, h), buf.getvalue(), "raw", "RGBA", 0, 1))
+        self.frames += 1
+
+    def gif(self) -> bytes:
+        """The GIF of the frames added so far (at least one), looping; afterwards the
+        recorder takes no more frames."""
+        import io
+
+        if self._data is None:
+            if not self._frames:
+                raise InputError("frames: no frame was added")
+            buf = io.BytesIO()
+            first, *rest = self._frames
+            first.save(
+                buf,
+                format="GIF",
+                save_all=True,
+                append_images=rest,
+                duration=int(1000 / self.fps),
+                loop=0,
+            )
+            self._data = buf.getvalue()
+            self._frames = []
+        return self._data
 
 
 def gif_bytes(source: _core.RunResult | _core.Simulation | _core.Scenario, **kwargs: Any) -> bytes:
