@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import discoverage as dc
@@ -249,3 +250,56 @@ def test_ctrl_c_after_the_results_were_written_does_not_say_nothing_was_written(
     assert "interrupted after the results were written whole" in err
     assert "nothing was written" not in err
     assert sorted(p.name for p in out.iterdir()) == sorted(cli.OUTPUT_FILES)
+
+
+def test_run_plot_and_gif_on_a_map_scenario_file_draw_its_walls_and_cells(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("matplotlib")
+    from PIL import Image
+
+    from discoverage import plot
+
+    maze = dc.Scenario.preset("explore-maze-1").replace(name="maze")
+    text = maze.to_toml()
+    assert 'map = "maze-1"' in text
+    (tmp_path / "maze.toml").write_text(text)
+    out = tmp_path / "maze"
+    args = ["run", str(tmp_path / "maze.toml"), "--out", str(out), "--max-iterations", "2"]
+    assert cli.main([*args, "--plot", "--gif"]) == 0
+    assert "run.png, run.gif" in capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [*cli.OUTPUT_FILES, "run.png", "run.gif"]
+    )
+    with Image.open(out / "run.gif") as im:
+        assert im.n_frames == 3  # iterations 0, 1, 2
+        assert im.size == (480, 528)  # 6 x 6.6 inches at 80 dpi: the maze is square
+    with Image.open(out / "run.png") as im:
+        assert im.format == "PNG"
+        rgb = np.asarray(im.convert("RGB")).reshape(-1, 3).astype(int)
+
+    def share(colour: str) -> float:
+        c = np.array([int(colour[k : k + 2], 16) for k in (1, 3, 5)])
+        return float(np.mean(np.abs(rgb - c).sum(axis=1) < 12))
+
+    assert share(plot.WORLD_COLOURS["wall"]) > 0.001  # the walls seen so far
+    assert share(plot.WORLD_COLOURS["frontier"]) > 0.0005
+    sim = dc.Simulation(maze)
+    sim.run(max_steps=2)
+    owners = sim.paths()["owners"][sim.states == 0]
+    biggest = int(np.bincount(owners[owners >= 0]).argmax())
+    tinted = plot.ROBOT_COLOURS[biggest]  # its cell over unknown space: grey under its colour
+    c = np.array([int(tinted[k : k + 2], 16) for k in (1, 3, 5)])
+    grey = np.array([0xC8] * 3)
+    a = plot.CELL_ALPHA / 2
+    assert float(np.mean(np.abs(rgb - (a * c + (1 - a) * grey)).sum(axis=1) < 12)) > 0.01
+    assert cli.main([*args, "--plot"]) == 2  # refuses to overwrite run.png
+    assert "run.png" in capsys.readouterr().err
+
+
+def test_run_help_names_the_figure_options(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--plot" in text and "run.png" in text and "walls, unknown space" in text
+    assert "map = ..." in text

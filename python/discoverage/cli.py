@@ -127,12 +127,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     if changes:
         scenario = scenario.replace(**changes)
     out = Path(args.out)
-    names = [*OUTPUT_FILES, *(["run.gif"] if args.gif else [])]
+    names = [*OUTPUT_FILES, *(["run.png"] if args.plot else []), *(["run.gif"] if args.gif else [])]
     refuse_overwrite(out, names, args.force)  # before the run, not after it
-    if args.gif:
+    if args.gif or args.plot:
         _plot_backend()
-    result = _core.Simulation(scenario).run()
+    sim = _core.Simulation(scenario)
+    result = sim.run()
     files: dict[str, str | bytes] = dict(result_files(result))
+    if args.plot:
+        from matplotlib.figure import Figure
+
+        from discoverage import plot
+
+        fig = plot.plot_map(sim).figure  # the last state: no second run
+        assert isinstance(fig, Figure)  # the axes of a new figure of their own
+        files["run.png"] = plot.figure_png(fig)
     if args.gif:
         from discoverage import plot
 
@@ -345,9 +354,10 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser(
         "run",
         help="run a scenario and write its results",
-        description="Run a preset or a TOML scenario file to its end and write summary.json, "
-        "iterations.csv (one row per iteration), trajectories.csv (one row per robot and "
-        "iteration) and scenario.toml into --out.",
+        description="Run a preset or a TOML scenario file (convex, or on a map: `map = ...` "
+        "or `obstacles = ...`) to its end and write summary.json, iterations.csv (one row "
+        "per iteration), trajectories.csv (one row per robot and iteration) and scenario.toml "
+        "into --out; with --plot also run.png, with --gif run.gif.",
     )
     run.add_argument(
         "scenario",
@@ -365,9 +375,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--force", action="store_true", help="overwrite results already in --out")
     run.add_argument(
+        "--plot",
+        action="store_true",
+        help="also write run.png, the last state: cells, frontier, trajectories; on a map "
+        "also walls, unknown space, the filled cells and the paths (needs discoverage[plot])",
+    )
+    run.add_argument(
         "--gif",
         action="store_true",
-        help="also write run.gif, an animation of the run (needs discoverage[plot])",
+        help="also write run.gif, an animation of the run, replayed after it (at most 150 "
+        "frames; needs discoverage[plot])",
     )
     run.add_argument(
         "--fps", type=checks.POSITIVE.argument, default=6, help="frames per second of the GIF"
