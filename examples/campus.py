@@ -5,9 +5,10 @@ The preset ``explore-campus``: MRPT's laser map of the Malaga university buildin
 Runs ``--iterations`` iterations (or to the end of the run, if sooner) and writes into
 ``--out``:
 
-- ``campus.png``: the last state: walls (dark), unknown space (grey), known free space
-  (white), the frontier (orange), each robot's cell filled in its colour, its trail from the
-  start and its path to the frontier cell it heads for (``discoverage.plot.plot_map``);
+- ``campus.png``: the last state: walls seen (dark), the walls not yet seen (faintly, from
+  the truth: the building's plan), unknown space (grey), known free space (white), the
+  frontier (orange), each robot's cell filled in its colour, its trail from the start and
+  its path to the frontier cell it heads for (``discoverage.plot.plot_map``);
 - ``campus.gif``: an animation of the run, at most ``--frames`` frames (every n-th
   iteration and the last), drawn while the run goes on (``discoverage.plot.GifRecorder``).
 
@@ -79,7 +80,7 @@ def explore(args: argparse.Namespace) -> dict[str, bytes]:
     scenario = scenario.replace(max_iterations=min(args.iterations, scenario.max_iterations))
     last = scenario.max_iterations
     stride = max(1, math.ceil(last / (args.frames - 1)))
-    recorder = plot.GifRecorder(scenario, fps=args.fps, dpi=args.gif_dpi)
+    recorder = plot.GifRecorder(scenario, fps=args.fps, dpi=args.gif_dpi, truth=True)
     sim = dc.Simulation(scenario)
     start = time.perf_counter()
     recorder.add(sim)
@@ -94,7 +95,7 @@ def explore(args: argparse.Namespace) -> dict[str, bytes]:
                 file=sys.stderr,
             )
     gif = recorder.gif()
-    fig = plot.plot_map(sim).figure
+    fig = plot.plot_map(sim, truth=True).figure
     assert isinstance(fig, Figure)  # the axes of a new figure of their own
     png = plot.figure_png(fig, dpi=args.dpi)
     args.seconds = time.perf_counter() - start
