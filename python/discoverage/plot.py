@@ -661,7 +661,7 @@ def plot_map(
                 "(take it with Snapshot.of_simulation(sim, paths=True))"
             )
     else:
-        snap = snapshot(source, iteration, paths=need_paths or None)
+        snap = snapshot(source, iteration, paths=need_paths)
     plt = require_matplotlib()
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
