@@ -15,8 +15,8 @@ Runs ``--iterations`` iterations (or to the end of the run, if sooner) and write
 Both are written atomically (``discoverage.atomic``: both or neither; an earlier run's
 files only with ``--force``). Needs ``discoverage[plot]``::
 
-    python examples/campus.py --out out/campus
-    python examples/campus.py --preset explore-maze-1 --iterations 100 --out out/maze
+    python examples/campus.py --out out/campus                  # 8 iterations, 45 s
+    python examples/campus.py --preset explore-maze-1 --iterations 300 --out out/maze
 """
 
 from __future__ import annotations
@@ -47,8 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--iterations",
         type=checks.POSITIVE.argument,
-        default=200,
-        help="iterations to run at most (default 200; the run may end sooner)",
+        default=8,
+        help="iterations to run at most (default 8, under a minute: on the campus the "
+        "geodesic cells after iteration 9 take about 19 minutes to compute, see README)",
     )
     parser.add_argument("--out", required=True, type=checks.output_path, help="output folder")
     parser.add_argument(
