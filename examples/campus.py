@@ -15,7 +15,7 @@ Runs ``--iterations`` iterations (or to the end of the run, if sooner) and write
 Both are written atomically (``discoverage.atomic``: both or neither; an earlier run's
 files only with ``--force``). Needs ``discoverage[plot]``::
 
-    python examples/campus.py --out out/campus                  # 8 iterations, 45 s
+    python examples/campus.py --out out/campus                  # 8 iterations, 20-45 s
     python examples/campus.py --preset explore-maze-1 --iterations 300 --out out/maze
 """
 
