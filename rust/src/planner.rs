@@ -4,7 +4,8 @@
 //! their cells) and gives one [`Action`] per robot: a heading to drive along, or a point to
 //! drive toward. The motion law ([`crate::motion`]) turns actions into moves the same way
 //! for every planner. DisCoverage ([`crate::controller::DisCoverage`]) and centroidal
-//! coverage ([`Lloyd`]) are the built-in planners; a program can bring its own.
+//! coverage ([`Lloyd`]) live here and in `controller`; the baselines of issue 11 are in
+//! [`crate::planners`]; a program can bring its own.
 
 use crate::density::Density;
 use crate::error::Result;
@@ -86,6 +87,15 @@ pub trait Planner: Send + Sync {
     /// An error (a planner backed by something outside, such as a Python callback, that
     /// failed) ends the iteration before any robot moves.
     fn plan(&mut self, view: &View<'_>, actions: &mut Vec<Action>) -> Result<()>;
+
+    /// Whether the harness holds this planner's robots in their own cells where the
+    /// scenario asks for it (`stay_in_cell`). True by default: the planners built on the
+    /// partition (DisCoverage, Lloyd, voronoi-frontier, a program's own). Planners whose
+    /// robots go their own way answer false ([`crate::planners`]: nearest-frontier,
+    /// utility, random-walk); walls and unknown cells stop every robot either way.
+    fn keeps_cells(&self) -> bool {
+        true
+    }
 }
 
 /// Centroidal coverage (Lloyd's algorithm, Cortés et al.): every robot drives toward the

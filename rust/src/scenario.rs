@@ -47,6 +47,7 @@ use crate::density::Density;
 use crate::error::{Error, Result};
 use crate::geometry::{ConvexRegion, Vec2};
 use crate::grid::{GridSpec, Neighbourhood};
+use crate::planners::{PlannerKind, PlannerParams};
 use crate::random::SplitMix64;
 pub use walls::{CellKind, MapSource, PathSpace, ScenarioMap, SensorKind};
 
@@ -98,6 +99,10 @@ pub struct Scenario {
     pub partition: Option<CellKind>,
     /// Where geodesic paths run.
     pub paths: PathSpace,
+    /// The planner that decides (`docs/planners.md`).
+    pub planner: PlannerKind,
+    /// Every planner's parameters.
+    pub planner_params: PlannerParams,
 }
 
 /// The preset names, with a line saying what each is.
@@ -317,6 +322,8 @@ impl Scenario {
             sensor: None,
             partition: None,
             paths: PathSpace::Freespace,
+            planner: PlannerKind::DisCoverage,
+            planner_params: PlannerParams::default(),
         }
     }
 
@@ -437,6 +444,7 @@ impl Scenario {
         let region = ConvexRegion::new(&self.region)?;
         positive("vision_radius", self.vision_radius)?;
         self.controller.validate()?;
+        self.planner_params.validate()?;
         let spec = match &self.map {
             None => GridSpec::covering(&region, self.resolution)?,
             Some(m) => self.validate_map(m)?,
@@ -804,6 +812,8 @@ impl Scenario {
             sensor,
             partition,
             paths,
+            planner,
+            planner_params,
         } = self;
         let ControllerParams {
             theta,
@@ -861,6 +871,21 @@ impl Scenario {
         sensor.hash(state);
         partition.hash(state);
         paths.hash(state);
+        planner.hash(state);
+        let PlannerParams {
+            nearest_frontier: nf,
+            utility,
+            random_walk: rw,
+        } = planner_params;
+        for x in [
+            nf.potential_scale,
+            nf.gain_scale,
+            nf.min_frontier_size,
+            utility.beta,
+        ] {
+            f(x).hash(state);
+        }
+        (nf.progress_iterations, rw.seed, rw.min_hold, rw.max_hold).hash(state);
         if let Some(m) = map {
             match &m.source {
                 MapSource::Builtin(name) => ("builtin", name).hash(state),
@@ -982,6 +1007,8 @@ impl PartialEq for Scenario {
             sensor,
             partition,
             paths,
+            planner,
+            planner_params,
         } = self;
         let same_region = *region == other.region || self.corners_ccw() == other.corners_ccw();
         same_region
@@ -998,6 +1025,8 @@ impl PartialEq for Scenario {
             && *sensor == other.sensor
             && *partition == other.partition
             && *paths == other.paths
+            && *planner == other.planner
+            && *planner_params == other.planner_params
     }
 }
 

@@ -13,7 +13,7 @@
 //! [`Simulation::apply`] runs the same iteration with actions given from outside (a Python
 //! policy, a learning agent) instead of the planner's.
 
-use crate::controller::{Decision, DisCoverage};
+use crate::controller::Decision;
 use crate::error::{Error, Result};
 use crate::geometry::{ConvexRegion, Vec2};
 use crate::grid::{GridMap, GridSpec, Neighbourhood};
@@ -60,8 +60,8 @@ pub struct PhaseTimes {
 }
 
 /// The parts of a simulation that a program may bring instead of the scenario's: `None`
-/// keeps the scenario's (DisCoverage, the ideal disc of the vision radius, the convex
-/// Voronoi partition of the region).
+/// keeps the scenario's (its `planner`, DisCoverage by default; the ideal disc of the
+/// vision radius; the convex Voronoi partition of the region).
 #[derive(Default)]
 pub struct Parts {
     /// The planner.
@@ -178,8 +178,12 @@ impl Simulation {
         params.validate()?;
         let planner: Box<dyn Planner> = match parts.planner {
             Some(p) => p,
-            None => Box::new(DisCoverage::new(params.clone())?),
+            None => crate::planners::build(scenario)?,
         };
+        // A planner whose robots go their own way is not held in cells
+        // ([`Planner::keeps_cells`], `docs/planners.md`).
+        let mut limits = params.motion_limits();
+        limits.stay_in_cell &= planner.keeps_cells();
         let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| default_sensor(scenario));
         let partition = match parts.partition {
             Some(p) => p,
@@ -195,7 +199,7 @@ impl Simulation {
             planner,
             sensor,
             speed: params.speed,
-            limits: params.motion_limits(),
+            limits,
             partition_fresh: false,
             actions: Vec::new(),
             last_decision: None,

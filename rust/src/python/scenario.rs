@@ -278,6 +278,19 @@ impl PyScenario {
     fn robot_radius(&self) -> f64 {
         self.inner.controller.robot_radius
     }
+    /// The planner that decides (`docs/planners.md`).
+    #[getter]
+    fn planner(&self) -> &'static str {
+        self.inner.planner.name()
+    }
+    /// Every planner's parameters: one dict per planner that has any.
+    #[getter]
+    fn planner_params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        super::schema::value_to_py(
+            py,
+            &crate::scenario::schema::planner_params_value(&self.inner.planner_params),
+        )
+    }
     #[getter]
     fn max_iterations(&self) -> u64 {
         self.inner.max_iterations

@@ -8,7 +8,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::planner::{Lloyd, Planner};
+use crate::planner::Planner;
+use crate::planners::{self, PlannerKind};
 use crate::scenario::Scenario;
 use crate::simulation::{EndReason, History, Parts, Simulation, Summary};
 
@@ -27,11 +28,13 @@ pub(crate) const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 
 #[pymethods]
 impl PySimulation {
-    /// A run of `scenario`, decided by `planner`: "discoverage" (the paper's method) or
-    /// "lloyd" (centroidal coverage alone, DisCoverage's fallback as a planner of its own).
+    /// A run of `scenario`, decided by its own planner (the scenario key `planner`), or by
+    /// `planner` when given: "discoverage", "nearest-frontier", "utility",
+    /// "voronoi-frontier", "lloyd" or "random-walk" (`docs/planners.md`), with the
+    /// scenario's `planner_params`.
     #[new]
-    #[pyo3(signature = (scenario, *, planner="discoverage"))]
-    fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>, planner: &str) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, *, planner=None))]
+    fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>, planner: Option<&str>) -> PyResult<Self> {
         // A preset's name stands for the preset.
         let s = if let Ok(name) = scenario.extract::<String>() {
             Scenario::preset(&name).or_raise(py)?
@@ -44,14 +47,10 @@ impl PySimulation {
             )));
         };
         let planner: Option<Box<dyn Planner>> = match planner {
-            "discoverage" => None,
-            "lloyd" => Some(Box::new(Lloyd)),
-            other => {
-                return Err(param_error(
-                    py,
-                    "planner",
-                    format!("must be \"discoverage\" or \"lloyd\", got {other:?}"),
-                ))
+            None => None,
+            Some(name) => {
+                let kind = PlannerKind::from_name(name).or_raise(py)?;
+                Some(planners::build_kind(&s, kind).or_raise(py)?)
             }
         };
         let parts = Parts {

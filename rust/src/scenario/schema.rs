@@ -30,6 +30,9 @@ use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::grid::Neighbourhood;
 use crate::objective::HeadingMode;
+use crate::planners::{
+    NearestFrontierParams, PlannerKind, PlannerParams, RandomWalkParams, UtilityParams,
+};
 
 /// Reads a scenario document from a serde deserializer (a TOML document, a Python dict) and
 /// validates it. `describe` renders the deserializer's own error: its message, and where in
@@ -164,6 +167,150 @@ mod default {
     pub(super) fn heading() -> f64 {
         DEFAULT_HEADING
     }
+    pub(super) fn planner() -> String {
+        paper().planner
+    }
+    pub(super) fn planner_params() -> PlannerParamsFile {
+        paper().planner_params
+    }
+    // The planners' own keys, each from its planner's `Default`.
+    pub(super) fn nearest_frontier() -> NearestFrontierFile {
+        NearestFrontierFile::of(&NearestFrontierParams::default())
+    }
+    pub(super) fn potential_scale() -> f64 {
+        nearest_frontier().potential_scale
+    }
+    pub(super) fn gain_scale() -> f64 {
+        nearest_frontier().gain_scale
+    }
+    pub(super) fn min_frontier_size() -> f64 {
+        nearest_frontier().min_frontier_size
+    }
+    pub(super) fn progress_iterations() -> u64 {
+        nearest_frontier().progress_iterations
+    }
+    pub(super) fn utility() -> UtilityFile {
+        UtilityFile::of(&UtilityParams::default())
+    }
+    pub(super) fn beta() -> f64 {
+        utility().beta
+    }
+    pub(super) fn random_walk() -> RandomWalkFile {
+        RandomWalkFile::of(&RandomWalkParams::default())
+    }
+    pub(super) fn seed() -> u64 {
+        random_walk().seed
+    }
+    pub(super) fn min_hold() -> u64 {
+        random_walk().min_hold
+    }
+    pub(super) fn max_hold() -> u64 {
+        random_walk().max_hold
+    }
+}
+
+/// `planner_params`: one table per planner that has parameters, keyed by its name.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PlannerParamsFile {
+    #[serde(rename = "nearest-frontier", default = "default::nearest_frontier")]
+    nearest_frontier: NearestFrontierFile,
+    #[serde(default = "default::utility")]
+    utility: UtilityFile,
+    #[serde(rename = "random-walk", default = "default::random_walk")]
+    random_walk: RandomWalkFile,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct NearestFrontierFile {
+    #[serde(default = "default::potential_scale")]
+    potential_scale: f64,
+    #[serde(default = "default::gain_scale")]
+    gain_scale: f64,
+    #[serde(default = "default::min_frontier_size")]
+    min_frontier_size: f64,
+    #[serde(default = "default::progress_iterations")]
+    progress_iterations: u64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct UtilityFile {
+    #[serde(default = "default::beta")]
+    beta: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RandomWalkFile {
+    #[serde(default = "default::seed")]
+    seed: u64,
+    #[serde(default = "default::min_hold")]
+    min_hold: u64,
+    #[serde(default = "default::max_hold")]
+    max_hold: u64,
+}
+
+impl NearestFrontierFile {
+    fn of(p: &NearestFrontierParams) -> Self {
+        NearestFrontierFile {
+            potential_scale: p.potential_scale,
+            gain_scale: p.gain_scale,
+            min_frontier_size: p.min_frontier_size,
+            progress_iterations: p.progress_iterations,
+        }
+    }
+}
+
+impl UtilityFile {
+    fn of(p: &UtilityParams) -> Self {
+        UtilityFile { beta: p.beta }
+    }
+}
+
+impl RandomWalkFile {
+    fn of(p: &RandomWalkParams) -> Self {
+        RandomWalkFile {
+            seed: p.seed,
+            min_hold: p.min_hold,
+            max_hold: p.max_hold,
+        }
+    }
+}
+
+impl PlannerParamsFile {
+    fn of(p: &PlannerParams) -> Self {
+        PlannerParamsFile {
+            nearest_frontier: NearestFrontierFile::of(&p.nearest_frontier),
+            utility: UtilityFile::of(&p.utility),
+            random_walk: RandomWalkFile::of(&p.random_walk),
+        }
+    }
+
+    fn params(&self) -> PlannerParams {
+        let (nf, u, rw) = (&self.nearest_frontier, &self.utility, &self.random_walk);
+        PlannerParams {
+            nearest_frontier: NearestFrontierParams {
+                potential_scale: nf.potential_scale,
+                gain_scale: nf.gain_scale,
+                min_frontier_size: nf.min_frontier_size,
+                progress_iterations: nf.progress_iterations,
+            },
+            utility: UtilityParams { beta: u.beta },
+            random_walk: RandomWalkParams {
+                seed: rw.seed,
+                min_hold: rw.min_hold,
+                max_hold: rw.max_hold,
+            },
+        }
+    }
+}
+
+/// The planners' parameters in their document form (the Python `planner_params`).
+pub fn planner_params_value(p: &PlannerParams) -> toml::Value {
+    toml::Value::try_from(PlannerParamsFile::of(p))
+        .unwrap_or_else(|_| toml::Value::Table(Default::default()))
 }
 
 /// A scenario document. Field order is the order `to_toml` writes (plain values before the
@@ -199,6 +346,8 @@ struct ScenarioFile {
     max_iterations: u64,
     #[serde(default = "default::stall_iterations")]
     stall_iterations: u64,
+    #[serde(default = "default::planner")]
+    planner: String,
     /// Replaces every robot's heading (never written: the robots carry theirs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     headings: Option<Vec<f64>>,
@@ -214,6 +363,8 @@ struct ScenarioFile {
     obstacles: Option<Vec<Vec<Pair>>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     map: Option<MapFile>,
+    #[serde(default = "default::planner_params")]
+    planner_params: PlannerParamsFile,
     #[serde(default = "default::density")]
     density: DensityFile,
     robots: Vec<RobotEntry>,
@@ -321,6 +472,8 @@ impl ScenarioFile {
             sensor,
             partition,
             paths,
+            planner: PlannerKind::from_name(&self.planner)?,
+            planner_params: self.planner_params.params(),
         })
     }
 
@@ -360,6 +513,8 @@ impl ScenarioFile {
             robot_radius: c.robot_radius,
             max_iterations: s.max_iterations,
             stall_iterations: s.stall_iterations,
+            planner: s.planner.name().to_string(),
+            planner_params: PlannerParamsFile::of(&s.planner_params),
             headings: None,
             density: DensityFile(density),
             robots: robots
