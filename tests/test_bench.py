@@ -42,6 +42,9 @@ TINY = bench.Settings(
     batch_runs=2,
     batch_repeats=1,
     memory_grids=(64, 96),
+    planners_grid=64,
+    planners_robots=5,
+    planners_iterations=2,
 )
 
 
@@ -152,6 +155,7 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "Voronoi partition",
         "batch of",
         "peak memory",
+        "planners: one decision",
     ):
         assert heading in table
     assert "target" not in table and "NOT MET" not in table
@@ -235,3 +239,27 @@ def test_run_signatures_tell_apart_runs_that_differ_anywhere() -> None:
     assert a != swapped
     # Same iteration count, different positions: still told apart.
     assert a[0][0] == swapped[0][0] and a[0][1] != swapped[0][1]
+
+
+def test_planners_section_times_every_planner_against_discoverage(
+    tiny_report: dict[str, Any],
+) -> None:
+    pl = tiny_report["results"]["planners"]
+    assert (pl["grid"], pl["robots"]) == (64, 5)
+    assert "obstacle-free" in pl["map"]
+    assert pl["explored_fraction"] >= 0.2
+    assert tuple(pl["planners"]) == bench.PLANNERS
+    assert set(bench.PLANNERS) == {
+        "discoverage",
+        "nearest-frontier",
+        "utility",
+        "voronoi-frontier",
+        "lloyd",
+        "random-walk",
+    }
+    for name, e in pl["planners"].items():
+        assert len(e["raw_s"]) == 2, name
+        assert e["decide_s"] == statistics.median(e["raw_s"]), name
+        assert e["ratio"] == e["decide_s"] / pl["planners"]["discoverage"]["decide_s"], name
+        assert e["frontier_cells"] > 0, name
+    assert pl["planners"]["discoverage"]["ratio"] == 1.0

@@ -76,6 +76,19 @@ MISTAKES = [
     ({"robots": [[5.0, 5.0]], "headings": [0.1, 0.2]}, "headings", "2 entries for 1 robots"),
     ({"region": [[0, 0], [1, 0, 2], [0, 1]]}, "region", "shape (k, 2)"),
     ({"resolution": -0.4}, "resolution", "positive"),
+    ({"planner": "frontier"}, "planner", "nearest-frontier"),
+    ({"planner_params": {"utility": {"betta": 1.0}}}, "planner_params.utility.betta", "unknown"),
+    ({"planner_params": {"tree": {}}}, "planner_params.tree", "unknown field"),
+    (
+        {"planner_params": {"nearest-frontier": {"gain_scale": -1.0}}},
+        "planner_params.nearest-frontier.gain_scale",
+        ">= 0",
+    ),
+    (
+        {"planner_params": {"random-walk": {"min_hold": 0}}},
+        "planner_params.random-walk.min_hold",
+        "at least 1",
+    ),
 ]
 
 
@@ -135,6 +148,17 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
         "robot_radius": 0.0,
         "max_iterations": 1000,
         "stall_iterations": 100,
+        "planner": "discoverage",
+        "planner_params": {
+            "nearest-frontier": {
+                "potential_scale": 3.0,
+                "gain_scale": 1.0,
+                "min_frontier_size": 0.75,
+                "progress_iterations": 30,
+            },
+            "utility": {"beta": 0.1},
+            "random-walk": {"seed": 0, "min_hold": 5, "max_hold": 20},
+        },
         "density": {"kind": "uniform"},
     }
     minimal = {"region": SQUARE, "robots": [[5.0, 5.0]]}

@@ -38,6 +38,9 @@ _HeadingMode = Literal["local", "global"]
 _Sensor = Literal["disc", "line-of-sight"]
 _Partition = Literal["convex", "geodesic"]
 _Paths = Literal["freespace", "known-free"]
+_Planner = Literal[
+    "discoverage", "nearest-frontier", "utility", "voronoi-frontier", "lloyd", "random-walk"
+]
 
 class _CellPaths(TypedDict):
     owners: npt.NDArray[np.int64]
@@ -92,6 +95,8 @@ class Scenario:
         robot_radius: float | None = ...,
         max_iterations: int | None = ...,
         stall_iterations: int | None = ...,
+        planner: _Planner | None = ...,
+        planner_params: Mapping[str, Mapping[str, float | int]] | None = ...,
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
@@ -134,6 +139,8 @@ class Scenario:
         robot_radius: float | None = ...,
         max_iterations: int | None = ...,
         stall_iterations: int | None = ...,
+        planner: _Planner | None = ...,
+        planner_params: Mapping[str, Mapping[str, float | int]] | None = ...,
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
@@ -180,6 +187,10 @@ class Scenario:
     def max_iterations(self) -> int: ...
     @property
     def stall_iterations(self) -> int: ...
+    @property
+    def planner(self) -> _Planner: ...
+    @property
+    def planner_params(self) -> dict[str, dict[str, Any]]: ...
     @property
     def map(self) -> Map | None: ...
     @property
@@ -240,7 +251,7 @@ class Simulation:
         cls,
         scenario: Scenario | str,
         *,
-        planner: Literal["discoverage", "lloyd"] = "discoverage",
+        planner: _Planner | None = None,
     ) -> Simulation: ...
     def step(self) -> _EndReason | None: ...
     def apply(

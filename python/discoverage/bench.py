@@ -76,7 +76,7 @@ FloatArray = npt.NDArray[np.float64]
 PHASES = ("partition", "ownership", "heading", "motion", "sensing")
 
 #: The sections, in the order they run.
-SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory")
+SECTIONS = ("fig7", "scaling", "fixed-frontier", "partition", "batch", "memory", "planners")
 
 #: Cell side of every synthetic scenario, metres (the paper's).
 RESOLUTION = 0.4
@@ -115,6 +115,11 @@ class Settings:
     batch_repeats: int = 11
     # memory: grid sides, one fresh subprocess each.
     memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
+    # planners: one decision of every built-in planner, N robots on a G x G obstacle-free
+    # square at the explored fraction, medians of `planners_iterations` iterations.
+    planners_grid: int = 1024
+    planners_robots: int = 100
+    planners_iterations: int = 5
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -151,6 +156,7 @@ class Settings:
             batch_runs=64,
             batch_repeats=3,
             memory_grids=(1024, 4096),
+            planners_iterations=2,
         )
 
 
@@ -836,6 +842,59 @@ def bench_memory(grids: Sequence[int]) -> dict[str, Any]:
 # ----------------------------------------------------------------------------------------
 
 
+# ----------------------------------------------------------------------------------------
+# Planners: one decision of every built-in planner against DisCoverage's
+# ----------------------------------------------------------------------------------------
+
+#: The built-in planners, DisCoverage (the yardstick) first (docs/planners.md).
+PLANNERS = (
+    "discoverage",
+    "nearest-frontier",
+    "utility",
+    "voronoi-frontier",
+    "lloyd",
+    "random-walk",
+)
+
+
+def bench_planners(
+    grid: int, robots: int, fraction: float, iterations: int, warmup: int = 1, seed: int = 1
+) -> dict[str, Any]:
+    """The decision time (the ``heading`` phase: the planner's ``plan``) of every built-in
+    planner, each from the same start: ``robots`` seeded robots on an obstacle-free
+    ``grid`` x ``grid`` square explored to ``fraction`` as in the scaling section, then
+    ``warmup`` unprofiled and ``iterations`` profiled iterations. ``ratio`` is a planner's
+    median over DisCoverage's."""
+    out: dict[str, Any] = {
+        "grid": grid,
+        "robots": robots,
+        "map": "obstacle-free square (convex cells, straight-line paths)",
+        "target_fraction": fraction,
+        "planners": {},
+    }
+    side = grid * RESOLUTION
+    for name in PLANNERS:
+        _log(f"planners: {name} on {grid}^2 with N={robots}")
+        scenario = _scenario(grid, robots, seed, f"planners-{grid}-{robots}").replace(planner=name)
+        sim = _core.Simulation(scenario)
+        _reveal_to_fraction(sim, fraction, side * side)
+        out["explored_fraction"] = sim.explored_fraction
+        frontier = len(sim.frontier_indices)
+        if warmup > 0:
+            sim.profile(warmup)
+        rows = sim.profile(iterations)
+        decide = [float(x) for x in rows["heading"]]
+        out["planners"][name] = {
+            "decide_s": _median(decide),
+            "raw_s": decide,
+            "frontier_cells": frontier,
+        }
+    base = out["planners"]["discoverage"]["decide_s"]
+    for entry in out["planners"].values():
+        entry["ratio"] = entry["decide_s"] / base if base > 0 else math.nan
+    return out
+
+
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
     """Runs the chosen sections with ``settings``; returns every raw number, by section."""
     results: dict[str, Any] = {}
@@ -886,6 +945,15 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
             )
         elif section == "memory":
             results[section] = bench_memory(settings.memory_grids)
+        elif section == "planners":
+            results[section] = bench_planners(
+                settings.planners_grid,
+                settings.planners_robots,
+                settings.explored_fraction,
+                settings.planners_iterations,
+                settings.warmup_iterations,
+                settings.seed,
+            )
         timings[section] = time.perf_counter() - t0
         others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
     results["section_seconds"] = timings
@@ -1102,6 +1170,20 @@ def render(report: dict[str, Any]) -> str:
                 ],
             )
             lines.append("")
+    if "planners" in results:
+        pl = results["planners"]
+        lines.append(
+            f"planners: one decision at N={pl['robots']} on {pl['grid']}^2, {pl['map']}, "
+            f"explored {100 * pl['explored_fraction']:.0f} % (median ms; ratio to DisCoverage)"
+        )
+        lines += _table(
+            ("planner", "decide", "ratio"),
+            [
+                [name, _ms(e["decide_s"]), f"{e['ratio']:.2f}x"]
+                for name, e in pl["planners"].items()
+            ],
+        )
+        lines.append("")
     return "\n".join(lines) + "\n"
 
 

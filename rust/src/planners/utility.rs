@@ -1,5 +1,5 @@
 //! `utility`: the coordinated greedy assignment of Burgard, Moors, Stachniss and Schneider
-//! ("Coordinated multi-robot exploration", IEEE T-RO 21(3), 2005, Table I): every frontier
+//! ("Coordinated multi-robot exploration", IEEE T-RO 21(3), 2005): every frontier
 //! cell is a target of utility 1; in turn, the robot and target with the largest
 //! `U(t) - beta * V(i, t)` (V the path length, metres) are paired, and the utility of every
 //! target within the sensing range of the one taken drops by the probability that it is
