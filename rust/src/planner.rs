@@ -7,6 +7,8 @@
 //! coverage ([`Lloyd`]) live here and in `controller`; the baselines of issue 11 are in
 //! [`crate::planners`]; a program can bring its own.
 
+use rayon::prelude::*;
+
 use crate::density::Density;
 use crate::error::Result;
 use crate::frontier::FrontierCache;
@@ -106,11 +108,20 @@ pub struct Lloyd;
 
 impl Planner for Lloyd {
     fn plan(&mut self, view: &View<'_>, actions: &mut Vec<Action>) -> Result<()> {
+        let n = view.positions.len();
+        let centroid =
+            |i: usize| Action::Target(view.partition.centroid(i, view.belief, view.density));
         actions.clear();
-        actions.extend(
-            (0..view.positions.len())
-                .map(|i| Action::Target(view.partition.centroid(i, view.belief, view.density))),
-        );
+        // Each centroid sums the robot's own cells: in parallel for many robots (collected
+        // in robot order, so the same actions on any thread count).
+        if n >= crate::partition::PARALLEL_MIN_ROBOTS {
+            (0..n)
+                .into_par_iter()
+                .map(centroid)
+                .collect_into_vec(actions);
+        } else {
+            actions.extend((0..n).map(centroid));
+        }
         Ok(())
     }
 }

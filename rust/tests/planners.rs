@@ -8,6 +8,7 @@ use discoverage::planners::{
     self, NearestFrontier, NearestFrontierParams, RandomWalk, RandomWalkParams, RobotPaths,
     Utility, UtilityParams, VoronoiFrontier,
 };
+use discoverage::scenario::ScenarioMap;
 use discoverage::{
     Action, ConvexRegion, Density, GridMap, GridSpec, Neighbourhood, Planner, PlannerKind,
     RobotStart, Scenario, Simulation, Vec2, View,
@@ -385,13 +386,42 @@ fn walls_run(s: &Scenario, kind: PlannerKind, steps: usize) -> (f64, Vec<Vec<Vec
     )
 }
 
+/// A 12 x 8 m room of 0.4 m cells split by a wall with a door (3 cells), two robots on the
+/// left.
+fn room() -> Scenario {
+    let (nx, ny) = (30, 20);
+    let mut states = vec![FREE; nx * ny];
+    for y in 0..ny {
+        for x in 0..nx {
+            let border = x == 0 || y == 0 || x == nx - 1 || y == ny - 1;
+            let wall = x == 15 && !(8..11).contains(&y);
+            if border || wall {
+                states[y * nx + x] = OBSTACLE;
+            }
+        }
+    }
+    let spec = GridSpec::new(Vec2::zeros(), 0.4, nx, ny).unwrap();
+    let map = discoverage::OccupancyMap::from_states(spec, states).unwrap();
+    let mut s = Scenario::on_map("room", ScenarioMap::inline(map));
+    s.vision_radius = 1.6;
+    s.max_iterations = 120;
+    s.robots = [[1.0, 1.0], [1.0, 6.8]]
+        .iter()
+        .map(|p| RobotStart {
+            position: Vec2::new(p[0], p[1]),
+            heading: 0.0,
+        })
+        .collect();
+    s
+}
+
 #[test]
 fn every_planner_explores_a_map_with_walls_without_entering_one() {
-    let s = Scenario::preset("explore-office-1").unwrap();
+    let s = room();
     let mut fractions = Vec::new();
     for kind in PlannerKind::ALL {
-        let (fraction, positions) = walls_run(&s, kind, 60);
-        let again = walls_run(&s, kind, 60).1;
+        let (fraction, positions) = walls_run(&s, kind, 120);
+        let again = walls_run(&s, kind, 120).1;
         assert_eq!(positions, again, "{}: deterministic", kind.name());
         fractions.push((kind.name(), fraction));
     }
@@ -399,30 +429,21 @@ fn every_planner_explores_a_map_with_walls_without_entering_one() {
     for (name, f) in &fractions {
         assert!(*f > start, "{name}: {f} <= {start}");
     }
-    // The frontier planners explore far more than the random walk.
-    let of = |n: &str| fractions.iter().find(|f| f.0 == n).unwrap().1;
-    for name in [
-        "discoverage",
-        "nearest-frontier",
-        "utility",
-        "voronoi-frontier",
-    ] {
-        assert!(of(name) > of("random-walk"), "{fractions:?}");
+    // The frontier planners get through the door: the right half is explored too.
+    for (name, f) in &fractions[..4] {
+        assert!(*f > 0.9, "{name}: {fractions:?}");
     }
-    eprintln!("explored after 60 iterations: {fractions:?}");
 }
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     // 70 robots: past PARALLEL_MIN_ROBOTS, so the planners decide in parallel.
-    let s = Scenario::preset("explore-office-1")
-        .unwrap()
-        .with_random_starts(70, 3, 0.5)
-        .unwrap();
+    let s = room().with_random_starts(70, 3, 0.5).unwrap();
     for kind in [
         PlannerKind::NearestFrontier,
         PlannerKind::Utility,
         PlannerKind::VoronoiFrontier,
+        PlannerKind::Lloyd,
     ] {
         let many = walls_run(&s, kind, 3).1;
         let pool = rayon::ThreadPoolBuilder::new()
@@ -452,4 +473,47 @@ fn bad_planner_parameters_are_errors_naming_the_key() {
     s.planner_params.utility.beta = f64::NAN;
     let e = s.validate().unwrap_err().to_string();
     assert!(e.contains("planner_params.utility.beta"), "{e}");
+}
+
+#[test]
+fn the_pruned_straight_line_searches_choose_what_every_path_would() {
+    // Without walls the geodesic labelling gives every cell its straight line, and the
+    // planners then scan every (robot, target) pair; through the convex partition they
+    // search buckets (utility) and bounding boxes (nearest-frontier) instead: the same
+    // choices. 12 robots, pockets of unknown cells scattered over a 40 x 30 map.
+    let mut unknown = Vec::new();
+    for k in 0..40usize {
+        let (x, y) = ((k * 7 + 3) % 38 + 1, (k * 11 + 5) % 28 + 1);
+        unknown.push((x, y));
+        if k % 3 == 0 {
+            unknown.push((x + 1, y));
+        }
+    }
+    let robots: Vec<Vec2> = (0..12)
+        .map(|i| Vec2::new(2.0 + 3.1 * i as f64, 4.0 + (i * 5 % 22) as f64))
+        .collect();
+    let targets = |partition: &mut dyn Partition, kind: PlannerKind| -> Vec<Vec2> {
+        let mut planner: Box<dyn Planner> = match kind {
+            PlannerKind::Utility => Box::new(
+                Utility::new(UtilityParams::default(), 2.0, RobotPaths::default()).unwrap(),
+            ),
+            _ => Box::new(nearest_frontier(NearestFrontierParams::default())),
+        };
+        let mut grid = belief(40, 30, &unknown, &[]);
+        decide(planner.as_mut(), &mut grid, partition, &robots)
+            .into_iter()
+            .map(target)
+            .collect()
+    };
+    for kind in [PlannerKind::Utility, PlannerKind::NearestFrontier] {
+        let pruned = targets(&mut convex(40, 30), kind);
+        let mut geodesic = GeodesicPartition::new(GeodesicOptions::default());
+        let every = targets(&mut geodesic, kind);
+        assert_eq!(pruned, every, "{}", kind.name());
+        let distinct: std::collections::HashSet<_> = pruned
+            .iter()
+            .map(|t| (t.x.to_bits(), t.y.to_bits()))
+            .collect();
+        assert!(distinct.len() > 6, "{}: {pruned:?}", kind.name());
+    }
 }

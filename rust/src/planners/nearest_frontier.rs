@@ -11,7 +11,6 @@ use super::non_negative;
 use super::paths::{RobotPaths, Scratch};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::grid::state;
 use crate::partition::PARALLEL_MIN_ROBOTS;
 use crate::planner::{Action, Planner, View};
 
@@ -118,9 +117,13 @@ impl Planner for NearestFrontier {
             self.robots = vec![RobotGoal::default(); n];
         }
         let spec = view.belief.spec();
-        let groups: Vec<FrontierGroup> = frontier_groups(spec, view.frontier)
+        let groups: Vec<(FrontierGroup, Bounds)> = frontier_groups(spec, view.frontier)
             .into_iter()
             .filter(|g| g.size(spec) >= self.params.min_frontier_size)
+            .map(|g| {
+                let b = Bounds::of(spec, view.frontier, &g);
+                (g, b)
+            })
             .collect();
         let params = &self.params;
         let paths = &self.paths;
@@ -153,11 +156,38 @@ impl Planner for NearestFrontier {
     }
 }
 
+/// A frontier's bounding box of cell centres, metres: the distance to it bounds every
+/// path to the frontier from below.
+#[derive(Clone, Copy, Debug)]
+struct Bounds {
+    lo: Vec2,
+    hi: Vec2,
+}
+
+impl Bounds {
+    fn of(spec: &crate::grid::GridSpec, frontier: &[u32], group: &FrontierGroup) -> Bounds {
+        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        for &k in &group.cells {
+            let q = spec.centre(frontier[k] as usize);
+            lo = lo.inf(&q);
+            hi = hi.sup(&q);
+        }
+        Bounds { lo, hi }
+    }
+
+    fn distance(&self, p: Vec2) -> f64 {
+        let dx = (self.lo.x - p.x).max(p.x - self.hi.x).max(0.0);
+        let dy = (self.lo.y - p.y).max(p.y - self.hi.y).max(0.0);
+        (dx * dx + dy * dy).sqrt()
+    }
+}
+
 /// One robot's action, its goal kept or chosen anew.
 fn decide_one(
     params: &NearestFrontierParams,
     paths: &RobotPaths,
-    groups: &[FrontierGroup],
+    groups: &[(FrontierGroup, Bounds)],
     view: &View<'_>,
     scratch: &mut Scratch,
     i: usize,
@@ -171,24 +201,31 @@ fn decide_one(
             .iter()
             .any(|b| (b.x - q.x).abs() < tolerance && (b.y - q.y).abs() < tolerance)
     };
-    // The cells whose paths are needed: the kept goal, and every cell of every frontier.
-    let mut cells: Vec<u32> = Vec::with_capacity(view.frontier.len() + 1);
+    // The path to the k-th frontier cell: the straight line where the partition says so,
+    // else from one labelling of the map from this robot.
+    let straight = view.partition.is_euclidean();
+    let found = if straight {
+        Vec::new()
+    } else {
+        paths.from_robot(scratch, view, i, view.frontier)
+    };
+    let path = |k: usize| -> Option<(f64, Vec2)> {
+        if straight {
+            let q = spec.centre(view.frontier[k] as usize);
+            Some(((q - p).norm(), q))
+        } else {
+            found[k]
+        }
+    };
     let kept = robot
         .goal
-        .filter(|&g| view.belief.state(g as usize) == state::FRONTIER);
+        .and_then(|g| view.frontier.binary_search(&g).ok());
     if robot.goal.is_some() && kept.is_none() {
         robot.goal = None; // gone: explored
     }
-    if let Some(g) = kept {
-        cells.push(g);
-    }
-    for group in groups {
-        cells.extend(group.cells.iter().map(|&k| view.frontier[k]));
-    }
-    let found = paths.from_robot(scratch, view, i, &cells);
-    if let Some(g) = kept {
-        let q = spec.centre(g as usize);
-        match found[0] {
+    if let Some(k) = kept {
+        let q = spec.centre(view.frontier[k] as usize);
+        match path(k) {
             None => {
                 robot.blacklist.push(q);
                 robot.goal = None;
@@ -210,52 +247,60 @@ fn decide_one(
             }
         }
     }
-    // A new goal: the cheapest frontier not blacklisted that a path reaches.
-    let offset = usize::from(kept.is_some());
-    let mut best: Option<(f64, u32, f64, Vec2)> = None;
-    let mut at = offset;
-    for group in groups {
-        let found_here = &found[at..at + group.cells.len()];
-        at += group.cells.len();
+    // A new goal: the cheapest frontier not blacklisted that a path reaches (ties: the
+    // lowest frontier). Frontiers are tried in the order of a lower bound of their cost
+    // (the distance to their bounding box), and the search stops once that bound exceeds
+    // the best cost found: the same choice as trying every frontier.
+    let cost_of = |distance: f64, g: &FrontierGroup| {
+        params.potential_scale * distance - params.gain_scale * g.size(spec)
+    };
+    let mut order: Vec<(f64, usize)> = groups
+        .iter()
+        .enumerate()
+        .map(|(j, (g, b))| (cost_of(b.distance(p), g), j))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut best: Option<(f64, usize, u32, f64, Vec2)> = None;
+    for &(bound, j) in &order {
+        if best.as_ref().is_some_and(|b| bound > b.0) {
+            break;
+        }
+        let group = &groups[j].0;
         let goal_cell = view.frontier[group.goal];
         if blacklisted(&robot.blacklist, spec.centre(goal_cell as usize)) {
             continue;
         }
-        let Some(distance) = found_here
+        let Some(distance) = group
+            .cells
             .iter()
-            .flatten()
-            .map(|&(l, _)| l)
+            .filter_map(|&k| path(k))
+            .map(|(l, _)| l)
             .min_by(f64::total_cmp)
         else {
             continue;
         };
-        let cost = params.potential_scale * distance - params.gain_scale * group.size(spec);
-        if best.as_ref().is_some_and(|b| b.0 <= cost) {
+        let cost = cost_of(distance, group);
+        if best.as_ref().is_some_and(|b| (b.0, b.1) <= (cost, j)) {
             continue;
         }
         // The goal is the cell nearest the centroid, or where no path reaches that cell,
         // the frontier's cell nearest by path (lowest on ties).
-        let goal_k = group
-            .cells
-            .iter()
-            .position(|&k| k == group.goal)
-            .unwrap_or(0);
-        let (cell, (length, waypoint)) = match found_here[goal_k] {
-            Some(path) => (goal_cell, path),
+        let (cell, (length, waypoint)) = match path(group.goal) {
+            Some(found) => (goal_cell, found),
             None => {
-                let (j, path) = found_here
+                let (k, found) = group
+                    .cells
                     .iter()
-                    .enumerate()
-                    .filter_map(|(j, f)| f.map(|f| (j, f)))
+                    .filter_map(|&k| path(k).map(|f| (k, f)))
                     .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
                     .expect("a frontier with a distance has a path");
-                (view.frontier[group.cells[j]], path)
+                (view.frontier[k], found)
             }
         };
-        best = Some((cost, cell, length, waypoint));
+        best = Some((cost, j, cell, length, waypoint));
     }
     match best {
-        Some((_, cell, length, waypoint)) => {
+        Some((_, _, cell, length, waypoint)) => {
             robot.goal = Some(cell);
             robot.best = length;
             robot.stale = 0;

@@ -93,8 +93,14 @@ impl Planner for Utility {
         let spec = view.belief.spec();
         let frontier = view.frontier;
         let paths = &self.paths;
-        // V(i, t): every robot's path to every frontier cell.
-        let costs: Vec<Vec<Option<(f64, Vec2)>>> = if n >= PARALLEL_MIN_ROBOTS {
+        let centres = spec.centres(frontier);
+        let grid = TargetGrid::new(&centres, spec.resolution * BUCKET_CELLS);
+        let straight = view.partition.is_euclidean();
+        // V(i, t): with walls, every robot's path to every frontier cell (one labelling per
+        // robot); without, the straight line, computed where it is needed.
+        let costs: Vec<Vec<Option<(f64, Vec2)>>> = if straight {
+            Vec::new()
+        } else if n >= PARALLEL_MIN_ROBOTS {
             (0..n)
                 .into_par_iter()
                 .map_init(|| None, |s, i| paths.from_robot(s, view, i, frontier))
@@ -107,15 +113,41 @@ impl Planner for Utility {
         };
         let beta = self.params.beta;
         let mut utility = vec![1.0f64; frontier.len()];
+        // The largest U(t) - beta V(i, t), ties to the lowest t.
+        let better = |value: f64, t: usize, best: Option<(f64, usize)>| {
+            best.is_none_or(|b| value > b.0 || (value == b.0 && t < b.1))
+        };
         let best_of = |utility: &[f64], i: usize| -> Option<(f64, usize)> {
             let mut best: Option<(f64, usize)> = None;
-            for (t, c) in costs[i].iter().enumerate() {
-                if let Some((length, _)) = c {
-                    let value = utility[t] - beta * length;
-                    if best.is_none_or(|b| value > b.0) {
-                        best = Some((value, t));
+            if !straight {
+                for (t, c) in costs[i].iter().enumerate() {
+                    if let Some((length, _)) = c {
+                        let value = utility[t] - beta * length;
+                        if better(value, t, best) {
+                            best = Some((value, t));
+                        }
                     }
                 }
+                return best;
+            }
+            // Rings of buckets outward from the robot: a target r rings away is at least
+            // (r - 1) bucket sides away, and no utility exceeds 1, so once
+            // 1 - beta (r - 1) side falls below the best value no farther target wins.
+            let p = view.positions[i];
+            let (cx, cy) = grid.bucket_of(p);
+            for r in 0..=grid.rings() {
+                if r >= 1 {
+                    let bound = 1.0 - beta * (r - 1) as f64 * grid.side;
+                    if best.is_some_and(|b| bound < b.0) {
+                        break;
+                    }
+                }
+                grid.ring(cx, cy, r, |t| {
+                    let value = utility[t] - beta * (centres[t] - p).norm();
+                    if better(value, t, best) {
+                        best = Some((value, t));
+                    }
+                });
             }
             best
         };
@@ -126,7 +158,6 @@ impl Planner for Utility {
             .filter_map(|i| best_of(&utility, i).map(|(v, _)| Best(v, i)))
             .collect();
         self.targets = vec![None; n];
-        let centres = spec.centres(frontier);
         let range_sq = self.range * self.range;
         while let Some(Best(_, i)) = heap.pop() {
             let Some((value, t)) = best_of(&utility, i) else {
@@ -139,18 +170,25 @@ impl Planner for Utility {
             self.targets[i] = Some(frontier[t]);
             let c = centres[t];
             // The chosen target itself (distance 0) is always discounted.
-            for (k, (u, q)) in utility.iter_mut().zip(&centres).enumerate() {
-                let d = q - c;
+            grid.within(c, self.range, |k| {
+                let d = centres[k] - c;
                 if k == t || d.x * d.x + d.y * d.y < range_sq {
-                    *u -= 1.0;
+                    utility[k] -= 1.0;
                 }
-            }
+            });
         }
+        let waypoint = |i: usize, t: usize| -> Vec2 {
+            if straight {
+                centres[t]
+            } else {
+                costs[i][t].map_or(view.positions[i], |c| c.1)
+            }
+        };
         actions.clear();
         actions.extend((0..n).map(|i| match self.targets[i] {
             Some(cell) => {
                 let t = frontier.binary_search(&cell).unwrap_or(0);
-                Action::Target(costs[i][t].map_or(view.positions[i], |c| c.1))
+                Action::Target(waypoint(i, t))
             }
             None => Action::Target(view.positions[i]),
         }));
@@ -160,5 +198,117 @@ impl Planner for Utility {
     /// The assignment keeps the robots apart; the motion does not hold them in cells.
     fn keeps_cells(&self) -> bool {
         false
+    }
+}
+
+/// Bucket side of [`TargetGrid`], cells.
+const BUCKET_CELLS: f64 = 8.0;
+
+/// The targets in square buckets (a counting sort of their centres), to visit the targets
+/// near a point without scanning all of them.
+struct TargetGrid {
+    origin: Vec2,
+    side: f64,
+    nx: usize,
+    ny: usize,
+    /// Targets of bucket `b`: `items[start[b]..start[b + 1]]`, increasing.
+    start: Vec<usize>,
+    items: Vec<usize>,
+}
+
+impl TargetGrid {
+    fn new(centres: &[Vec2], side: f64) -> TargetGrid {
+        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        for q in centres {
+            lo = lo.inf(q);
+            hi = hi.sup(q);
+        }
+        if centres.is_empty() {
+            (lo, hi) = (Vec2::zeros(), Vec2::zeros());
+        }
+        let nx = ((hi.x - lo.x) / side).floor() as usize + 1;
+        let ny = ((hi.y - lo.y) / side).floor() as usize + 1;
+        let mut grid = TargetGrid {
+            origin: lo,
+            side,
+            nx,
+            ny,
+            start: vec![0; nx * ny + 1],
+            items: vec![0; centres.len()],
+        };
+        let buckets: Vec<usize> = centres
+            .iter()
+            .map(|&q| {
+                let (x, y) = grid.bucket_of(q);
+                y as usize * nx + x as usize
+            })
+            .collect();
+        for &b in &buckets {
+            grid.start[b + 1] += 1;
+        }
+        for b in 0..nx * ny {
+            grid.start[b + 1] += grid.start[b];
+        }
+        let mut fill = grid.start.clone();
+        for (t, &b) in buckets.iter().enumerate() {
+            grid.items[fill[b]] = t;
+            fill[b] += 1;
+        }
+        grid
+    }
+
+    /// The bucket holding `p`, clamped to the grid.
+    fn bucket_of(&self, p: Vec2) -> (i64, i64) {
+        let x = ((p.x - self.origin.x) / self.side).floor();
+        let y = ((p.y - self.origin.y) / self.side).floor();
+        (
+            (x.max(0.0) as i64).min(self.nx as i64 - 1),
+            (y.max(0.0) as i64).min(self.ny as i64 - 1),
+        )
+    }
+
+    /// The largest ring that holds a bucket, from any bucket.
+    fn rings(&self) -> usize {
+        self.nx.max(self.ny)
+    }
+
+    fn bucket(&self, x: i64, y: i64, f: &mut impl FnMut(usize)) {
+        if x < 0 || y < 0 || x >= self.nx as i64 || y >= self.ny as i64 {
+            return;
+        }
+        let b = y as usize * self.nx + x as usize;
+        for &t in &self.items[self.start[b]..self.start[b + 1]] {
+            f(t);
+        }
+    }
+
+    /// Visits every target in the buckets at Chebyshev distance `r` from bucket (cx, cy).
+    fn ring(&self, cx: i64, cy: i64, r: usize, mut f: impl FnMut(usize)) {
+        let r = r as i64;
+        if r == 0 {
+            self.bucket(cx, cy, &mut f);
+            return;
+        }
+        for x in cx - r..=cx + r {
+            self.bucket(x, cy - r, &mut f);
+            self.bucket(x, cy + r, &mut f);
+        }
+        for y in cy - r + 1..=cy + r - 1 {
+            self.bucket(cx - r, y, &mut f);
+            self.bucket(cx + r, y, &mut f);
+        }
+    }
+
+    /// Visits every target of the buckets that meet the square of half-side `radius`
+    /// around `c` (a superset of the disc).
+    fn within(&self, c: Vec2, radius: f64, mut f: impl FnMut(usize)) {
+        let (x0, y0) = self.bucket_of(c - Vec2::new(radius, radius));
+        let (x1, y1) = self.bucket_of(c + Vec2::new(radius, radius));
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                self.bucket(x, y, &mut f);
+            }
+        }
     }
 }
