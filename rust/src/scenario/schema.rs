@@ -363,10 +363,11 @@ struct ScenarioFile {
     obstacles: Option<Vec<Vec<Pair>>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     map: Option<MapFile>,
-    #[serde(default = "default::planner_params")]
-    planner_params: PlannerParamsFile,
     #[serde(default = "default::density")]
     density: DensityFile,
+    /// After `density`, so that `[density]` stays the document's first table.
+    #[serde(default = "default::planner_params")]
+    planner_params: PlannerParamsFile,
     robots: Vec<RobotEntry>,
 }
 
