@@ -89,6 +89,7 @@ SECTIONS = (
     "memory",
     "controller",
     "walls",
+    "planners",
 )
 
 #: Cell side of every synthetic scenario, metres (the paper's).
@@ -144,6 +145,11 @@ class Settings:
     controller_robots: int = 10
     controller_repeats: int = 15
     controller_geodesic_repeats: int = 3
+    # planners: one decision of every built-in planner, N robots on a G x G obstacle-free
+    # square at the explored fraction, medians of `planners_iterations` iterations.
+    planners_grid: int = 1024
+    planners_robots: int = 100
+    planners_iterations: int = 5
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -187,6 +193,7 @@ class Settings:
             controller_repeats=5,
             controller_geodesic_grid=1000,
             controller_geodesic_repeats=1,
+            planners_iterations=2,
         )
 
 
@@ -1107,6 +1114,59 @@ def bench_controller(
 # ----------------------------------------------------------------------------------------
 
 
+# ----------------------------------------------------------------------------------------
+# Planners: one decision of every built-in planner against DisCoverage's
+# ----------------------------------------------------------------------------------------
+
+#: The built-in planners, DisCoverage (the yardstick) first (docs/planners.md).
+PLANNERS = (
+    "discoverage",
+    "nearest-frontier",
+    "utility",
+    "voronoi-frontier",
+    "lloyd",
+    "random-walk",
+)
+
+
+def bench_planners(
+    grid: int, robots: int, fraction: float, iterations: int, warmup: int = 1, seed: int = 1
+) -> dict[str, Any]:
+    """The decision time (the ``heading`` phase: the planner's ``plan``) of every built-in
+    planner, each from the same start: ``robots`` seeded robots on an obstacle-free
+    ``grid`` x ``grid`` square explored to ``fraction`` as in the scaling section, then
+    ``warmup`` unprofiled and ``iterations`` profiled iterations. ``ratio`` is a planner's
+    median over DisCoverage's."""
+    out: dict[str, Any] = {
+        "grid": grid,
+        "robots": robots,
+        "map": "obstacle-free square (convex cells, straight-line paths)",
+        "target_fraction": fraction,
+        "planners": {},
+    }
+    side = grid * RESOLUTION
+    for name in PLANNERS:
+        _log(f"planners: {name} on {grid}^2 with N={robots}")
+        scenario = _scenario(grid, robots, seed, f"planners-{grid}-{robots}").replace(planner=name)
+        sim = _core.Simulation(scenario)
+        _reveal_to_fraction(sim, fraction, side * side)
+        out["explored_fraction"] = sim.explored_fraction
+        frontier = len(sim.frontier_indices)
+        if warmup > 0:
+            sim.profile(warmup)
+        rows = sim.profile(iterations)
+        decide = [float(x) for x in rows["heading"]]
+        out["planners"][name] = {
+            "decide_s": _median(decide),
+            "raw_s": decide,
+            "frontier_cells": frontier,
+        }
+    base = out["planners"]["discoverage"]["decide_s"]
+    for entry in out["planners"].values():
+        entry["ratio"] = entry["decide_s"] / base if base > 0 else math.nan
+    return out
+
+
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
     """Runs the chosen sections with ``settings``; returns every raw number, by section."""
     results: dict[str, Any] = {}
@@ -1166,6 +1226,15 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
                 settings.controller_robots,
                 settings.controller_repeats,
                 settings.controller_geodesic_repeats,
+                settings.seed,
+            )
+        elif section == "planners":
+            results[section] = bench_planners(
+                settings.planners_grid,
+                settings.planners_robots,
+                settings.explored_fraction,
+                settings.planners_iterations,
+                settings.warmup_iterations,
                 settings.seed,
             )
         timings[section] = time.perf_counter() - t0
@@ -1434,6 +1503,20 @@ def render(report: dict[str, Any]) -> str:
                     _ms(c["median_s"]),
                 ]
                 for c in cases
+            ],
+        )
+        lines.append("")
+    if "planners" in results:
+        pl = results["planners"]
+        lines.append(
+            f"planners: one decision at N={pl['robots']} on {pl['grid']}^2, {pl['map']}, "
+            f"explored {100 * pl['explored_fraction']:.0f} % (median ms; ratio to DisCoverage)"
+        )
+        lines += _table(
+            ("planner", "decide", "ratio"),
+            [
+                [name, _ms(e["decide_s"]), f"{e['ratio']:.2f}x"]
+                for name, e in pl["planners"].items()
             ],
         )
         lines.append("")
