@@ -43,6 +43,7 @@ TINY = bench.Settings(
     batch_repeats=1,
     memory_grids=(64, 96),
     walls_grid=64,
+    walls_fraction=0.3,
     walls_robots=4,
     walls_iterations=1,
     walls_campus_robots=0,
@@ -273,7 +274,8 @@ def test_walls_office_case_reaches_the_fraction_with_both_path_spaces(
     assert [c["paths"] for c in office] == ["freespace", "known-free"]
     for c in office:
         assert c["cells"] == 64 * 64 and 0 < c["ground_cells"] < c["cells"]
-        assert 0.2 <= c["explored_fraction"] < 0.3 and c["frontier_cells"] > 0
+        # A disc reveal of a few robots on a small map overshoots by a few percent.
+        assert 0.3 <= c["explored_fraction"] < 0.45 and c["frontier_cells"] > 0
         assert c["iterations"] == 1 and c["total_s"] >= c["partition_s"] > 0.0
         assert math.isfinite(c["paths_s"]) and c["paths_s"] > 0.0
     assert "campus" not in tiny_report["results"]["walls"]

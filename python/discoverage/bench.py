@@ -129,11 +129,13 @@ class Settings:
     batch_repeats: int = 11
     # memory: grid sides, one fresh subprocess each.
     memory_grids: tuple[int, ...] = (1024, 2048, 4096, 8192)
-    # walls: robots on a generated office map of `walls_grid`^2 cells (0.2 m) at the explored
-    # fraction, with freespace and known-free paths; `walls_campus_robots` robots on the
-    # built-in campus map after `walls_campus_warmup` iterations; `walls_iterations` profiled
-    # iterations each (0 campus robots: no campus case).
+    # walls: robots on a generated office map of `walls_grid`^2 cells (0.2 m) at the
+    # explored fraction `walls_fraction` (issue 10 measures at 50 %), with freespace and
+    # known-free paths; `walls_campus_robots` robots on the built-in campus map after
+    # `walls_campus_warmup` iterations; `walls_iterations` profiled iterations each (0 campus
+    # robots: no campus case).
     walls_grid: int = 1024
+    walls_fraction: float = 0.5
     walls_robots: int = 100
     walls_iterations: int = 5
     walls_campus_robots: int = 12
@@ -155,7 +157,7 @@ class Settings:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             name, value = f.name, getattr(self, f.name)
-            if name == "explored_fraction":
+            if name in ("explored_fraction", "walls_fraction"):
                 if not (isinstance(value, (int, float)) and 0.0 < value < 1.0):
                     raise ParameterError(f"{name}: must lie in (0, 1), got {value!r}", name)
                 continue
@@ -932,7 +934,7 @@ def bench_walls(settings: Settings) -> dict[str, Any]:
             walls_office_case(
                 settings.walls_grid,
                 settings.walls_robots,
-                settings.explored_fraction,
+                settings.walls_fraction,
                 settings.walls_iterations,
                 paths,
                 settings.seed,
