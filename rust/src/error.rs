@@ -33,6 +33,15 @@ impl Error {
             reason: reason.into(),
         }
     }
+
+    /// The same error with parameter `from` named `to` (a callee's name for it put as the
+    /// caller's user spells it); any other error unchanged.
+    pub fn renamed(self, from: &str, to: &str) -> Self {
+        match self {
+            Error::InvalidParameter { name, reason } if name == from => Error::param(to, reason),
+            other => other,
+        }
+    }
 }
 
 /// `Result` with [`enum@Error`].

@@ -125,12 +125,7 @@ impl Simulation {
                 let w = m
                     .map
                     .world_maps(&positions, Neighbourhood::Four)
-                    .map_err(|e| match e {
-                        Error::InvalidParameter { name, reason } if name == "starts" => {
-                            Error::param("robots.position", reason)
-                        }
-                        other => other,
-                    })?;
+                    .map_err(|e| e.renamed("starts", "robots.position"))?;
                 (w.truth, w.belief)
             }
         };

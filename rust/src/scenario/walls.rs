@@ -145,7 +145,7 @@ impl ScenarioMap {
             Some(m) => m,
             None => {
                 let m =
-                    Arc::new(OccupancyMap::builtin(name).map_err(|e| rename(e, "name", "map"))?);
+                    Arc::new(OccupancyMap::builtin(name).map_err(|e| e.renamed("name", "map"))?);
                 cache
                     .lock()
                     .unwrap_or_else(|e| e.into_inner())
@@ -185,7 +185,7 @@ impl ScenarioMap {
             Vec2::new(origin[0], origin[1]),
             &Interpretation::default(),
         )
-        .map_err(|e| rename(e, "resolution", "map.resolution"))?;
+        .map_err(|e| e.renamed("resolution", "map.resolution"))?;
         Ok(ScenarioMap {
             source: MapSource::Image {
                 path,
@@ -240,10 +240,7 @@ impl ScenarioMap {
     /// Checks the robots' starts: each in a free cell of the map (errors name
     /// `robots.position` and the robot).
     pub fn check_starts(&self, starts: &[Vec2]) -> Result<()> {
-        self.map
-            .reachable_free(starts, Neighbourhood::Four)
-            .map(|_| ())
-            .map_err(|e| rename(e, "starts", "robots.position"))
+        self.ground(starts).map(|_| ())
     }
 
     /// The ground cells of an exploration from `starts`: the free cells reachable from
@@ -252,7 +249,7 @@ impl ScenarioMap {
         let reached = self
             .map
             .reachable_free(starts, Neighbourhood::Four)
-            .map_err(|e| rename(e, "starts", "robots.position"))?;
+            .map_err(|e| e.renamed("starts", "robots.position"))?;
         Ok(reached
             .iter()
             .enumerate()
@@ -315,17 +312,6 @@ fn absolute(path: &Path, base: Option<&Path>) -> PathBuf {
         _ => path.to_path_buf(),
     };
     std::path::absolute(&joined).unwrap_or(joined)
-}
-
-/// The error with parameter `from` renamed `to`.
-fn rename(e: Error, from: &str, to: &str) -> Error {
-    match e {
-        Error::InvalidParameter { name, reason } if name == from => Error::InvalidParameter {
-            name: to.to_string(),
-            reason,
-        },
-        other => other,
-    }
 }
 
 /// A polygon error (named `obstacles[k]…`) keeps its name; any other parameter error is
