@@ -77,6 +77,20 @@ def test_run_result_round_trips_through_pickle_and_copy_equal() -> None:
         hash(result)
 
 
+def test_run_metrics_round_trip_and_wall_clock_time_is_kept_but_not_compared() -> None:
+    s = dc.Scenario.preset("paper-fig7").replace(record_overlap=True)
+    result = dc.Simulation(s).run()
+    back = pickle.loads(pickle.dumps(result))
+    np.testing.assert_array_equal(back.decision_seconds, result.decision_seconds)
+    np.testing.assert_array_equal(back.unemployed_robots, result.fallback_robots)
+    assert back.summary["overlap"] == result.summary["overlap"] > 0
+    assert len(result.decision_seconds) == result.iterations + 1
+    assert result.decision_seconds[0] == 0.0 and result.decision_seconds[1:].min() > 0
+    again = dc.Simulation(s).run()  # the same run, other wall-clock times
+    assert again == result
+    assert not again.decision_seconds.flags.writeable
+
+
 def test_a_single_robot_result_with_infinite_distances_round_trips() -> None:
     result = dc.Simulation(dc.Scenario.preset("paper-fig6").replace(max_iterations=4)).run()
     assert pickle.loads(pickle.dumps(result)) == result

@@ -134,7 +134,9 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
     # The keys of walls have no default of their own: a scenario has walls or not, and
     # its sensor, cells and paths follow (docs/maps.md).
     walls = {"map", "obstacles", "sensor", "partition", "paths"}
-    assert set(schema_keys()) == set(defaults) | {"region", "robots", "headings"} | walls
+    # A switch written only where it is on (off by default: docs/compare.md).
+    switches = {"record_overlap"}
+    assert set(schema_keys()) == set(defaults) | {"region", "robots", "headings"} | walls | switches
     assert defaults == {
         "name": "",
         "resolution": 0.4,
@@ -167,6 +169,11 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
     s = made["toml"]
     for key, value in defaults.items():
         assert getattr(s, key) == value, key
+    assert s.record_overlap is False
+    assert "record_overlap" not in s.to_toml()
+    on = s.replace(record_overlap=True)
+    assert "record_overlap = true" in on.to_toml() and on != s
+    assert dc.Scenario.from_toml_str(on.to_toml()) == on
     assert s.to_dict() == {
         **defaults,
         "region": SQUARE,

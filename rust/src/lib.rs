@@ -29,6 +29,7 @@ pub mod geometry;
 pub mod grid;
 pub mod map;
 mod math;
+pub mod metrics;
 pub mod motion;
 pub mod objective;
 pub mod occupancy;

@@ -103,6 +103,10 @@ pub struct Scenario {
     pub planner: PlannerKind,
     /// Every planner's parameters.
     pub planner_params: PlannerParams,
+    /// Keep the cells each robot sees, for the overlap figures of the run's summary
+    /// (`docs/compare.md`; off by default: it costs a sensor footprint per robot and
+    /// iteration, and memory that grows with the cells seen).
+    pub record_overlap: bool,
 }
 
 /// The preset names, with a line saying what each is.
@@ -324,6 +328,7 @@ impl Scenario {
             paths: PathSpace::Freespace,
             planner: PlannerKind::DisCoverage,
             planner_params: PlannerParams::default(),
+            record_overlap: false,
         }
     }
 
@@ -817,6 +822,7 @@ impl Scenario {
             paths,
             planner,
             planner_params,
+            record_overlap,
         } = self;
         let ControllerParams {
             theta,
@@ -875,6 +881,7 @@ impl Scenario {
         partition.hash(state);
         paths.hash(state);
         planner.hash(state);
+        record_overlap.hash(state);
         let PlannerParams {
             nearest_frontier: nf,
             utility,
@@ -1012,6 +1019,7 @@ impl PartialEq for Scenario {
             paths,
             planner,
             planner_params,
+            record_overlap,
         } = self;
         let same_region = *region == other.region || self.corners_ccw() == other.corners_ccw();
         same_region
@@ -1030,6 +1038,7 @@ impl PartialEq for Scenario {
             && *paths == other.paths
             && *planner == other.planner
             && *planner_params == other.planner_params
+            && *record_overlap == other.record_overlap
     }
 }
 

@@ -80,6 +80,47 @@ pub trait Sensor: Send + Sync {
     /// `FRONTIER` in `belief` takes its state in `truth` and is appended to `seen.free` or
     /// `seen.obstacle`. Known cells never change.
     fn sense(&self, truth: &Truth, belief: &mut GridMap, position: Vec2, seen: &mut Seen);
+
+    /// Appends to `cells` every cell of `spec` that the sensor sees from `position` whatever
+    /// the belief holds (the known cells too: what [`Sensor::sense`] would reveal on an
+    /// empty belief), in increasing index order, and returns true; the overlap metric
+    /// (`docs/compare.md`) is built on it. A sensor that cannot tell returns false (the
+    /// default), and a run with it has no overlap figure.
+    fn footprint(
+        &self,
+        truth: &Truth,
+        spec: &GridSpec,
+        position: Vec2,
+        cells: &mut Vec<u32>,
+    ) -> bool {
+        let _ = (truth, spec, position, cells);
+        false
+    }
+}
+
+/// The cells whose centre lies within `radius` of `position` (the disc of [`DiscSensor`],
+/// with its tolerance), row by row, each passed to `visit`.
+fn for_disc_cells(
+    spec: &GridSpec,
+    position: Vec2,
+    radius: f64,
+    mut visit: impl FnMut(usize, usize),
+) {
+    let r2 = radius * radius * (1.0 + EPS_SENSE);
+    let reach = Vec2::new(radius, radius) * (1.0 + 1e-9);
+    let Some(((x0, x1), (y0, y1))) = spec.cell_range(position - reach, position + reach) else {
+        return;
+    };
+    for iy in y0..=y1 {
+        let dy = spec.centre_of(0, iy).y - position.y;
+        let dy2 = dy * dy;
+        for ix in x0..=x1 {
+            let dx = spec.centre_of(ix, 0).x - position.x;
+            if dx * dx + dy2 <= r2 {
+                visit(ix, iy);
+            }
+        }
+    }
 }
 
 /// Ideal omni-directional sensing: every cell whose centre lies within `radius` metres
@@ -107,6 +148,19 @@ impl DiscSensor {
 }
 
 impl Sensor for DiscSensor {
+    fn footprint(
+        &self,
+        _truth: &Truth,
+        spec: &GridSpec,
+        position: Vec2,
+        cells: &mut Vec<u32>,
+    ) -> bool {
+        for_disc_cells(spec, position, self.radius, |ix, iy| {
+            cells.push((iy * spec.nx + ix) as u32);
+        });
+        true
+    }
+
     fn sense(&self, truth: &Truth, grid: &mut GridMap, position: Vec2, seen: &mut Seen) {
         let r = self.radius;
         let r2 = r * r * (1.0 + EPS_SENSE);
@@ -172,6 +226,42 @@ pub struct LosSensor {
 }
 
 impl Sensor for LosSensor {
+    fn footprint(
+        &self,
+        truth: &Truth,
+        spec: &GridSpec,
+        position: Vec2,
+        cells: &mut Vec<u32>,
+    ) -> bool {
+        let map = match truth {
+            Truth::KnownBorder => {
+                return DiscSensor {
+                    radius: self.radius,
+                }
+                .footprint(truth, spec, position, cells)
+            }
+            Truth::Map(map) if map.spec() == spec => map,
+            Truth::Map(_) => return true, // nothing to see on another grid (as in `sense`)
+        };
+        let from = grid_units(spec, position);
+        let truth_states = map.states();
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let blocked = |ix: i64, iy: i64| {
+            ix < 0
+                || iy < 0
+                || ix >= nx
+                || iy >= ny
+                || truth_states[(iy * nx + ix) as usize] == state::OBSTACLE
+        };
+        for_disc_cells(spec, position, self.radius, |ix, iy| {
+            let to = Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5);
+            if segment_clear(from, to, false, &blocked) {
+                cells.push((iy * spec.nx + ix) as u32);
+            }
+        });
+        true
+    }
+
     fn sense(&self, truth: &Truth, grid: &mut GridMap, position: Vec2, seen: &mut Seen) {
         let map = match truth {
             Truth::KnownBorder => {

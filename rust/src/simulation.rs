@@ -26,7 +26,8 @@ use crate::scenario::{CellKind, PathSpace, Scenario, SensorKind};
 use crate::sensing::{DiscSensor, LosSensor, Sensor, Truth};
 
 pub use crate::world::{
-    min_pairwise_distance, EndLimits, EndReason, History, IterationMetrics, Summary, World,
+    min_pairwise_distance, ContactModel, EndLimits, EndReason, History, IterationMetrics,
+    StepRecord, Summary, World,
 };
 
 /// What remains of a finished run once its map is dropped: the scenario, the record and the
@@ -180,12 +181,21 @@ impl Simulation {
         let mut limits = params.motion_limits();
         limits.stay_in_cell &= planner.keeps_cells();
         let sensor: Box<dyn Sensor> = parts.sensor.unwrap_or_else(|| default_sensor(scenario));
+        let region = crate::geometry::ConvexRegion::new(&scenario.region)?;
+        let mut world = world;
+        world.set_contact_model(ContactModel {
+            region: Some(region.clone()),
+            radius: params.robot_radius,
+        });
+        if scenario.record_overlap && !world.track_seen_by_robot(sensor.as_ref()) {
+            return Err(Error::param(
+                "record_overlap",
+                "needs a sensor that tells its footprint (Sensor::footprint)",
+            ));
+        }
         let partition = match parts.partition {
             Some(p) => p,
-            None => default_partition(
-                scenario,
-                crate::geometry::ConvexRegion::new(&scenario.region)?,
-            ),
+            None => default_partition(scenario, region),
         };
         Ok(Simulation {
             scenario: scenario.clone(),
@@ -225,10 +235,12 @@ impl Simulation {
             speed: self.speed,
         };
         let mut actions = std::mem::take(&mut self.actions);
+        let decide = std::time::Instant::now();
         let planned = self
             .planner
             .plan(&view, &mut actions)
             .and_then(|()| motion::check_actions(&mut actions, world.positions().len()));
+        let decision_seconds = decide.elapsed().as_secs_f64();
         let heading_time = clock.lap();
         if let Err(e) = planned {
             self.actions = actions;
@@ -239,6 +251,7 @@ impl Simulation {
             owners,
             &mut clock,
             [partition_time, ownership_time, heading_time],
+            decision_seconds,
         );
         self.actions = actions;
         Ok(end)
@@ -260,6 +273,7 @@ impl Simulation {
             owners,
             &mut clock,
             [partition_time, ownership_time, 0.0],
+            0.0,
         ))
     }
 
@@ -312,6 +326,7 @@ impl Simulation {
         owners: Vec<u32>,
         clock: &mut Clock,
         [partition, ownership, heading]: [f64; 3],
+        decision_seconds: f64,
     ) -> Option<EndReason> {
         let world = &self.world;
         let moves = motion::moves_in(
@@ -324,12 +339,16 @@ impl Simulation {
         let motion_time = clock.lap();
         // The cells stay with the partition ([`Simulation::cells`]): no copy per iteration.
         let decision = Decision::new(&moves, next, Vec::new(), owners);
-        let fallback = decision.fallback.iter().filter(|&&f| f).count();
+        let step = StepRecord {
+            fallback: decision.fallback.iter().filter(|&&f| f).count(),
+            unemployed: unemployed(&decision.owners, decision.next_positions.len()),
+            decision_seconds,
+        };
         let end = self.world.advance(
             &decision.next_positions,
             &decision.headings,
             Some(&decision.owners),
-            fallback,
+            step,
             self.sensor.as_ref(),
         );
         self.partition_fresh = false;
@@ -542,6 +561,17 @@ impl Simulation {
     pub fn summary(&self) -> Summary {
         self.world.summary(self.scenario.time_optimal_rate())
     }
+}
+
+/// Robots that own none of the frontier cells (`owners`: the owner of each).
+fn unemployed(owners: &[u32], robots: usize) -> usize {
+    let mut employed = vec![false; robots];
+    for &o in owners {
+        if let Some(e) = employed.get_mut(o as usize) {
+            *e = true;
+        }
+    }
+    employed.iter().filter(|&&e| !e).count()
 }
 
 /// Lap times, or nothing at all when not profiling.

@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::frontier::{Frontier, FrontierCache};
 use crate::geometry::Vec2;
 use crate::grid::{GridMap, Neighbourhood, StateCounts};
+use crate::metrics::{robot_contacts, wall_contacts, SeenByRobot};
 use crate::sensing::{DiscSensor, Seen, Sensor, Truth};
 
 /// Why a run ended.
@@ -63,6 +64,35 @@ pub struct IterationMetrics {
     pub fallback_robots: usize,
     /// Smallest distance between two robots after the move (infinite for one robot).
     pub min_distance: f64,
+    /// Robots whose cell held no frontier cell at this iteration's decision (Haumann's
+    /// "unemployed" robots; 0 at the start).
+    pub unemployed_robots: usize,
+    /// Robots touching a wall after the move ([`crate::metrics::wall_contacts`]).
+    pub wall_contacts: usize,
+    /// Pairs of robots touching after the move ([`crate::metrics::robot_contacts`]).
+    pub robot_contacts: usize,
+}
+
+/// What the caller of [`World::advance`] tells of the decision that made the move.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepRecord {
+    /// Robots sent toward a target point rather than along a heading.
+    pub fallback: usize,
+    /// Robots whose cell held no frontier cell.
+    pub unemployed: usize,
+    /// Seconds the planner took to decide (0 for actions given from outside).
+    pub decision_seconds: f64,
+}
+
+/// How contacts are told ([`World::set_contact_model`]): the robot radius, and the convex
+/// outline the robots must stay in, where there is one (with it, robots closer than the
+/// partition's least separation touch too: [`crate::partition::contact_distance`]).
+#[derive(Clone, Debug, Default)]
+pub struct ContactModel {
+    /// The outline (a wall); `None`: the map's obstacle cells only.
+    pub region: Option<crate::geometry::ConvexRegion>,
+    /// Robot radius, metres (0: point robots).
+    pub radius: f64,
 }
 
 /// Everything recorded over a run, one entry per iteration, index 0 the start.
@@ -78,6 +108,10 @@ pub struct History {
     /// first robot, in index order, whose sensing revealed it, so each entry sums to the
     /// iteration's `newly_explored`.
     pub newly_by_robot: Vec<Vec<u32>>,
+    /// Seconds the planner took per iteration (0 at the start and for actions given from
+    /// outside): wall-clock time, the one record that differs between two runs of one
+    /// scenario.
+    pub decision_seconds: Vec<f64>,
 }
 
 /// The figures a researcher reports for a run.
@@ -99,6 +133,21 @@ pub struct Summary {
     pub path_lengths: Vec<f64>,
     /// Smallest distance between two robots over the run, metres (infinite for one robot).
     pub min_distance: f64,
+    /// Robot-iterations whose robot had no frontier cell in its cell, over all
+    /// robot-iterations (iterations 1..=K; 0 before the first).
+    pub unemployed_fraction: f64,
+    /// Robot-iterations touching a wall, over the run (the start included).
+    pub wall_contacts: usize,
+    /// Robot pairs touching, summed over the iterations (the start included).
+    pub robot_contacts: usize,
+    /// Cells each robot saw with its own sensor, where the world tracks them
+    /// ([`World::track_seen_by_robot`]).
+    pub seen_by_robot: Option<Vec<usize>>,
+    /// Cells any robot saw, where tracked.
+    pub seen_cells: Option<usize>,
+    /// The seen cells summed over the robots, over those any robot saw, minus 1, where
+    /// tracked ([`crate::metrics::SeenByRobot::overlap`]).
+    pub overlap: Option<f64>,
 }
 
 /// The truth, the belief and the robots of one run, and its record.
@@ -122,6 +171,9 @@ pub struct World {
     end: Option<EndReason>,
     history: History,
     seen: Seen,
+    contact: ContactModel,
+    seen_by_robot: Option<SeenByRobot>,
+    footprint: Vec<u32>,
 }
 
 impl World {
@@ -201,25 +253,28 @@ impl World {
             end: None,
             history: History::default(),
             seen: Seen::default(),
+            contact: ContactModel::default(),
+            seen_by_robot: None,
+            footprint: Vec::new(),
             belief,
         };
         world.positions = positions;
         let newly = world.sense(sensor);
-        world.record(0, newly);
+        world.record(StepRecord::default(), newly);
         world.end = world.check_end();
         Ok(world)
     }
 
     /// Moves the robots to `positions` with `headings` (the caller ran the motion law),
     /// senses, updates the frontier and records the iteration. `owners` (aligned with the
-    /// frontier before the move) are kept as the next ownership's hints; `fallback` is the
-    /// number of robots sent toward a target. Does nothing once the run has ended.
+    /// frontier before the move) are kept as the next ownership's hints; `step` tells of
+    /// the decision. Does nothing once the run has ended.
     pub fn advance(
         &mut self,
         positions: &[Vec2],
         headings: &[f64],
         owners: Option<&[u32]>,
-        fallback: usize,
+        step: StepRecord,
         sensor: &dyn Sensor,
     ) -> Option<EndReason> {
         if self.end.is_some() {
@@ -243,9 +298,49 @@ impl World {
         } else {
             0
         };
-        self.record(fallback, newly);
+        self.record(step, newly);
         self.end = self.check_end();
         self.end
+    }
+
+    /// Tells contacts by `model` from now on, and tells the start's again when no
+    /// iteration has run (worlds are built with point robots and no outline).
+    pub fn set_contact_model(&mut self, model: ContactModel) {
+        self.contact = model;
+        if self.iteration == 0 {
+            if let Some(m) = self.history.metrics.first_mut() {
+                let (walls, pairs) = contacts(
+                    &self.truth,
+                    &self.belief,
+                    &self.contact,
+                    &self.positions,
+                    m.min_distance,
+                );
+                m.wall_contacts = walls;
+                m.robot_contacts = pairs;
+            }
+        }
+    }
+
+    /// Keeps, from now on, the cells each robot sees with `sensor` (its
+    /// [`Sensor::footprint`]), for the overlap figures of [`Summary`]; called before the
+    /// first iteration, it counts the start's sensing. Costs one footprint per robot and
+    /// iteration (for line of sight, a traversal per cell of the disc) and memory that
+    /// grows with the cells seen. Returns false, and keeps nothing, for a sensor without a
+    /// footprint.
+    pub fn track_seen_by_robot(&mut self, sensor: &dyn Sensor) -> bool {
+        let mut tracker = SeenByRobot::new(self.belief.spec(), self.positions.len());
+        let spec = *self.belief.spec();
+        for (i, &p) in self.positions.iter().enumerate() {
+            self.footprint.clear();
+            if !sensor.footprint(&self.truth, &spec, p, &mut self.footprint) {
+                self.seen_by_robot = None;
+                return false;
+            }
+            tracker.add(i, &self.footprint);
+        }
+        self.seen_by_robot = Some(tracker);
+        true
     }
 
     /// Marks as seen every cell within `radius` metres of each of `points` (an ideal disc
@@ -330,10 +425,16 @@ impl World {
     fn sense(&mut self, sensor: &dyn Sensor) -> Vec<u32> {
         self.seen.clear();
         let mut newly = Vec::with_capacity(self.positions.len());
-        for &p in &self.positions {
+        let spec = *self.belief.spec();
+        for (i, &p) in self.positions.iter().enumerate() {
             let before = self.seen.free.len();
             sensor.sense(&self.truth, &mut self.belief, p, &mut self.seen);
             newly.push((self.seen.free.len() - before) as u32);
+            if let Some(tracker) = &mut self.seen_by_robot {
+                self.footprint.clear();
+                sensor.footprint(&self.truth, &spec, p, &mut self.footprint);
+                tracker.add(i, &self.footprint);
+            }
         }
         self.absorb_seen();
         newly
@@ -366,15 +467,27 @@ impl World {
         }
     }
 
-    fn record(&mut self, fallback: usize, newly_by_robot: Vec<u32>) {
+    fn record(&mut self, step: StepRecord, newly_by_robot: Vec<u32>) {
+        let min_distance = min_pairwise_distance(&self.positions);
+        let (wall_contacts, robot_contacts) = contacts(
+            &self.truth,
+            &self.belief,
+            &self.contact,
+            &self.positions,
+            min_distance,
+        );
         self.history.metrics.push(IterationMetrics {
             explored_fraction: self.free_cells as f64 / self.ground_cells.max(1) as f64,
             explored_cells: self.free_cells,
             newly_explored: self.seen.free.len(),
             frontier_cells: self.frontier.len(),
-            fallback_robots: fallback,
-            min_distance: min_pairwise_distance(&self.positions),
+            fallback_robots: step.fallback,
+            min_distance,
+            unemployed_robots: step.unemployed,
+            wall_contacts,
+            robot_contacts,
         });
+        self.history.decision_seconds.push(step.decision_seconds);
         self.history.positions.push(self.positions.clone());
         self.history.headings.push(self.headings.clone());
         self.history.newly_by_robot.push(newly_by_robot);
@@ -476,8 +589,45 @@ impl World {
                 .iter()
                 .map(|r| r.min_distance)
                 .fold(f64::INFINITY, f64::min),
+            unemployed_fraction: if self.iteration > 0 {
+                let idle: usize = m.iter().skip(1).map(|r| r.unemployed_robots).sum();
+                idle as f64 / (self.iteration * self.positions.len()) as f64
+            } else {
+                0.0
+            },
+            wall_contacts: m.iter().map(|r| r.wall_contacts).sum(),
+            robot_contacts: m.iter().map(|r| r.robot_contacts).sum(),
+            seen_by_robot: self.seen_by_robot.as_ref().map(SeenByRobot::cells_by_robot),
+            seen_cells: self.seen_by_robot.as_ref().map(SeenByRobot::union_cells),
+            overlap: self.seen_by_robot.as_ref().map(SeenByRobot::overlap),
         }
     }
+}
+
+/// Robots touching a wall and pairs of robots touching, by `model`.
+fn contacts(
+    truth: &Truth,
+    belief: &GridMap,
+    model: &ContactModel,
+    positions: &[Vec2],
+    min_distance: f64,
+) -> (usize, usize) {
+    (
+        wall_contacts(
+            truth,
+            belief.spec(),
+            model.region.as_ref(),
+            positions,
+            model.radius,
+        ),
+        robot_contacts(
+            positions,
+            model.region.as_ref().map_or(2.0 * model.radius, |r| {
+                crate::partition::contact_distance(r, model.radius)
+            }),
+            min_distance,
+        ),
+    )
 }
 
 /// Smallest distance between two of `points` (infinite for fewer than two): a sweep over

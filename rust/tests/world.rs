@@ -3,6 +3,7 @@
 
 use discoverage::grid::{state, GridMap, GridSpec, Neighbourhood};
 use discoverage::sensing::{DiscSensor, Sensor, Truth};
+use discoverage::world::StepRecord;
 use discoverage::{Density, EndLimits, EndReason, Vec2, World};
 
 /// A 10 x 10 grid of 1 m cells with a wall at column 5, rows 0..=6.
@@ -57,7 +58,13 @@ fn sensing_marks_the_truths_obstacles_and_keeps_them_out_of_the_frontier() {
     }
     // Seen, the wall cell (5, 1) turns obstacle and leaves the frontier.
     let mut w = w;
-    w.advance(&[Vec2::new(4.5, 1.5)], &[0.0], None, 0, &sensor);
+    w.advance(
+        &[Vec2::new(4.5, 1.5)],
+        &[0.0],
+        None,
+        StepRecord::default(),
+        &sensor,
+    );
     assert_eq!(w.belief().state(15), state::OBSTACLE);
     assert!(!w.frontier().cells().contains(&15));
     for &c in w.frontier().cells() {
@@ -83,7 +90,7 @@ fn advance_moves_senses_and_records() {
     let mut w = world(&sensor, Vec2::new(0.5, 9.5));
     for k in 1..=9 {
         let p = Vec2::new(0.5 + k as f64, 9.5);
-        w.advance(&[p], &[0.0], None, 0, &sensor);
+        w.advance(&[p], &[0.0], None, StepRecord::default(), &sensor);
     }
     // A row above the wall: 10 cells seen, one per step, none an obstacle.
     let m = &w.history().metrics;
@@ -152,4 +159,56 @@ fn a_seen_cell_takes_free_or_obstacle_and_is_recorded_once() {
     }
     assert_eq!(belief, vec![state::FREE, state::OBSTACLE, state::OBSTACLE]);
     assert_eq!((seen.free, seen.obstacle), (vec![0], vec![1, 2]));
+}
+
+#[test]
+fn each_robot_counts_the_cells_it_saw_and_overlap_is_their_sum_over_the_union_minus_one() {
+    let (truth, belief) = walled();
+    let sensor = DiscSensor { radius: 1.0 };
+    // Two robots one metre apart on the row y = 8.5: discs of 5 cells (the centre and its
+    // four neighbours), sharing the two cells between them.
+    let mut w = World::new(
+        Truth::Map(truth),
+        belief,
+        Density::Uniform,
+        Neighbourhood::Eight,
+        vec![Vec2::new(1.5, 8.5), Vec2::new(2.5, 8.5)],
+        vec![0.0, 0.0],
+        EndLimits {
+            max_iterations: 100,
+            stall_iterations: 10,
+        },
+        &sensor,
+    )
+    .unwrap();
+    assert!(w.track_seen_by_robot(&sensor));
+    let s = w.summary(0.0);
+    assert_eq!(s.seen_by_robot, Some(vec![5, 5]));
+    assert_eq!(s.seen_cells, Some(8));
+    assert_eq!(s.overlap, Some(10.0 / 8.0 - 1.0));
+    // Robot 0 steps onto robot 1's start, robot 1 one cell down.
+    w.advance(
+        &[Vec2::new(2.5, 8.5), Vec2::new(2.5, 7.5)],
+        &[0.0, 0.0],
+        None,
+        StepRecord::default(),
+        &sensor,
+    );
+    let s = w.summary(0.0);
+    // Robot 0 sees (3, 8), (2, 9), (2, 7) anew; robot 1 (1, 7), (3, 7), (2, 6); of these
+    // only (3, 7) and (2, 6) are new to the team.
+    assert_eq!(s.seen_by_robot, Some(vec![8, 8]));
+    assert_eq!(s.seen_cells, Some(10));
+    assert_eq!(s.overlap, Some(16.0 / 10.0 - 1.0));
+}
+
+#[test]
+fn a_world_without_tracking_has_no_overlap_figures() {
+    let sensor = DiscSensor { radius: 1.0 };
+    let s = world(&sensor, Vec2::new(1.5, 8.5)).summary(0.0);
+    assert_eq!(
+        (s.seen_by_robot, s.seen_cells, s.overlap),
+        (None, None, None)
+    );
+    assert_eq!((s.wall_contacts, s.robot_contacts), (0, 0));
 }

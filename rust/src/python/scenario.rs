@@ -336,6 +336,11 @@ impl PyScenario {
     fn paths(&self) -> &'static str {
         self.inner.paths.name()
     }
+    /// Whether runs keep the cells each robot sees (the summary's overlap figures).
+    #[getter]
+    fn record_overlap(&self) -> bool {
+        self.inner.record_overlap
+    }
     /// Shape of the map grid, (ny, nx).
     #[getter]
     fn grid_shape(&self, py: Python<'_>) -> PyResult<(usize, usize)> {

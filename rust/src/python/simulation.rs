@@ -402,6 +402,15 @@ pub(crate) struct PyRunResult {
     fallback_robots: Py<PyArray1<u64>>,
     #[pyo3(get)]
     min_distance: Py<PyArray1<f64>>,
+    #[pyo3(get)]
+    unemployed_robots: Py<PyArray1<u64>>,
+    #[pyo3(get)]
+    wall_contacts: Py<PyArray1<u64>>,
+    #[pyo3(get)]
+    robot_contacts: Py<PyArray1<u64>>,
+    /// Seconds per decision (wall clock: not compared by `==`).
+    #[pyo3(get)]
+    decision_seconds: Py<PyArray1<f64>>,
     /// (K+1, n, 2)
     #[pyo3(get)]
     positions: Py<PyArray3<f64>>,
@@ -486,6 +495,12 @@ impl PyRunResult {
             "min_distance",
             s.min_distance.is_finite().then_some(s.min_distance),
         )?;
+        summary.set_item("unemployed_fraction", s.unemployed_fraction)?;
+        summary.set_item("wall_contacts", s.wall_contacts)?;
+        summary.set_item("robot_contacts", s.robot_contacts)?;
+        summary.set_item("seen_by_robot", s.seen_by_robot.clone())?;
+        summary.set_item("seen_cells", s.seen_cells)?;
+        summary.set_item("overlap", s.overlap)?;
         let result = PyRunResult {
             explored_fraction: col_f(|r| r.explored_fraction),
             explored_cells: col_u(|r| r.explored_cells),
@@ -494,6 +509,10 @@ impl PyRunResult {
             frontier_cells: col_u(|r| r.frontier_cells),
             fallback_robots: col_u(|r| r.fallback_robots),
             min_distance: col_f(|r| r.min_distance),
+            unemployed_robots: col_u(|r| r.unemployed_robots),
+            wall_contacts: col_u(|r| r.wall_contacts),
+            robot_contacts: col_u(|r| r.robot_contacts),
+            decision_seconds: PyArray1::from_vec(py, h.decision_seconds.clone()).unbind(),
             positions,
             headings,
             iterations: s.iterations,
@@ -537,6 +556,7 @@ impl PyRunResult {
         for (key, array) in r.arrays(py) {
             state.set_item(key, array)?;
         }
+        state.set_item("decision_seconds", r.decision_seconds.bind(py))?;
         state.set_item("iterations", r.iterations)?;
         state.set_item("end_reason", r.end_reason)?;
         state.set_item("cells_in_region", r.cells_in_region)?;
@@ -592,6 +612,10 @@ impl PyRunResult {
             frontier_cells: typed(get("frontier_cells")?, "frontier_cells")?,
             fallback_robots: typed(get("fallback_robots")?, "fallback_robots")?,
             min_distance: typed(get("min_distance")?, "min_distance")?,
+            unemployed_robots: typed(get("unemployed_robots")?, "unemployed_robots")?,
+            wall_contacts: typed(get("wall_contacts")?, "wall_contacts")?,
+            robot_contacts: typed(get("robot_contacts")?, "robot_contacts")?,
+            decision_seconds: typed(get("decision_seconds")?, "decision_seconds")?,
             positions: typed(get("positions")?, "positions")?,
             headings: typed(get("headings")?, "headings")?,
             iterations: get("iterations")?.extract()?,
@@ -635,17 +659,22 @@ impl PyRunResult {
 }
 
 impl PyRunResult {
-    /// The arrays by attribute name.
     /// Makes every array read-only: a result records a run, and an edit would flow into
     /// everything later made of it (figures, files).
     fn freeze(&self, py: Python<'_>) -> PyResult<()> {
         for (_, array) in self.arrays(py) {
             array.getattr("flags")?.setattr("writeable", false)?;
         }
+        self.decision_seconds
+            .bind(py)
+            .getattr("flags")?
+            .setattr("writeable", false)?;
         Ok(())
     }
 
-    fn arrays<'py>(&self, py: Python<'py>) -> [(&'static str, Bound<'py, PyAny>); 9] {
+    /// The arrays of the run's record by attribute name (all but `decision_seconds`,
+    /// which is wall-clock time and differs between two runs of one scenario).
+    fn arrays<'py>(&self, py: Python<'py>) -> [(&'static str, Bound<'py, PyAny>); 12] {
         [
             (
                 "explored_fraction",
@@ -674,6 +703,18 @@ impl PyRunResult {
             (
                 "min_distance",
                 self.min_distance.bind(py).clone().into_any(),
+            ),
+            (
+                "unemployed_robots",
+                self.unemployed_robots.bind(py).clone().into_any(),
+            ),
+            (
+                "wall_contacts",
+                self.wall_contacts.bind(py).clone().into_any(),
+            ),
+            (
+                "robot_contacts",
+                self.robot_contacts.bind(py).clone().into_any(),
             ),
             ("positions", self.positions.bind(py).clone().into_any()),
             ("headings", self.headings.bind(py).clone().into_any()),

@@ -348,6 +348,9 @@ struct ScenarioFile {
     stall_iterations: u64,
     #[serde(default = "default::planner")]
     planner: String,
+    /// Written where it is on.
+    #[serde(default, skip_serializing_if = "is_false")]
+    record_overlap: bool,
     /// Replaces every robot's heading (never written: the robots carry theirs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     headings: Option<Vec<f64>>,
@@ -475,6 +478,7 @@ impl ScenarioFile {
             paths,
             planner: PlannerKind::from_name(&self.planner)?,
             planner_params: self.planner_params.params(),
+            record_overlap: self.record_overlap,
         })
     }
 
@@ -515,6 +519,7 @@ impl ScenarioFile {
             max_iterations: s.max_iterations,
             stall_iterations: s.stall_iterations,
             planner: s.planner.name().to_string(),
+            record_overlap: s.record_overlap,
             planner_params: PlannerParamsFile::of(&s.planner_params),
             headings: None,
             density: DensityFile(density),
@@ -1123,6 +1128,7 @@ fn is_top_level_key(field: &str) -> bool {
             "paths",
             "headings",
             "region",
+            "record_overlap",
         ]
         .contains(&field)
 }
@@ -1152,4 +1158,9 @@ fn plain(message: &str) -> String {
             "expected struct ScenarioFile",
             "expected a table (dict) of scenario keys",
         )
+}
+
+/// For `skip_serializing_if`: a switch written only where it is on.
+fn is_false(b: &bool) -> bool {
+    !*b
 }
