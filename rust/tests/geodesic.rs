@@ -813,11 +813,15 @@ fn a_robot_stays_out_of_the_cells_of_a_robot_that_does_not_see_it() {
     // own cells end, just short of y = 6.
     let t = g.step_fraction(0, up, &stay);
     assert!(t < 5.5 / 6.0 && t > 5.5 / 6.0 - 1e-5, "{t}");
+    // Out of its cells, only robots bound it: the bisector with robot 1 (robots keep off
+    // each other in or out of their cells, even with a wall between them), which the
+    // path up x = 5.5 crosses at t = 61/72 (|6t| = |(5, 6 - 6t)|), less the least gap.
     let free = MotionLimits {
         stay_in_cell: false,
         ..stay
     };
-    assert_eq!(g.step_fraction(0, up, &free), 1.0);
+    let t = g.step_fraction(0, up, &free);
+    assert!(t < 61.0 / 72.0 && t > 61.0 / 72.0 - 1e-5, "{t}");
     // Two robots in the gap's row see each other: the bisector between them bounds them,
     // to the last bit as in the convex partition.
     let robots = [Vec2::new(5.5, 6.5), Vec2::new(8.5, 6.5)];

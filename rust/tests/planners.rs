@@ -380,6 +380,14 @@ fn walls_run(s: &Scenario, kind: PlannerKind, steps: usize) -> (f64, Vec<Vec<Vec
             );
         }
     }
+    // The contact figures agree: no robot touched a wall or another robot.
+    let summary = sim.summary();
+    assert_eq!(
+        (summary.wall_contacts, summary.robot_contacts),
+        (0, 0),
+        "{}",
+        kind.name()
+    );
     (
         sim.world().explored_fraction(),
         sim.history().positions.clone(),
@@ -433,6 +441,92 @@ fn every_planner_explores_a_map_with_walls_without_entering_one() {
     for (name, f) in &fractions[..4] {
         assert!(*f > 0.9, "{name}: {fractions:?}");
     }
+}
+
+#[test]
+fn robots_with_a_radius_touch_no_wall_and_no_other_robot() {
+    let mut s = room();
+    s.controller.robot_radius = 0.15;
+    for kind in PlannerKind::ALL {
+        let mut s = s.clone();
+        s.planner = kind;
+        let mut sim = Simulation::new(&s).unwrap();
+        sim.run_for(120).unwrap();
+        let summary = sim.summary();
+        assert_eq!(
+            (summary.wall_contacts, summary.robot_contacts),
+            (0, 0),
+            "{}",
+            kind.name()
+        );
+        assert!(
+            summary.min_distance >= 0.3,
+            "{}: {}",
+            kind.name(),
+            summary.min_distance
+        );
+    }
+}
+
+#[test]
+fn unemployed_robots_are_those_whose_cell_holds_no_frontier() {
+    // DisCoverage falls back exactly when its cell holds no frontier cell.
+    let s = Scenario::preset("paper-fig7").unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.run().unwrap();
+    let m = &sim.history().metrics;
+    assert!(m.iter().any(|r| r.fallback_robots > 0));
+    for (k, r) in m.iter().enumerate() {
+        assert_eq!(r.unemployed_robots, r.fallback_robots, "iteration {k}");
+    }
+    let idle: usize = m.iter().map(|r| r.unemployed_robots).sum();
+    let expected = idle as f64 / (5 * sim.iteration()) as f64;
+    assert_eq!(sim.summary().unemployed_fraction, expected);
+    // The same rule for a planner that ignores the cells.
+    let mut nf = s.clone();
+    nf.planner = PlannerKind::NearestFrontier;
+    let mut sim = Simulation::new(&nf).unwrap();
+    sim.run().unwrap();
+    assert!(sim
+        .history()
+        .metrics
+        .iter()
+        .skip(1)
+        .any(|r| r.unemployed_robots > 0));
+}
+
+#[test]
+fn overlap_is_recorded_when_the_scenario_asks_and_never_below_zero() {
+    let mut s = room();
+    s.record_overlap = true;
+    for kind in [PlannerKind::DisCoverage, PlannerKind::NearestFrontier] {
+        let mut s = s.clone();
+        s.planner = kind;
+        let mut sim = Simulation::new(&s).unwrap();
+        sim.run_for(60).unwrap();
+        let summary = sim.summary();
+        let by_robot = summary.seen_by_robot.clone().unwrap();
+        let union = summary.seen_cells.unwrap();
+        let overlap = summary.overlap.unwrap();
+        assert_eq!(by_robot.len(), 2);
+        assert!(by_robot.iter().all(|&c| c <= union));
+        assert!(by_robot.iter().sum::<usize>() >= union);
+        assert!((0.0..=1.0).contains(&overlap), "{}: {overlap}", kind.name());
+        let expected = by_robot.iter().sum::<usize>() as f64 / union as f64 - 1.0;
+        assert_eq!(overlap, expected);
+        // Every cell explored by sensing was seen by some robot (the team saw at least
+        // the free cells it explored).
+        let explored = sim.history().metrics.last().unwrap().explored_cells;
+        assert!(union >= explored, "{union} < {explored}");
+    }
+    // Off by default: no figure, and the same trajectory.
+    let off = room();
+    let mut a = Simulation::new(&off).unwrap();
+    a.run_for(60).unwrap();
+    let mut b = Simulation::new(&s).unwrap();
+    b.run_for(60).unwrap();
+    assert_eq!(a.summary().overlap, None);
+    assert_eq!(a.history().positions, b.history().positions);
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use super::voronoi::{voronoi_cells_indexed, Cell, RobotIndex};
-use super::{MotionLimits, Partition};
+use super::{robot_gap, MotionLimits, Partition};
 use crate::density::{Density, DensityBlock};
 use crate::frontier::FrontierCache;
 use crate::geometry::{distance_sq, ConvexRegion, HalfPlane, Vec2};
@@ -212,25 +212,27 @@ impl Partition for ConvexPartition {
         for h in self.region.half_planes() {
             limit(h.shrunk(rho));
         }
-        if limits.stay_in_cell {
-            if rho > 0.0 {
-                // A robot may start outside its shrunk cell (robots closer than 2 rho), and
-                // then a non-neighbour's shrunk bisector can bind too: check every robot
-                // whose shrunk bisector the step can reach, |p_i - p_j| < 2 (rho + |step|).
-                // The bucket index finds them without a pass over all N robots; `limit`
-                // only takes minima, so the order they come in changes nothing.
-                let reach = 2.0 * (rho + step.norm());
-                index.for_each_within(p, reach, |j, q| {
-                    if j != i && q != p {
-                        limit(HalfPlane::bisector(p, q).shrunk(rho));
-                    }
-                });
-            } else {
-                // Point robots stay in their cell, which only the neighbours' bisectors bound.
-                for &j in &cell.neighbours {
-                    if positions[j] != p {
-                        limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
-                    }
+        if rho > 0.0 || !limits.stay_in_cell {
+            // Robots keep off each other, in their cells or not: a step stays on the robot's
+            // side of every bisector shrunk by the gap (out of their cells, point robots keep
+            // the least separation the partition needs, MIN_SEPARATION of the region's size).
+            // A robot may start outside its shrunk cell (robots closer than 2 gaps), and then
+            // a non-neighbour's shrunk bisector can bind too: check every robot whose shrunk
+            // bisector the step can reach, |p_i - p_j| < 2 (gap + |step|). The bucket index
+            // finds them without a pass over all N robots; `limit` only takes minima, so the
+            // order they come in changes nothing.
+            let gap = robot_gap(&self.region, limits);
+            let reach = 2.0 * (gap + step.norm());
+            index.for_each_within(p, reach, |j, q| {
+                if j != i && q != p {
+                    limit(HalfPlane::bisector(p, q).shrunk(gap));
+                }
+            });
+        } else if limits.stay_in_cell {
+            // Point robots stay in their cell, which only the neighbours' bisectors bound.
+            for &j in &cell.neighbours {
+                if positions[j] != p {
+                    limit(HalfPlane::bisector(p, positions[j]).shrunk(rho));
                 }
             }
         }

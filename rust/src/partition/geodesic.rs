@@ -1247,6 +1247,16 @@ impl GeodesicPartition {
                     }
                 }
             }
+        } else {
+            // Out of their cells, robots still keep off each other: the bisector, shrunk by
+            // the gap, of every robot the step can reach bounds it (as in the convex cut).
+            let gap = super::robot_gap(inner.region(), limits);
+            let reach = 2.0 * (gap + step.norm());
+            index.for_each_within(p, reach, |j, q| {
+                if j != i && q != p {
+                    limit(HalfPlane::bisector(p, q).shrunk(gap));
+                }
+            });
         }
         let t = t.clamp(0.0, 1.0);
         let s = step / spec.resolution;

@@ -50,8 +50,8 @@ pub fn validate_positions(region: &ConvexRegion, positions: &[Vec2]) -> Result<(
             ));
         }
     }
-    let (lo, hi) = region.bounding_box();
-    let least = MIN_SEPARATION * (hi - lo).norm();
+    let (lo, _) = region.bounding_box();
+    let least = least_separation(region);
     if let Some((a, b, d)) = closest_within(positions, lo, least) {
         let (pa, pb) = (positions[a], positions[b]);
         return Err(Error::param(
@@ -77,6 +77,31 @@ pub fn validate_positions(region: &ConvexRegion, positions: &[Vec2]) -> Result<(
 /// The least distance between two robots, relative to the size (bounding-box diagonal) of
 /// the region: closer robots get cells that rounding empties or misassigns.
 pub const MIN_SEPARATION: f64 = 1e-6;
+
+/// How far a robot keeps off the bisector with another robot it can reach: its radius, and
+/// for robots out of their cells at least half the partition's least separation
+/// ([`MIN_SEPARATION`] of `region`'s size), so that two robots never come closer than
+/// `max(2 radius, least)` ([`contact_distance`]).
+pub fn robot_gap(region: &ConvexRegion, limits: &MotionLimits) -> f64 {
+    if limits.stay_in_cell {
+        limits.robot_radius
+    } else {
+        limits.robot_radius.max(0.5 * least_separation(region))
+    }
+}
+
+/// The least distance the partition needs between two robots of `region`:
+/// [`MIN_SEPARATION`] of its bounding-box diagonal.
+pub fn least_separation(region: &ConvexRegion) -> f64 {
+    let (lo, hi) = region.bounding_box();
+    MIN_SEPARATION * (hi - lo).norm()
+}
+
+/// Below this distance two robots touch: `2 radius`, and never less than the partition's
+/// least separation ([`least_separation`]), so point robots touch when (nearly) coinciding.
+pub fn contact_distance(region: &ConvexRegion, radius: f64) -> f64 {
+    (2.0 * radius).max(least_separation(region))
+}
 
 /// Two robots closer than `least` (the lower indices first; `least` 0: only equal
 /// positions), with their distance: a bucket grid of side `least`, so linear in the robots
@@ -120,7 +145,10 @@ fn closest_within(positions: &[Vec2], lo: Vec2, least: f64) -> Option<(usize, us
 /// How a robot may move within its cell: the parameters of the motion cut.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionLimits {
-    /// Keep each robot inside its own cell (the paper's collision freedom).
+    /// Keep each robot inside its own cell (the paper's collision freedom). Without it,
+    /// robots with a radius still keep off each other (each step stays on the robot's side
+    /// of the bisectors, shrunk by the radius, of the robots it can reach); point robots
+    /// then pass through each other.
     pub stay_in_cell: bool,
     /// Robot radius, metres: the motion region is shrunk by it (0: point robots).
     pub robot_radius: f64,
