@@ -31,6 +31,7 @@ from discoverage._core import (
     run_batch,
     time_partition,
 )
+from discoverage.comparison import CompareResult, compare
 from discoverage.errors import (
     DiscoverageError,
     DiscoverageIOError,
@@ -51,6 +52,7 @@ __all__ = [
     "FRONTIER",
     "OBSTACLE",
     "UNKNOWN",
+    "CompareResult",
     "ControlDecision",
     "Controller",
     "DiscoverageError",
@@ -69,6 +71,7 @@ __all__ = [
     "View",
     "__version__",
     "best_heading",
+    "compare",
     "map_generators",
     "maps",
     "objective",

@@ -19,6 +19,7 @@ import io
 import json
 import math
 import os
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -230,6 +231,51 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     ends = ", ".join(f"{v} {k}" for k, v in sorted(reasons.items()))
     print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {out}")
     return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from discoverage import comparison
+
+    def names(text: str, flag: str) -> list[str]:
+        items = [t.strip() for t in text.split(",") if t.strip()]
+        if not items:
+            raise InputError(f"{flag}: give at least one name, comma separated")
+        return items
+
+    teams = [checks.positive_int(v, "--robots") for v in sweep_values(args.robots, "--robots")]
+    seeds = checks.seed_range(args.seeds, "--seeds")
+    command = "discoverage compare " + " ".join(
+        shlex.quote(a) for a in (args.argv if args.argv is not None else sys.argv[2:])
+    )
+    table = comparison.compare(
+        maps=names(args.maps, "--maps"),
+        planners=names(args.planners, "--planners"),
+        robots=teams,
+        seeds=seeds,
+        max_iterations=args.max_iterations,
+        time_step=args.time_step,
+        threads=args.threads,
+        progress=_progress(args),
+        out=args.out,
+        force=args.force,
+        figures=not args.no_figures,
+        command=command,
+    )
+    complete = sum(r["end_reason"] == "complete" for r in table.runs)
+    print(
+        f"{len(table.runs)} runs in {table.seconds:.1f} s ({complete} complete); "
+        f"wrote runs.csv, summary.csv, report.md into {args.out}"
+    )
+    return 0
+
+
+def sweep_values(text: str, flag: str) -> list[Any]:
+    from discoverage import sweep
+
+    try:
+        return sweep.parse_values(text)
+    except InputError as e:
+        raise InputError(f"{flag}: {e}") from e
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -453,6 +499,53 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     sw.set_defaults(func=cmd_sweep)
 
+    cmp = sub.add_parser(
+        "compare",
+        help="run planners side by side on maps; write tables and a report",
+        description="Run every combination of --maps, --planners, --robots and --seeds "
+        "(seeded random starts, the same for every planner) in parallel and write "
+        "runs.csv (one row per run), robots.csv, summary.csv (mean, sd, 95 %% interval per "
+        "map, planner and team size), report.md with its figures, and runs.parquet where "
+        "pyarrow is installed. docs/compare.md defines every column.",
+    )
+    cmp.add_argument(
+        "--maps",
+        default="office-1",
+        help="comma list of built-in maps (office-1, cave-2, campus, ...), presets or .toml "
+        "files (default: office-1)",
+    )
+    cmp.add_argument(
+        "--planners",
+        default="discoverage,nearest-frontier,utility",
+        help="comma list of planners: discoverage, nearest-frontier, utility, "
+        "voronoi-frontier, lloyd, random-walk (default: the first three)",
+    )
+    cmp.add_argument("--robots", default="2,4,8", help="team sizes, comma list (default: 2,4,8)")
+    cmp.add_argument(
+        "--seeds",
+        default="5",
+        help="start configurations: N (seeds 0..N-1), A:B or a comma list (default: 5)",
+    )
+    cmp.add_argument(
+        "--max-iterations",
+        type=checks.POSITIVE.argument,
+        help="cap every run (default: each scenario's own limit)",
+    )
+    cmp.add_argument(
+        "--time-step",
+        type=float,
+        default=1.0,
+        help="simulated seconds per iteration, for the t*_s columns (default: 1)",
+    )
+    cmp.add_argument("--out", required=True, type=checks.output_path, help="output folder")
+    cmp.add_argument("--force", action="store_true", help="overwrite files already in --out")
+    cmp.add_argument(
+        "--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)"
+    )
+    cmp.add_argument("--no-figures", action="store_true", help="no figures in the report")
+    cmp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    cmp.set_defaults(func=cmd_compare)
+
     presets = sub.add_parser("presets", help="list the presets", description="List the presets.")
     presets.set_defaults(func=cmd_presets)
 
@@ -520,6 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = None if argv is None else list(argv)[1:]
     try:
         code: int = args.func(args)
     except DiscoverageError as e:
