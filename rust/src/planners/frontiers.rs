@@ -26,14 +26,29 @@ impl FrontierGroup {
 
 /// The connected frontiers of `frontier` (linear indices of `spec`, increasing): cells
 /// 8-connected to each other are one frontier. Frontiers come in the order of their lowest
-/// cell; O(F log F) for F frontier cells.
-pub fn frontier_groups(spec: &GridSpec, frontier: &[u32]) -> Vec<FrontierGroup> {
+/// cell; O(F) for F frontier cells. `lookup` is scratch memory kept between calls (a
+/// position per grid cell, allocated once, reset cell by cell after use).
+pub fn frontier_groups(
+    spec: &GridSpec,
+    frontier: &[u32],
+    lookup: &mut Vec<u32>,
+) -> Vec<FrontierGroup> {
     let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+    if lookup.len() != spec.len() {
+        lookup.clear();
+        lookup.resize(spec.len(), u32::MAX);
+    }
+    for (k, &c) in frontier.iter().enumerate() {
+        lookup[c as usize] = k as u32;
+    }
     let position = |ix: i64, iy: i64| -> Option<usize> {
         if ix < 0 || iy < 0 || ix >= nx || iy >= ny {
             return None;
         }
-        frontier.binary_search(&((iy * nx + ix) as u32)).ok()
+        match lookup[(iy * nx + ix) as usize] {
+            u32::MAX => None,
+            k => Some(k as usize),
+        }
     };
     let mut seen = vec![false; frontier.len()];
     let mut groups = Vec::new();
@@ -80,6 +95,9 @@ pub fn frontier_groups(spec: &GridSpec, frontier: &[u32]) -> Vec<FrontierGroup> 
             centroid,
             goal,
         });
+    }
+    for &c in frontier {
+        lookup[c as usize] = u32::MAX;
     }
     groups
 }

@@ -81,6 +81,8 @@ pub struct NearestFrontier {
     params: NearestFrontierParams,
     paths: RobotPaths,
     robots: Vec<RobotGoal>,
+    /// Scratch of the frontier grouping (a position per grid cell).
+    lookup: Vec<u32>,
 }
 
 impl NearestFrontier {
@@ -91,6 +93,7 @@ impl NearestFrontier {
             params,
             paths,
             robots: Vec::new(),
+            lookup: Vec::new(),
         })
     }
 
@@ -117,14 +120,15 @@ impl Planner for NearestFrontier {
             self.robots = vec![RobotGoal::default(); n];
         }
         let spec = view.belief.spec();
-        let groups: Vec<(FrontierGroup, Bounds)> = frontier_groups(spec, view.frontier)
-            .into_iter()
-            .filter(|g| g.size(spec) >= self.params.min_frontier_size)
-            .map(|g| {
-                let b = Bounds::of(spec, view.frontier, &g);
-                (g, b)
-            })
-            .collect();
+        let groups: Vec<(FrontierGroup, Bounds)> =
+            frontier_groups(spec, view.frontier, &mut self.lookup)
+                .into_iter()
+                .filter(|g| g.size(spec) >= self.params.min_frontier_size)
+                .map(|g| {
+                    let b = Bounds::of(spec, view.frontier, &g);
+                    (g, b)
+                })
+                .collect();
         let params = &self.params;
         let paths = &self.paths;
         let groups = &groups;
