@@ -29,7 +29,7 @@ pub use voronoi_frontier::VoronoiFrontier;
 
 use crate::controller::DisCoverage;
 use crate::error::{Error, Result};
-use crate::planner::{Lloyd, Planner};
+use crate::planner::{Lloyd, Planner, View};
 use crate::scenario::Scenario;
 
 /// The built-in planners, by their scenario names.
@@ -158,4 +158,13 @@ pub fn build_kind(scenario: &Scenario, kind: PlannerKind) -> Result<Box<dyn Plan
             scenario.controller.robot_radius,
         )?),
     })
+}
+
+/// Whether a target planner decides its robots in parallel: from
+/// [`crate::partition::PARALLEL_MIN_ROBOTS`] robots, and from two on maps with walls, where
+/// each robot's paths cost a labelling of the whole map (milliseconds, worth a thread). The
+/// decisions are collected in robot order either way, so the result is the same.
+pub(crate) fn in_parallel(view: &View<'_>) -> bool {
+    let n = view.positions.len();
+    n >= crate::partition::PARALLEL_MIN_ROBOTS || (n >= 2 && !view.partition.is_euclidean())
 }

@@ -11,7 +11,6 @@ use super::non_negative;
 use super::paths::{RobotPaths, Scratch};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::partition::PARALLEL_MIN_ROBOTS;
 use crate::planner::{Action, Planner, View};
 
 /// explore_lite's goal blacklist tolerance: a goal within this many cells (along each
@@ -136,7 +135,7 @@ impl Planner for NearestFrontier {
             decide_one(params, paths, groups, view, scratch, i, robot)
         };
         actions.clear();
-        if n >= PARALLEL_MIN_ROBOTS {
+        if super::in_parallel(view) {
             self.robots
                 .par_iter_mut()
                 .enumerate()

@@ -14,7 +14,6 @@ use super::non_negative;
 use super::paths::RobotPaths;
 use crate::error::Result;
 use crate::geometry::Vec2;
-use crate::partition::PARALLEL_MIN_ROBOTS;
 use crate::planner::{Action, Planner, View};
 
 /// The parameters (`planner_params.utility`).
@@ -100,7 +99,7 @@ impl Planner for Utility {
         // robot); without, the straight line, computed where it is needed.
         let costs: Vec<Vec<Option<(f64, Vec2)>>> = if straight {
             Vec::new()
-        } else if n >= PARALLEL_MIN_ROBOTS {
+        } else if super::in_parallel(view) {
             (0..n)
                 .into_par_iter()
                 .map_init(|| None, |s, i| paths.from_robot(s, view, i, frontier))

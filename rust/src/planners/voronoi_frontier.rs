@@ -8,7 +8,6 @@ use rayon::prelude::*;
 use super::paths::{RobotPaths, Scratch};
 use crate::error::Result;
 use crate::geometry::Vec2;
-use crate::partition::PARALLEL_MIN_ROBOTS;
 use crate::planner::{Action, Planner, View};
 
 /// The planner: see the module documentation. It keeps nothing between iterations.
@@ -51,7 +50,7 @@ impl Planner for VoronoiFrontier {
             Action::Target(mine.map_or(view.positions[i], |(_, waypoint)| waypoint))
         };
         actions.clear();
-        if n >= PARALLEL_MIN_ROBOTS {
+        if super::in_parallel(view) {
             (0..n)
                 .into_par_iter()
                 .map_init(|| None, decide)
