@@ -45,6 +45,29 @@ def test_reproduction_docs_quote_the_golden_numbers() -> None:
     assert f"98 % at iteration {g['iterations_to_98']}, complete at {g['iterations']}" in README
 
 
+def test_reproduction_docs_quote_the_grid_offset_distribution_and_the_radius_tie() -> None:
+    import discoverage as dc
+
+    paper = dc.Scenario.preset("paper-fig7")
+    steps = (0.0, 0.25, 0.5, 0.75)
+    runs = [
+        dc.Simulation(paper.replace(grid_offset=[ox, oy])).run().summary
+        for oy in steps
+        for ox in steps
+    ]
+    at98 = sorted(r["iterations_to_98"] for r in runs)
+    at100 = sorted(r["iterations_to_100"] for r in runs)
+    text = " ".join((ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").split())
+    assert f"98 % comes at {at98[0]}-{at98[-1]} iterations (median {at98[8]})" in text
+    assert f"100 % at {at100[0]}-{at100[-1]} (median {at100[8]})" in text
+    assert f"({sum(k < 50 for k in at98)} of 16 shifts reach 98 % sooner)" in text
+    assert f"({sum(k < 70 for k in at100)} of 16 end sooner)" in text
+    strict = dc.Simulation(paper.replace(vision_radius=2.0 * (1 - 1e-9))).run().summary
+    s = runs[0]
+    tie = (s["iterations_to_98"], s["iterations"], strict["iterations_to_98"], strict["iterations"])
+    assert "moves Fig. 7 from {} / {} to {} / {}".format(*tie) in text
+
+
 def test_ci_runs_exactly_the_readme_test_command() -> None:
     shell = code_blocks("sh")
     test_command = shell[1].strip()

@@ -134,8 +134,9 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
     # The keys of walls have no default of their own: a scenario has walls or not, and
     # its sensor, cells and paths follow (docs/maps.md).
     walls = {"map", "obstacles", "sensor", "partition", "paths"}
-    # A switch written only where it is on (off by default: docs/compare.md).
-    switches = {"record_overlap"}
+    # Options written only where they are not the default (overlap off: docs/compare.md;
+    # the lattice unshifted: docs/reproduction.md).
+    switches = {"record_overlap", "grid_offset"}
     assert set(schema_keys()) == set(defaults) | {"region", "robots", "headings"} | walls | switches
     assert defaults == {
         "name": "",
@@ -169,7 +170,7 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
     s = made["toml"]
     for key, value in defaults.items():
         assert getattr(s, key) == value, key
-    assert s.record_overlap is False
+    assert s.record_overlap is False and s.grid_offset == (0.0, 0.0)
     assert "record_overlap" not in s.to_toml()
     on = s.replace(record_overlap=True)
     assert "record_overlap = true" in on.to_toml() and on != s

@@ -98,6 +98,7 @@ class Scenario:
         planner: _Planner | None = ...,
         planner_params: Mapping[str, Mapping[str, float | int]] | None = ...,
         record_overlap: bool | None = ...,
+        grid_offset: _ArrayLike | None = ...,
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
@@ -143,6 +144,7 @@ class Scenario:
         planner: _Planner | None = ...,
         planner_params: Mapping[str, Mapping[str, float | int]] | None = ...,
         record_overlap: bool | None = ...,
+        grid_offset: _ArrayLike | None = ...,
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
@@ -205,6 +207,8 @@ class Scenario:
     def paths(self) -> _Paths: ...
     @property
     def record_overlap(self) -> bool: ...
+    @property
+    def grid_offset(self) -> tuple[float, float]: ...
     @property
     def grid_shape(self) -> tuple[int, int]: ...
     @property

@@ -112,15 +112,29 @@ impl GridSpec {
 
     /// The grid covering the bounding box of `region` from its lower-left corner.
     pub fn covering(region: &ConvexRegion, resolution: f64) -> Result<Self> {
+        GridSpec::covering_shifted(region, resolution, [0.0, 0.0])
+    }
+
+    /// The grid covering `region` whose lattice is shifted by `offset` (fractions of a cell
+    /// in [0, 1) along x and y) against the region: the origin is the bounding box's lower
+    /// corner less `offset * resolution` (a scenario's `grid_offset`).
+    pub fn covering_shifted(
+        region: &ConvexRegion,
+        resolution: f64,
+        offset: [f64; 2],
+    ) -> Result<Self> {
         check_resolution(resolution)?;
+        check_offset(offset)?;
         let (lo, hi) = region.bounding_box();
+        let shift = Vec2::new(offset[0], offset[1]) * resolution;
+        let origin = lo - shift;
         let count = |extent: f64| ((extent / resolution - 1e-9).ceil()).max(1.0);
-        let (fx, fy) = (count(hi.x - lo.x), count(hi.y - lo.y));
+        let (fx, fy) = (count(hi.x - origin.x), count(hi.y - origin.y));
         // Checked in floating point first: a tiny resolution must not overflow usize.
         if fx * fy > MAX_CELLS as f64 {
             return Err(cells_error(fx * fy, resolution));
         }
-        GridSpec::new(lo, resolution, fx as usize, fy as usize)
+        GridSpec::new(origin, resolution, fx as usize, fy as usize)
     }
 
     /// Number of cells.
@@ -306,7 +320,17 @@ impl GridMap {
     /// The grid covering `region`: cells whose centre lies in the region are `UNKNOWN`, the
     /// others `OBSTACLE`.
     pub fn for_region(region: &ConvexRegion, resolution: f64) -> Result<Self> {
-        let spec = GridSpec::covering(region, resolution)?;
+        GridMap::for_region_shifted(region, resolution, [0.0, 0.0])
+    }
+
+    /// [`GridMap::for_region`] on the lattice shifted by `offset`
+    /// ([`GridSpec::covering_shifted`]).
+    pub fn for_region_shifted(
+        region: &ConvexRegion,
+        resolution: f64,
+        offset: [f64; 2],
+    ) -> Result<Self> {
+        let spec = GridSpec::covering_shifted(region, resolution, offset)?;
         let mut states = vec![state::OBSTACLE; spec.len()];
         // Row by row: the cells of the region's sure run are inside without a test, only
         // those near its ends are tested (the same test, so the same cells).
@@ -418,4 +442,19 @@ pub struct StateCounts {
     pub free: usize,
     /// Obstacle cells (outside the region, or occupied).
     pub obstacle: usize,
+}
+
+/// A lattice shift: each component finite and in [0, 1) (fractions of a cell).
+pub fn check_offset(offset: [f64; 2]) -> Result<()> {
+    if offset.iter().all(|o| (0.0..1.0).contains(o)) {
+        Ok(())
+    } else {
+        Err(Error::param(
+            "grid_offset",
+            format!(
+                "must be two fractions of a cell in [0, 1), got [{}, {}]",
+                offset[0], offset[1]
+            ),
+        ))
+    }
 }

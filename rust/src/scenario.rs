@@ -107,6 +107,10 @@ pub struct Scenario {
     /// (`docs/compare.md`; off by default: it costs a sensor footprint per robot and
     /// iteration, and memory that grows with the cells seen).
     pub record_overlap: bool,
+    /// The shift of the cell lattice against the region, fractions of a cell in [0, 1)
+    /// along x and y (`[0, 0]`: the lattice starts at the region's lower-left bounding-box
+    /// corner, the paper's reading). Only for a region's own grid, not a map's.
+    pub grid_offset: [f64; 2],
 }
 
 /// The preset names, with a line saying what each is.
@@ -329,6 +333,7 @@ impl Scenario {
             planner: PlannerKind::DisCoverage,
             planner_params: PlannerParams::default(),
             record_overlap: false,
+            grid_offset: [0.0, 0.0],
         }
     }
 
@@ -450,8 +455,16 @@ impl Scenario {
         positive("vision_radius", self.vision_radius)?;
         self.controller.validate()?;
         self.planner_params.validate()?;
+        crate::grid::check_offset(self.grid_offset)?;
         let spec = match &self.map {
-            None => GridSpec::covering(&region, self.resolution)?,
+            None => GridSpec::covering_shifted(&region, self.resolution, self.grid_offset)?,
+            Some(_) if self.grid_offset != [0.0, 0.0] => {
+                return Err(Error::param(
+                    "grid_offset",
+                    "shifts a region's own grid; a map or obstacle polygons bring theirs: \
+                     leave grid_offset out",
+                ))
+            }
             Some(m) => self.validate_map(m)?,
         };
         self.density.validate_for(&spec)?;
@@ -823,6 +836,7 @@ impl Scenario {
             planner,
             planner_params,
             record_overlap,
+            grid_offset,
         } = self;
         let ControllerParams {
             theta,
@@ -882,6 +896,9 @@ impl Scenario {
         paths.hash(state);
         planner.hash(state);
         record_overlap.hash(state);
+        for x in grid_offset {
+            f(*x).hash(state);
+        }
         let PlannerParams {
             nearest_frontier: nf,
             utility,
@@ -1020,6 +1037,7 @@ impl PartialEq for Scenario {
             planner,
             planner_params,
             record_overlap,
+            grid_offset,
         } = self;
         let same_region = *region == other.region || self.corners_ccw() == other.corners_ccw();
         same_region
@@ -1039,6 +1057,7 @@ impl PartialEq for Scenario {
             && *planner == other.planner
             && *planner_params == other.planner_params
             && *record_overlap == other.record_overlap
+            && *grid_offset == other.grid_offset
     }
 }
 

@@ -120,7 +120,7 @@ impl Simulation {
         let (truth, belief) = match &scenario.map {
             None => (
                 Truth::KnownBorder,
-                GridMap::for_region(&region, scenario.resolution)?,
+                GridMap::for_region_shifted(&region, scenario.resolution, scenario.grid_offset)?,
             ),
             Some(m) => {
                 let w = m

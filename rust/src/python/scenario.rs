@@ -336,6 +336,11 @@ impl PyScenario {
     fn paths(&self) -> &'static str {
         self.inner.paths.name()
     }
+    /// The shift of the cell lattice against the region, (x, y) fractions of a cell.
+    #[getter]
+    fn grid_offset(&self) -> (f64, f64) {
+        (self.inner.grid_offset[0], self.inner.grid_offset[1])
+    }
     /// Whether runs keep the cells each robot sees (the summary's overlap figures).
     #[getter]
     fn record_overlap(&self) -> bool {

@@ -351,6 +351,9 @@ struct ScenarioFile {
     /// Written where it is on.
     #[serde(default, skip_serializing_if = "is_false")]
     record_overlap: bool,
+    /// Written where it is not [0, 0].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    grid_offset: Option<[f64; 2]>,
     /// Replaces every robot's heading (never written: the robots carry theirs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     headings: Option<Vec<f64>>,
@@ -479,6 +482,7 @@ impl ScenarioFile {
             planner: PlannerKind::from_name(&self.planner)?,
             planner_params: self.planner_params.params(),
             record_overlap: self.record_overlap,
+            grid_offset: self.grid_offset.unwrap_or([0.0, 0.0]),
         })
     }
 
@@ -520,6 +524,7 @@ impl ScenarioFile {
             stall_iterations: s.stall_iterations,
             planner: s.planner.name().to_string(),
             record_overlap: s.record_overlap,
+            grid_offset: (s.grid_offset != [0.0, 0.0]).then_some(s.grid_offset),
             planner_params: PlannerParamsFile::of(&s.planner_params),
             headings: None,
             density: DensityFile(density),
@@ -1129,6 +1134,7 @@ fn is_top_level_key(field: &str) -> bool {
             "headings",
             "region",
             "record_overlap",
+            "grid_offset",
         ]
         .contains(&field)
 }
