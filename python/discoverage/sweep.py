@@ -26,6 +26,7 @@ import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any, Callable, Union
@@ -188,6 +189,7 @@ class SweepResult:
     runs themselves (``results``, in the same order)."""
 
     rows: list[dict[str, Any]]
+    #: The runs, when kept (``keep_results``); empty otherwise, and after a resume.
     results: list[_core.RunResult]
     seconds: float = 0.0
 
@@ -352,14 +354,61 @@ def run_sweep(
     threads: int | None = None,
     progress: Progress = True,
     label: str = "sweep",
+    executor: Executor | None = None,
+    chunk_size: int | None = None,
+    out: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+    force: bool = False,
+    keep_results: bool | None = None,
 ) -> SweepResult:
-    """Runs every scenario of :func:`expand` in parallel (``threads``: None for all cores)
-    and returns the table. Same arguments, same table, for any thread count."""
+    """Runs every scenario of :func:`expand` and returns the table. Same arguments, same
+    table, for any thread count, executor, number of workers and chunk size.
+
+    By default the runs go to one rayon batch in this process (``threads``: None for all
+    cores). ``executor``: any :class:`concurrent.futures.Executor` (a process pool, Dask's
+    ``Client.get_executor()``) gets them in chunks of ``chunk_size`` runs.  ``out``: a folder
+    that keeps the sweep's definition and each finished chunk as a Parquet file, and at the
+    end the table as ``table.parquet`` and ``table.csv``; ``resume`` runs only the chunks
+    missing there, ``force`` starts afresh (see :func:`discoverage.distributed.run_chunked`
+    and docs/sweeps.md). ``keep_results``: keep the runs themselves in ``results``
+    (trajectories); by default only for a sweep in this process without ``out``."""
+    from discoverage import distributed
+
     plan = expand(
         base, params, seeds=seeds, robots=robots, min_separation=min_separation, starts=starts
     )
-    t0 = time.perf_counter()
-    results = run_scenarios([s for _, s in plan], threads=threads, progress=progress, label=label)
-    seconds = time.perf_counter() - t0
-    rows = [{**row, **metrics(r)} for (row, _), r in zip(plan, results)]
-    return SweepResult(rows, results, seconds)
+    keep = (executor is None and out is None) if keep_results is None else bool(keep_results)
+    definition = {
+        "kind": "sweep",
+        "base": base.to_dict(),
+        "params": {k: list(v) for k, v in (params or {}).items()},
+        "seeds": None if seeds is None else [int(x) for x in seeds],
+        "robots": robots,
+        "min_separation": min_separation,
+        "starts": None if starts is None else [np.asarray(p).tolist() for p in starts],
+    }
+    done = distributed.run_chunked(
+        [(row["run"], s) for row, s in plan],
+        metrics,
+        executor=executor,
+        chunk_size=chunk_size,
+        out=out,
+        resume=resume,
+        force=force,
+        definition=definition,
+        threads=threads,
+        keep_results=keep,
+        progress=progress,
+        label=label,
+    )
+    rows = [
+        {**row, **{k: v for k, v in rec.items() if k != "run"}}
+        for (row, _), rec in zip(plan, done.rows)
+    ]
+    results = done.results or []
+    if any(r is None for r in results):
+        results = []  # some runs were read from chunk files: no trajectories for them
+    table = SweepResult(rows, [r for r in results if r is not None], done.seconds)
+    if out is not None:
+        distributed.write_table(out, rows)
+    return table
