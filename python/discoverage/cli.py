@@ -14,13 +14,15 @@ FILE_OR_NAME --out map.png`` draws a map.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import io
 import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -208,28 +210,82 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(
             f"--param, --seeds: a sweep of {runs} runs; at most {checks.MAX_RUNS} runs in one sweep"
         )
-    out = Path(args.out)
-    if out.name in ("", ".", "..") or args.out.endswith(("/", os.sep)):
-        raise InputError(f"--out: {args.out!r} names a folder; sweep writes a CSV file")
-    refuse_overwrite(out.parent, [out.name], args.force)
-    table = sweep.run_sweep(
-        base,
-        params,
-        seeds=seeds,
-        robots=args.robots,
-        min_separation=args.min_separation,
-        threads=args.threads,
-        progress=_progress(args),
-    )
-    args.written = write_outputs(out.parent, {out.name: table.to_csv()}, force=args.force)
+    if args.out is None and args.out_dir is None:
+        raise InputError("--out, --out-dir: give a CSV file (--out) or a sweep folder (--out-dir)")
+    if args.resume and args.out_dir is None:
+        raise InputError("--resume: only with --out-dir (the folder of the chunk files)")
+    if args.resume and args.force:
+        raise InputError("--resume, --force: give one of them, not both")
+    out = None if args.out is None else Path(args.out)
+    if out is not None:
+        if out.name in ("", ".", "..") or args.out.endswith(("/", os.sep)):
+            raise InputError(f"--out: {args.out!r} names a folder; --out writes a CSV file")
+        refuse_overwrite(out.parent, [out.name], args.force or args.resume)
+    with _sweep_executor(args) as executor:
+        try:
+            table = sweep.run_sweep(
+                base,
+                params,
+                seeds=seeds,
+                robots=args.robots,
+                min_separation=args.min_separation,
+                threads=args.threads,
+                progress=_progress(args),
+                executor=executor,
+                chunk_size=args.chunk_size,
+                out=args.out_dir,
+                resume=args.resume,
+                force=args.force and args.out_dir is not None,
+                keep_results=False,
+            )
+        except KeyboardInterrupt:
+            if args.out_dir is None:
+                raise
+            print(
+                f"discoverage: interrupted; the finished chunks are saved in {args.out_dir}: "
+                "run the same command with --resume to run the rest",
+                file=sys.stderr,
+            )
+            return 130
+    if out is not None:
+        force = args.force or args.resume
+        args.written = write_outputs(out.parent, {out.name: table.to_csv()}, force=force)
     for column in ("iterations", "iterations_to_98", "iterations_to_100"):
         print(f"{column}: {table.stats(column)}")
     reasons: dict[str, int] = {}
     for row in table.rows:
         reasons[row["end_reason"]] = reasons.get(row["end_reason"], 0) + 1
     ends = ", ".join(f"{v} {k}" for k, v in sorted(reasons.items()))
-    print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {out}")
+    wrote = ", ".join(str(p) for p in (out, args.out_dir) if p is not None)
+    print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {wrote}")
     return 0
+
+
+@contextlib.contextmanager
+def _sweep_executor(args: argparse.Namespace) -> Iterator[Executor | None]:
+    """The executor of ``--executor`` (None: the rayon batch here), shut down at the end."""
+    if args.scheduler is not None and args.executor != "dask":
+        raise InputError("--scheduler: only with --executor dask")
+    if args.workers is not None and args.executor == "local":
+        raise InputError("--workers: only with --executor process or dask")
+    if args.executor == "local":
+        yield None
+    elif args.executor == "process":
+        import multiprocessing
+
+        pool = ProcessPoolExecutor(
+            max_workers=args.workers or os.cpu_count() or 1,
+            mp_context=multiprocessing.get_context("spawn"),
+        )
+        try:
+            yield pool
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    else:
+        from discoverage import distributed
+
+        with distributed.dask_executor(args.scheduler, args.workers) as session:
+            yield session.executor
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -420,7 +476,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run every combination of the --param values (and of the --seeds "
         "random start configurations) in parallel and write one CSV row per run: the "
         "parameters, the end, iterations to 90/95/98/100 %% explored, the mean newly "
-        "explored cells. The same sweep gives the same table on any number of threads.",
+        "explored cells. The same sweep gives the same table on any number of threads, "
+        "on any executor (--executor) and after an interrupt (--out-dir, --resume).",
     )
     sw.add_argument("scenario", help="a preset name or a .toml file")
     sw.add_argument(
@@ -447,9 +504,48 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--max-iterations", type=checks.NONNEGATIVE.argument, help="override the scenario's limit"
     )
-    sw.add_argument("--out", required=True, type=checks.output_path, help="the CSV file to write")
-    sw.add_argument("--force", action="store_true", help="overwrite --out if it exists")
-    sw.add_argument("--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)")
+    sw.add_argument("--out", type=checks.output_path, help="the CSV file to write")
+    sw.add_argument(
+        "--out-dir",
+        type=checks.output_path,
+        help="a sweep folder: sweep.json, one Parquet file per finished chunk (chunks/), "
+        "table.parquet and table.csv (needs discoverage[parquet]); --resume continues it",
+    )
+    sw.add_argument(
+        "--resume",
+        action="store_true",
+        help="run only the chunks missing in --out-dir (after an interrupt)",
+    )
+    sw.add_argument(
+        "--force", action="store_true", help="overwrite --out, or start --out-dir afresh"
+    )
+    sw.add_argument(
+        "--executor",
+        choices=["local", "process", "dask"],
+        default="local",
+        help="local: one rayon batch in this process (default); process: a pool of worker "
+        "processes; dask: a Dask cluster (--scheduler, or an embedded one on 127.0.0.1 "
+        "sized to the cores; needs discoverage[dask])",
+    )
+    sw.add_argument(
+        "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786"
+    )
+    sw.add_argument(
+        "--workers",
+        type=checks.POSITIVE.argument,
+        help="worker processes of --executor process or of the embedded Dask cluster "
+        "(default: one per core)",
+    )
+    sw.add_argument(
+        "--chunk-size",
+        type=checks.POSITIVE.argument,
+        help="runs per chunk (default: about 4 chunks per worker, 100 to 1000 runs each)",
+    )
+    sw.add_argument(
+        "--threads",
+        type=checks.POSITIVE.argument,
+        help="threads per batch (default: all cores here, 1 per chunk on workers)",
+    )
     sw.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     sw.set_defaults(func=cmd_sweep)
 

@@ -304,7 +304,7 @@ def dask_executor(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",  # loopback, any free port
     )
     try:
         client = dd.Client(cluster)
