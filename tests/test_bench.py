@@ -55,6 +55,8 @@ TINY = bench.Settings(
     planners_grid=64,
     planners_robots=5,
     planners_iterations=2,
+    sweep_runs=20,
+    sweep_repeats=1,
 )
 
 

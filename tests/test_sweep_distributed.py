@@ -361,3 +361,31 @@ def _plan(fig7: dc.Scenario) -> list[tuple[dict[str, Any], dc.Scenario]]:
     from discoverage.sweep import expand
 
     return expand(fig7, SWEEP["params"], seeds=SWEEP["seeds"])
+
+
+def test_a_chunk_pickles_to_the_same_scenarios_with_only_their_differences(
+    fig7: dc.Scenario,
+) -> None:
+    import pickle
+
+    from discoverage.distributed import _Chunk
+
+    campus = dc.Scenario.preset("explore-campus")
+    tasks = [
+        (0, fig7),
+        (5, fig7.random_starts(3, 9)),
+        (6, fig7.replace(theta=0.75, planner="random-walk")),
+        (9, campus),
+    ]
+    chunk = _Chunk(2, tasks, metrics, 1, False)
+    back = pickle.loads(pickle.dumps(chunk))
+    assert back == chunk and back.tasks == tasks
+    starts = [(k, fig7.random_starts(5, k)) for k in range(50)]
+    whole = len(pickle.dumps([s for _, s in starts]))
+    assert len(pickle.dumps(_Chunk(0, starts, metrics, 1, False))) < whole / 2
+
+
+def test_resume_on_an_empty_folder_starts_the_sweep(fig7: dc.Scenario, tmp_path: Path) -> None:
+    out = tmp_path / "new"
+    done = run_sweep(fig7, seeds=range(3), out=out, resume=True, progress=False)
+    assert len(done.rows) == 3 and read_table(out) == done.rows

@@ -12,6 +12,7 @@ Sections (each a function below, so they can be run and tested on their own):
 - ``partition``: the Voronoi partition alone, for up to 100 000 robots, against
   ``scipy.spatial.Voronoi`` (optional) with the cells bounded to the region.
 - ``batch``: a batch of independent runs on 1 thread against 2 (and all) threads.
+- ``sweep``: a sweep of many runs on the local batch against a two-worker Dask cluster.
 - ``memory``: peak resident memory per grid cell, from fresh subprocesses.
 - ``controller``: :meth:`Controller.decide` on a robot stack's occupancy grid (int8, ROS
   values), half of it known: convex cells on a square, geodesic cells on a generated office
@@ -61,6 +62,7 @@ __all__ = [
     "bench_paper_fig7",
     "bench_partition",
     "bench_scaling",
+    "bench_sweep",
     "machine_info",
     "main",
     "make_report",
@@ -90,6 +92,7 @@ SECTIONS = (
     "controller",
     "walls",
     "planners",
+    "sweep",
 )
 
 #: Cell side of every synthetic scenario, metres (the paper's).
@@ -152,6 +155,12 @@ class Settings:
     planners_grid: int = 1024
     planners_robots: int = 100
     planners_iterations: int = 5
+    # sweep: `sweep_runs` seeded random-start paper-fig7 runs through run_chunked, the local
+    # rayon batch against a LocalCluster of `sweep_workers` worker processes (one thread
+    # each) on the same cores, alternating, `sweep_repeats` times (issue 12: 20 000 runs).
+    sweep_runs: int = 20_000
+    sweep_workers: int = 2
+    sweep_repeats: int = 3
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -196,6 +205,8 @@ class Settings:
             controller_geodesic_grid=1000,
             controller_geodesic_repeats=1,
             planners_iterations=2,
+            sweep_runs=2000,
+            sweep_repeats=1,
         )
 
 
@@ -1169,6 +1180,59 @@ def bench_planners(
     return out
 
 
+def bench_sweep(runs: int, workers: int, repeats: int, seed: int = 1) -> dict[str, Any]:
+    """A sweep of ``runs`` seeded random-start ``paper-fig7`` runs through
+    :func:`discoverage.distributed.run_chunked`: the local rayon batch (all cores, one batch)
+    against a two-worker ``distributed.LocalCluster`` on 127.0.0.1 (``workers`` processes of
+    one thread, default chunk size), and the cluster writing every chunk as Parquet into a
+    fresh folder. Alternating in every repeat, in turned order; the cluster starts once,
+    before the clock. Also checks that every way gives the same rows."""
+    import tempfile
+
+    from discoverage import distributed
+    from discoverage.sweep import metrics
+
+    base = _core.Scenario.preset("paper-fig7")
+    tasks = [(k, base.random_starts(5, seed + k, min_separation=1.0)) for k in range(runs)]
+    t0 = time.perf_counter()
+    session = distributed.dask_executor(workers=workers)
+    startup = time.perf_counter() - t0
+    times: dict[str, list[float]] = {"local": [], "cluster": [], "cluster_parquet": []}
+    rows: dict[str, list[dict[str, Any]]] = {}
+    chunk_size = 0
+    try:
+        distributed.run_chunked(tasks[: 4 * workers], metrics, executor=session.executor)
+        with tempfile.TemporaryDirectory(prefix="discoverage-bench-sweep-") as tmp:
+            for rep in range(max(1, repeats)):
+                order = list(times) if rep % 2 == 0 else list(times)[::-1]
+                for way in order:
+                    _log(f"sweep: {runs} runs, {way} (repeat {rep + 1})")
+                    out = Path(tmp) / f"{way}-{rep}" if way == "cluster_parquet" else None
+                    executor = None if way == "local" else session.executor
+                    done = distributed.run_chunked(
+                        tasks, metrics, executor=executor, out=out, progress=False
+                    )
+                    times[way].append(done.seconds)
+                    rows.setdefault(way, done.rows)
+                    if way == "cluster":
+                        chunk_size = done.chunk_size
+    finally:
+        session.close()
+    medians = {w: statistics.median(v) for w, v in times.items()}
+    return {
+        "runs": runs,
+        "workers": workers,
+        "chunk_size": chunk_size,
+        "cluster_startup_s": startup,
+        "median_s": medians,
+        "times_s": times,
+        "runs_per_s": {w: runs / m for w, m in medians.items()},
+        "cluster_over_local": paired_speedup(times["local"], times["cluster"]),
+        "cluster_parquet_over_local": paired_speedup(times["local"], times["cluster_parquet"]),
+        "same_rows": rows["cluster"] == rows["local"] == rows["cluster_parquet"],
+    }
+
+
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
     """Runs the chosen sections with ``settings``; returns every raw number, by section."""
     results: dict[str, Any] = {}
@@ -1238,6 +1302,10 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
                 settings.planners_iterations,
                 settings.warmup_iterations,
                 settings.seed,
+            )
+        elif section == "sweep":
+            results[section] = bench_sweep(
+                settings.sweep_runs, settings.sweep_workers, settings.sweep_repeats, settings.seed
             )
         timings[section] = time.perf_counter() - t0
         others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
@@ -1438,6 +1506,27 @@ def render(report: dict[str, Any]) -> str:
             ],
         )
         lines.append("")
+    if "sweep" in results:
+        w = results["sweep"]
+        lines.append(
+            f"sweep of {w['runs']} random-start paper-fig7 runs: the local batch against a "
+            f"{w['workers']}-worker LocalCluster (chunks of {w['chunk_size']} runs; started "
+            f"in {w['cluster_startup_s']:.1f} s, not timed); runs/s relative = median of the "
+            f"paired local/cluster time ratios; same rows: {w['same_rows']}"
+        )
+        rel = {
+            "local": 1.0,
+            "cluster": w["cluster_over_local"],
+            "cluster_parquet": w["cluster_parquet_over_local"],
+        }
+        lines += _table(
+            ("way", "median s", "runs/s", "runs/s vs local"),
+            [
+                [way, f"{m:.2f}", f"{w['runs_per_s'][way]:.0f}", f"{rel[way]:.2f}"]
+                for way, m in w["median_s"].items()
+            ],
+        )
+        lines.append("")
     if "memory" in results:
         mem = results["memory"]
         if "skipped" in mem:
@@ -1546,6 +1635,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help=f"run only this section (repeatable): {', '.join(SECTIONS)}",
     )
     parser.add_argument(
+        "--sweep-runs",
+        type=checks.POSITIVE.argument,
+        metavar="N",
+        help="runs in the sweep section (default 20000; --quick 2000)",
+    )
+    parser.add_argument(
         "--memory-probe", type=checks.POSITIVE.argument, metavar="GRID", help=argparse.SUPPRESS
     )
     args = parser.parse_args(argv)
@@ -1558,6 +1653,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if problem:  # before the run, so that minutes of measuring are not thrown away
             parser.error(f"--out {out}: {problem}")
     settings = Settings.quick() if args.quick else Settings.full()
+    if args.sweep_runs is not None:
+        settings = dataclasses.replace(settings, sweep_runs=args.sweep_runs)
     command = ["discoverage-bench", *(sys.argv[1:] if argv is None else argv)]
     report = make_report(settings, args.only or list(SECTIONS), command)
     sys.stdout.write(render(report))

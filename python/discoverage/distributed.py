@@ -153,6 +153,37 @@ class _Chunk:
     threads: int | None
     keep_results: bool
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # On the wire, the first scenario's dictionary and, for each task, only the keys in
+        # which its scenario differs from it (a sweep's scenarios share most keys): half
+        # the pickling time of whole scenarios, which a driver on the workers' cores feels.
+        dicts = [s.to_dict() for _, s in self.tasks]
+        first = dicts[0] if dicts else {}
+        diffs = [
+            ({k: v for k, v in d.items() if k not in first or first[k] != v}, first.keys() - d)
+            for d in dicts
+        ]
+        indices = [int(i) for i, _ in self.tasks]
+        state = (self.number, indices, first, diffs, self.record, self.threads, self.keep_results)
+        return (_chunk_from_wire, state)
+
+
+def _chunk_from_wire(
+    number: int,
+    indices: list[int],
+    first: dict[str, Any],
+    diffs: list[tuple[dict[str, Any], set[str]]],
+    record: Record,
+    threads: int | None,
+    keep_results: bool,
+) -> _Chunk:
+    tasks: list[Task] = []
+    for index, (changed, missing) in zip(indices, diffs):
+        d = {k: v for k, v in first.items() if k not in missing}
+        d.update(changed)
+        tasks.append((index, _core.Scenario.from_dict(d)))
+    return _Chunk(number, tasks, record, threads, keep_results)
+
 
 @dataclass(frozen=True)
 class _Done:
