@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import dask.base
 import distributed
 import pyarrow.parquet as pq
 import pytest
@@ -334,8 +335,8 @@ def test_run_seeds_are_fixed_and_distinct() -> None:
 
 
 def test_default_chunk_sizes() -> None:
-    assert default_chunk_size(20_000, 2) == 1000  # capped
-    assert default_chunk_size(4_000, 2) == 500  # 4 chunks per worker
+    assert default_chunk_size(20_000, 2) == 500  # capped
+    assert default_chunk_size(4_000, 2) == 250  # 8 chunks per worker
     assert default_chunk_size(1_000, 8) == 100  # the floor
     assert default_chunk_size(30, 2) == 30  # never more than the runs
 
@@ -377,9 +378,11 @@ def test_a_chunk_pickles_to_the_same_scenarios_with_only_their_differences(
         (6, fig7.replace(theta=0.75, planner="random-walk")),
         (9, campus),
     ]
-    chunk = _Chunk(2, tasks, metrics, 1, False)
+    chunk = _Chunk(2, tasks, metrics, 1, False, "discoverage-chunk-x-2")
     back = pickle.loads(pickle.dumps(chunk))
-    assert back == chunk and back.tasks == tasks
+    assert back == chunk and back.tasks == tasks and back.token == "discoverage-chunk-x-2"
+    assert dask.base.tokenize(chunk) == dask.base.tokenize(back)  # by the token, not pickling
+    assert dask.base.tokenize(chunk) != dask.base.tokenize(_Chunk(2, tasks, metrics, 1, False))
     starts = [(k, fig7.random_starts(5, k)) for k in range(50)]
     whole = len(pickle.dumps([s for _, s in starts]))
     assert len(pickle.dumps(_Chunk(0, starts, metrics, 1, False))) < whole / 2

@@ -45,6 +45,7 @@ import os
 import pickle
 import sys
 import time
+import uuid
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -92,13 +93,13 @@ TABLE_PARQUET = "table.parquet"
 TABLE_CSV = "table.csv"
 #: The layout of ``sweep.json`` and the chunk files; a resume checks it.
 FORMAT = 1
-#: The default chunk size aims at this many chunks per worker (balance at the end of a
-#: sweep, and at most one chunk per worker lost to an interrupt) ...
-CHUNKS_PER_WORKER = 4
-#: ... within these bounds: a paper-fig7 run takes about 1 ms, so 100 runs are about 0.1 s
-#: of work against a few milliseconds of a Dask task's overhead.
+#: The default chunk size aims at this many chunks per worker thread (balance at the end
+#: of a sweep: the last chunks are short against the whole) ...
+CHUNKS_PER_WORKER = 8
+#: ... within these bounds: a paper-fig7 run takes about 1.5 ms, so 100 runs are about
+#: 0.15 s of work against a few milliseconds of a Dask task's overhead.
 MIN_CHUNK = 100
-MAX_CHUNK = 1000
+MAX_CHUNK = 500
 
 
 class ExecutorError(DiscoverageError):
@@ -152,6 +153,14 @@ class _Chunk:
     record: Record
     threads: int | None
     keep_results: bool
+    #: Unique to one run_chunked call and chunk.
+    token: str = ""
+
+    def __dask_tokenize__(self) -> str:
+        # Dask names a task by a hash of its arguments, which for a chunk would mean
+        # pickling it once more on the driver; the token is unique and costs nothing (and
+        # keeps two calls with the same chunk from sharing a result).
+        return self.token
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # On the wire, the first scenario's dictionary and, for each task, only the keys in
@@ -165,7 +174,7 @@ class _Chunk:
         ]
         indices = [int(i) for i, _ in self.tasks]
         state = (self.number, indices, first, diffs, self.record, self.threads, self.keep_results)
-        return (_chunk_from_wire, state)
+        return (_chunk_from_wire, (*state, self.token))
 
 
 def _chunk_from_wire(
@@ -176,13 +185,14 @@ def _chunk_from_wire(
     record: Record,
     threads: int | None,
     keep_results: bool,
+    token: str,
 ) -> _Chunk:
     tasks: list[Task] = []
     for index, (changed, missing) in zip(indices, diffs):
         d = {k: v for k, v in first.items() if k not in missing}
         d.update(changed)
         tasks.append((index, _core.Scenario.from_dict(d)))
-    return _Chunk(number, tasks, record, threads, keep_results)
+    return _Chunk(number, tasks, record, threads, keep_results, token)
 
 
 @dataclass(frozen=True)
@@ -422,9 +432,11 @@ def run_chunked(
     if executor is not None and threads is None:
         threads = 1
 
+    call = uuid.uuid4().hex
+
     def chunk(k: int) -> _Chunk:
         part = tasks[k * chunk_size : (k + 1) * chunk_size]
-        return _Chunk(k, part, record, threads, keep_results)
+        return _Chunk(k, part, record, threads, keep_results, f"discoverage-chunk-{call}-{k}")
 
     def finished(d: _Done) -> None:
         if folder is not None:
@@ -578,12 +590,15 @@ def _parquet() -> Any:
 
 
 def _digest(tasks: Sequence[Task]) -> str:
-    """What the tasks are, as a hash: their indices and scenarios (their pickled state,
-    which is the scenario's whole dictionary)."""
+    """What the tasks are, as a hash: their indices and scenarios (as TOML, else their
+    whole dictionary)."""
     h = hashlib.sha256()
     for index, scenario in tasks:
         h.update(int(index).to_bytes(8, "little"))
-        h.update(pickle.dumps(scenario.to_dict(), protocol=4))
+        try:
+            h.update(scenario.to_toml().encode("utf-8"))  # exact floats, and the quickest
+        except DiscoverageError:  # a scenario TOML cannot hold (e.g. a map made in memory)
+            h.update(pickle.dumps(scenario.to_dict(), protocol=4))
     return h.hexdigest()
 
 
