@@ -253,6 +253,7 @@ def test_a_killed_or_interrupted_driver_resumes_to_the_same_table(
     assert resumed.returncode == 0, stderr
     assert b"2400 runs" in stdout
     assert _tables(out) == cli_reference
+    assert not list(out.rglob(".discoverage-staging-*"))  # a cut-short write is undone
 
 
 def test_an_unreachable_scheduler_is_a_clear_error() -> None:

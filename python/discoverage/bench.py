@@ -1180,6 +1180,13 @@ def bench_planners(
     return out
 
 
+def _sweep_cpu(client: Any) -> float:
+    """CPU seconds so far of this process (all its threads) and of the cluster's workers:
+    what a sweep costs, whatever the other processes on the machine take."""
+    workers = client.run(time.process_time)
+    return time.process_time() + float(sum(workers.values()))
+
+
 def bench_sweep(runs: int, workers: int, repeats: int, seed: int = 1) -> dict[str, Any]:
     """A sweep of ``runs`` seeded random-start ``paper-fig7`` runs through
     :func:`discoverage.distributed.run_chunked`: the local rayon batch (all cores, one batch)
@@ -1198,6 +1205,7 @@ def bench_sweep(runs: int, workers: int, repeats: int, seed: int = 1) -> dict[st
     session = distributed.dask_executor(workers=workers)
     startup = time.perf_counter() - t0
     times: dict[str, list[float]] = {"local": [], "cluster": [], "cluster_parquet": []}
+    cpu: dict[str, list[float]] = {way: [] for way in times}
     rows: dict[str, list[dict[str, Any]]] = {}
     chunk_size = 0
     try:
@@ -1209,10 +1217,12 @@ def bench_sweep(runs: int, workers: int, repeats: int, seed: int = 1) -> dict[st
                     _log(f"sweep: {runs} runs, {way} (repeat {rep + 1})")
                     out = Path(tmp) / f"{way}-{rep}" if way == "cluster_parquet" else None
                     executor = None if way == "local" else session.executor
+                    cpu0 = _sweep_cpu(session.client)
                     done = distributed.run_chunked(
                         tasks, metrics, executor=executor, out=out, progress=False
                     )
                     times[way].append(done.seconds)
+                    cpu[way].append(_sweep_cpu(session.client) - cpu0)
                     rows.setdefault(way, done.rows)
                     if way == "cluster":
                         chunk_size = done.chunk_size
@@ -1227,6 +1237,9 @@ def bench_sweep(runs: int, workers: int, repeats: int, seed: int = 1) -> dict[st
         "median_s": medians,
         "times_s": times,
         "runs_per_s": {w: runs / m for w, m in medians.items()},
+        "cpu_s": {w: statistics.median(v) for w, v in cpu.items()},
+        "cpu_raw_s": cpu,
+        "cluster_cpu_over_local": paired_speedup(cpu["cluster"], cpu["local"]),
         "cluster_over_local": paired_speedup(times["local"], times["cluster"]),
         "cluster_parquet_over_local": paired_speedup(times["local"], times["cluster_parquet"]),
         "same_rows": rows["cluster"] == rows["local"] == rows["cluster_parquet"],
@@ -1512,7 +1525,8 @@ def render(report: dict[str, Any]) -> str:
             f"sweep of {w['runs']} random-start paper-fig7 runs: the local batch against a "
             f"{w['workers']}-worker LocalCluster (chunks of {w['chunk_size']} runs; started "
             f"in {w['cluster_startup_s']:.1f} s, not timed); runs/s relative = median of the "
-            f"paired local/cluster time ratios; same rows: {w['same_rows']}"
+            f"paired local/cluster time ratios; CPU s = this process and the workers; "
+            f"same rows: {w['same_rows']}"
         )
         rel = {
             "local": 1.0,
@@ -1520,9 +1534,15 @@ def render(report: dict[str, Any]) -> str:
             "cluster_parquet": w["cluster_parquet_over_local"],
         }
         lines += _table(
-            ("way", "median s", "runs/s", "runs/s vs local"),
+            ("way", "median s", "runs/s", "runs/s vs local", "CPU s"),
             [
-                [way, f"{m:.2f}", f"{w['runs_per_s'][way]:.0f}", f"{rel[way]:.2f}"]
+                [
+                    way,
+                    f"{m:.2f}",
+                    f"{w['runs_per_s'][way]:.0f}",
+                    f"{rel[way]:.2f}",
+                    f"{w['cpu_s'][way]:.1f}",
+                ]
                 for way, m in w["median_s"].items()
             ],
         )

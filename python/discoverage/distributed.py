@@ -54,7 +54,7 @@ from typing import Any, Callable, Union
 import numpy as np
 
 from discoverage import _core, checks
-from discoverage.atomic import refuse_overwrite, write_outputs
+from discoverage.atomic import recover, refuse_overwrite, write_outputs
 from discoverage.errors import DiscoverageError, DiscoverageIOError, InputError
 
 __all__ = [
@@ -100,6 +100,8 @@ CHUNKS_PER_WORKER = 8
 #: 0.15 s of work against a few milliseconds of a Dask task's overhead.
 MIN_CHUNK = 100
 MAX_CHUNK = 500
+#: Seconds to wait for the first worker of a Dask cluster before giving up.
+WORKER_WAIT = 120.0
 
 
 class ExecutorError(DiscoverageError):
@@ -226,7 +228,12 @@ def _plain_row(row: Mapping[str, Any], index: int) -> dict[str, Any]:
     return out
 
 
+_PLAIN = frozenset({type(None), bool, int, float, str})
+
+
 def _plain(value: Any, where: str) -> Any:
+    if type(value) in _PLAIN:  # the common case, first
+        return value
     if isinstance(value, np.generic):
         value = value.item()  # numpy scalars as plain Python values
     if value is None or isinstance(value, (bool, int, float, str)):
@@ -251,9 +258,14 @@ def probe_workers(executor: cf.Executor) -> int:
     here = (_core.__version__, "{}.{}".format(*sys.version_info[:2]))
     client = _dask_client(executor)
     if client is not None:
+        try:  # a cluster of batch jobs (dask-jobqueue) may still be waiting for its nodes
+            client.wait_for_workers(1, timeout=WORKER_WAIT)
+        except TimeoutError as e:
+            raise ExecutorError(
+                f"the Dask cluster at {client.scheduler.address} has no workers, and none "
+                f"joined within {WORKER_WAIT:g} s"
+            ) from e
         answers: dict[str, Any] = client.run(eval, _PROBE, on_error="return")
-        if not answers:
-            raise ExecutorError("the Dask cluster has no workers")
         for worker, answer in sorted(answers.items()):
             _check_answer(worker, answer, here)
         return int(sum(client.nthreads().values())) or 1
@@ -439,6 +451,11 @@ def run_chunked(
         return _Chunk(k, part, record, threads, keep_results, f"discoverage-chunk-{call}-{k}")
 
     def finished(d: _Done) -> None:
+        if d.version != _core.__version__:  # a worker that joined after the probe
+            raise ExecutorError(
+                f"chunk {d.number}: ran on a worker with discoverage {d.version}, this "
+                f"process has {_core.__version__}; install the same version everywhere"
+            )
         if folder is not None:
             _write_chunk(folder, d, _digest_of(folder))
         done_rows[d.number] = d.rows
@@ -619,6 +636,8 @@ def _prepare_folder(
     """Writes (or, on a resume, checks) ``sweep.json``; returns the chunk size to use."""
     spec = json.loads(json.dumps(dict(definition or {}), default=_json_default))
     path = folder / DEFINITION
+    recover(folder)  # writes cut short by a killed driver: undone, as every command does
+    recover(folder / CHUNKS)
     earlier: dict[str, Any] | None = None
     if path.is_file():
         try:
