@@ -231,12 +231,20 @@ def cli_reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[bytes, byte
     return _tables(out)
 
 
-@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["sigkill", "ctrl-c"])
+@pytest.mark.parametrize(
+    ("how", "executor"),
+    [
+        (signal.SIGKILL, []),
+        (signal.SIGINT, []),
+        (signal.SIGINT, ["--executor", "dask", "--workers", "2"]),
+    ],
+    ids=["sigkill", "ctrl-c", "ctrl-c-dask"],
+)
 def test_a_killed_or_interrupted_driver_resumes_to_the_same_table(
-    tmp_path: Path, cli_reference: tuple[bytes, bytes], how: signal.Signals
+    tmp_path: Path, cli_reference: tuple[bytes, bytes], how: signal.Signals, executor: list[str]
 ) -> None:
     out = tmp_path / "sweep"
-    proc = _cli(out)
+    proc = _cli(out, *executor)
     _wait_for_chunks(out, 3, proc)
     proc.send_signal(how)
     stdout, stderr = proc.communicate(timeout=60)
