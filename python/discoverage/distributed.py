@@ -501,35 +501,52 @@ def _submit_windowed(
     folder: Path | None,
     count: int,
 ) -> Iterator[_Done]:
-    """Yields the chunks as they finish, keeping at most ``window`` in flight."""
+    """Yields the chunks as they finish, keeping at most ``window`` in flight. A worker's
+    death (a broken pool, Dask's KilledWorker) becomes an :class:`ExecutorError` once the
+    chunks that did finish are yielded."""
     pending: set[cf.Future[_Done]] = set()
     queue = iter(todo)
     saved = count - len(todo)
+    broken: BaseException | None = None
+
+    def submit(k: int) -> None:
+        nonlocal broken
+        if broken is None:
+            try:
+                pending.add(executor.submit(run_chunk, chunk(k)))
+            except cf.BrokenExecutor as e:  # a worker died since the last chunk came back
+                broken = e
+
     try:
         for k in queue:
-            pending.add(executor.submit(run_chunk, chunk(k)))
-            if len(pending) >= window:
+            submit(k)
+            if len(pending) >= window or broken is not None:
                 break
         while pending:
             finished, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             failed = [f for f in finished if f.cancelled() or f.exception() is not None]
             for f in sorted(set(finished) - set(failed), key=lambda f: f.result().number):
+                nxt = next(queue, None)  # first, so that no worker waits while we write
+                if nxt is not None:
+                    submit(nxt)
                 yield f.result()  # saved by the caller before it asks for the next
                 saved += 1
-                nxt = next(queue, None)
-                if nxt is not None:
-                    pending.add(executor.submit(run_chunk, chunk(nxt)))
             if failed:
                 error = failed[0].exception() if not failed[0].cancelled() else None
                 if error is None:
                     raise ExecutorError("a chunk was cancelled by the executor")
-                if isinstance(error, cf.BrokenExecutor) or type(error).__name__ == "KilledWorker":
-                    where = f"; {saved} of {count} chunks are saved in {folder}" if folder else ""
-                    raise ExecutorError(
-                        f"a worker died ({type(error).__name__}: {error}){where}; "
-                        "a resume runs the rest"
-                    ) from error
-                raise error
+                if not (
+                    isinstance(error, cf.BrokenExecutor) or type(error).__name__ == "KilledWorker"
+                ):
+                    raise error
+                broken = error
+            if broken is not None:
+                break
+        if broken is not None:
+            where = f"; {saved} of {count} chunks are saved in {folder}" if folder else ""
+            raise ExecutorError(
+                f"a worker died ({type(broken).__name__}: {broken}){where}; a resume runs the rest"
+            ) from broken
     finally:
         for f in pending:
             f.cancel()
