@@ -120,6 +120,34 @@ def test_the_table_is_the_same_every_time_but_for_decision_time(
     assert all(r["decision_ms"] > 0 for r in table.runs)
 
 
+def test_an_executor_gives_the_same_tables_as_the_batch_here(
+    table: comparison.CompareResult,
+) -> None:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        pooled = dc.compare(
+            maps=[small_room()],
+            planners=["discoverage", "nearest-frontier", "utility", "lloyd"],
+            robots=[2, 3],
+            seeds=3,
+            progress=False,
+            executor=pool,
+            chunk_size=5,
+        )
+
+    def strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [{k: v for k, v in r.items() if not k.startswith("decision_ms")} for r in rows]
+
+    assert strip(pooled.runs) == strip(table.runs)
+    assert pooled.robots == table.robots
+    assert strip(pooled.summary) == strip(table.summary)
+    for key, curves in table.curves.items():
+        for a, b in zip(curves, pooled.curves[key]):
+            assert a.tobytes() == b.tobytes()
+
+
 def test_the_summary_gives_mean_sd_and_a_students_t_interval(
     table: comparison.CompareResult,
 ) -> None:
@@ -224,3 +252,20 @@ def test_the_cli_refuses_bad_lists(capsys: pytest.CaptureFixture[str], tmp_path:
     assert main(["compare", "--maps", " , ", "--out", str(tmp_path / "x")]) == 2
     assert "--maps" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_cli_sends_the_runs_to_a_process_pool_with_the_same_table(tmp_path: Path) -> None:
+    room = tmp_path / "room.toml"
+    room.write_text(small_room().to_toml())
+    common = ["compare", "--maps", str(room), "--planners", "discoverage,lloyd", "--robots",
+              "2", "--seeds", "2", "--no-progress", "--no-figures"]  # fmt: skip
+    assert main([*common, "--out", str(tmp_path / "here")]) == 0
+    assert main([*common, "--executor", "process", "--workers", "2", "--chunk-size", "1",
+                 "--out", str(tmp_path / "pool")]) == 0  # fmt: skip
+
+    def table(folder: str) -> list[dict[str, str]]:
+        rows = csv.DictReader(io.StringIO((tmp_path / folder / "runs.csv").read_text()))
+        return [{k: v for k, v in r.items() if k != "decision_ms"} for r in rows]
+
+    assert table("pool") == table("here")
+    assert (tmp_path / "pool" / "runs.parquet").exists()

@@ -276,20 +276,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
     command = "discoverage compare " + " ".join(
         shlex.quote(a) for a in (args.argv if args.argv is not None else sys.argv[2:])
     )
-    table = comparison.compare(
-        maps=names(args.maps, "--maps"),
-        planners=names(args.planners, "--planners"),
-        robots=teams,
-        seeds=seeds,
-        max_iterations=args.max_iterations,
-        time_step=args.time_step,
-        threads=args.threads,
-        progress=_progress(args),
-        out=args.out,
-        force=args.force,
-        figures=not args.no_figures,
-        command=command,
-    )
+    with _sweep_executor(args) as executor:
+        table = comparison.compare(
+            maps=names(args.maps, "--maps"),
+            planners=names(args.planners, "--planners"),
+            robots=teams,
+            seeds=seeds,
+            max_iterations=args.max_iterations,
+            time_step=args.time_step,
+            threads=args.threads,
+            progress=_progress(args),
+            out=args.out,
+            force=args.force,
+            figures=not args.no_figures,
+            command=command,
+            executor=executor,
+            chunk_size=args.chunk_size,
+        )
     complete = sum(r["end_reason"] == "complete" for r in table.runs)
     print(
         f"{len(table.runs)} runs in {table.seconds:.1f} s ({complete} complete); "
@@ -639,6 +642,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)"
     )
     cmp.add_argument("--no-figures", action="store_true", help="no figures in the report")
+    cmp.add_argument(
+        "--executor",
+        choices=["local", "process", "dask"],
+        default="local",
+        help="where the runs go: local (the rayon batch here, default), process (a pool of "
+        "processes), dask (--scheduler ADDRESS, or an embedded LocalCluster on 127.0.0.1)",
+    )
+    cmp.add_argument("--scheduler", help="address of a running Dask scheduler")
+    cmp.add_argument("--workers", type=checks.POSITIVE.argument, help="processes or Dask workers")
+    cmp.add_argument(
+        "--chunk-size", type=checks.POSITIVE.argument, help="runs per task on an executor"
+    )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     cmp.set_defaults(func=cmd_compare)
 

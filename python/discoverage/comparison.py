@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Union
@@ -44,6 +46,7 @@ __all__ = [
     "CompareResult",
     "compare",
     "plan_runs",
+    "record",
     "scenario_for",
     "t975",
     "write",
@@ -276,6 +279,8 @@ def compare(
     force: bool = False,
     figures: bool = True,
     command: str | None = None,
+    executor: Executor | None = None,
+    chunk_size: int | None = None,
 ) -> CompareResult:
     """Runs every planner on every map with every team size from every seed's start
     positions (``seeds``: a count, the seeds 0..count-1, or the seeds themselves; the
@@ -287,7 +292,11 @@ def compare(
     reason in the table. ``time_step`` is the simulated seconds per iteration of the
     ``t*_s`` columns. With ``out``, writes ``runs.csv``, ``robots.csv``, ``summary.csv``,
     ``report.md`` (and ``runs.parquet`` where pyarrow is installed, the figures where
-    matplotlib is) into that folder, all or nothing (``force`` to replace them)."""
+    matplotlib is) into that folder, all or nothing (``force`` to replace them).
+    ``executor``: any :class:`concurrent.futures.Executor` (a process pool, a Dask
+    cluster's: ``docs/sweeps.md``) runs the built-in planners' runs in chunks of
+    ``chunk_size`` (:func:`discoverage.distributed.run_chunked`; ``threads`` per chunk);
+    the tables are the same as without one."""
     t0 = time.perf_counter()
     if not (
         isinstance(time_step, (int, float))
@@ -314,6 +323,22 @@ def compare(
     try:
         native = [j for j, (_, _, spec) in enumerate(jobs) if isinstance(spec, str)]
         chunk = 64  # results are reduced to rows chunk by chunk: memory stays flat
+        if executor is not None and native:
+            from discoverage import distributed
+
+            chunked = distributed.run_chunked(
+                [(j, jobs[j][1]) for j in native],
+                record,
+                executor=executor,
+                chunk_size=chunk_size,
+                threads=threads,
+                progress=(lambda k, _n: report(k, total)) if report is not None else False,
+                label="compare",
+            )
+            for j, rec in zip(native, chunked.rows):
+                results[j] = _from_record(jobs[j][0], rec, time_step)
+            done += len(native)
+            native = []
         for start in range(0, len(native), chunk):
             part = native[start : start + chunk]
             base_done = done
@@ -430,6 +455,38 @@ def _rows(
         for i in range(len(lengths))
     ]
     return row, robot_rows, np.asarray(r.explored_fraction, dtype=float)
+
+
+def record(result: _core.RunResult) -> dict[str, Any]:
+    """A run's metrics as plain values, for :func:`discoverage.distributed.run_chunked` (the
+    work of an executor's worker): the row's metric columns (in simulated iterations; the
+    ``t*_s`` columns are made on the driver), and the robots' rows and the coverage curve
+    as JSON text (``robots_json``, ``curve_json``)."""
+    row, robots, curve = _rows({}, result, None, 1.0)
+    for level in LEVELS:
+        del row[f"t{level}_s"]
+    return {
+        **row,
+        "robots_json": json.dumps(robots),
+        "curve_json": json.dumps(curve.tolist()),
+    }
+
+
+def _from_record(
+    labels: dict[str, Any], rec: Mapping[str, Any], time_step: float
+) -> tuple[dict[str, Any], list[dict[str, Any]], np.ndarray]:
+    """The row, robots' rows and curve of :func:`record`'s output, labelled."""
+    row: dict[str, Any] = dict(labels)
+    for column in RUN_COLUMNS:
+        if column in labels:
+            continue
+        if column.endswith("_s") and column[1:-2].isdigit():
+            k = rec[column[:-2]]
+            row[column] = None if k is None else k * time_step
+        else:
+            row[column] = rec[column]
+    robots = [{**labels, **r} for r in json.loads(rec["robots_json"])]
+    return row, robots, np.asarray(json.loads(rec["curve_json"]), dtype=float)
 
 
 # --------------------------------------------------------------------------------------------
