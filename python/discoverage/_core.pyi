@@ -11,6 +11,7 @@ __all__ = [
     "EPS_SENSE",
     "ControlDecision",
     "Controller",
+    "Expert",
     "Map",
     "RunResult",
     "Scenario",
@@ -21,6 +22,7 @@ __all__ = [
     "maps",
     "objective",
     "objective_derivative",
+    "observe",
     "partition",
     "presets",
     "region_contains",
@@ -492,3 +494,15 @@ class Map:
 
 def maps() -> list[tuple[str, str]]: ...
 def map_generators() -> list[tuple[str, str, list[tuple[str, float, str]]]]: ...
+
+# The learning environment's engine calls (rust/src/python/env.rs, docs/env.md).
+@final
+class Expert:
+    def __new__(cls, scenario: Scenario, planner: _Planner) -> Expert: ...
+    @property
+    def name(self) -> str: ...
+    def decide(self, simulation: Simulation) -> dict[str, npt.NDArray[Any]]: ...
+
+def observe(
+    simulation: Simulation, window: int, teammates: int, float32: bool = False
+) -> dict[str, Any]: ...

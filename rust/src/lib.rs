@@ -31,6 +31,7 @@ pub mod map;
 mod math;
 pub mod motion;
 pub mod objective;
+pub mod observation;
 pub mod occupancy;
 pub mod partition;
 pub mod planner;

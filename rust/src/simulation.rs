@@ -263,6 +263,44 @@ impl Simulation {
         ))
     }
 
+    /// The actions `planner` takes for the current state, without moving anything: the
+    /// view [`Simulation::step`] gives its own planner (the partition of the current
+    /// positions, the frontier owners), the actions checked as `step` checks them. A
+    /// planner of the scenario's kind called once per iteration and its actions passed to
+    /// [`Simulation::apply`] give the run of [`Simulation::step`] bit for bit (an expert
+    /// policy for a learning agent, `docs/env.md`).
+    pub fn decide_with(&mut self, planner: &mut dyn Planner) -> Result<Vec<Action>> {
+        let (owners, _, _) = self.cells_and_owners(&mut Clock::start(false));
+        let world = &self.world;
+        let view = View {
+            belief: world.belief(),
+            frontier: world.frontier().cells(),
+            cache: Some(world.frontier_cache()),
+            owners: &owners,
+            positions: world.positions(),
+            headings: world.headings(),
+            density: world.density(),
+            partition: self.partition.as_ref(),
+            speed: self.speed,
+        };
+        let mut actions = Vec::new();
+        planner.plan(&view, &mut actions)?;
+        motion::check_actions(&mut actions, world.positions().len())?;
+        Ok(actions)
+    }
+
+    /// The world and the partition of its robots at their current positions (computed
+    /// once per iteration, as [`Simulation::step`] would).
+    pub fn world_and_partition(&mut self) -> (&World, &dyn Partition) {
+        self.refresh_partition();
+        (&self.world, self.partition.as_ref())
+    }
+
+    /// Speed, metres per iteration.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
     /// Runs until the run ends.
     pub fn run(&mut self) -> Result<EndReason> {
         loop {

@@ -13,6 +13,7 @@
 
 mod controller;
 mod convert;
+mod env;
 mod errors;
 mod fork;
 mod functions;
@@ -51,6 +52,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyMap>()?;
     m.add_function(wrap_pyfunction!(maps::maps, m)?)?;
     m.add_function(wrap_pyfunction!(maps::map_generators, m)?)?;
+    env::register(m)?;
     fork::register(m)?;
     Ok(())
 }
