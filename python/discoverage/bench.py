@@ -16,6 +16,10 @@ Sections (each a function below, so they can be run and tested on their own):
 - ``controller``: :meth:`Controller.decide` on a robot stack's occupancy grid (int8, ROS
   values), half of it known: convex cells on a square, geodesic cells on a generated office
   map (paths through free space and through known free cells), the time split into phases.
+- ``env``: the learning environment (``discoverage.env``, PettingZoo) on one core: robot-steps
+  per second of ``env.step`` with random headings, observations included, on convex maps and
+  generated offices (geodesic cells), by map size and robots; beside it the engine's
+  ``apply`` and ``observe`` alone.
 
 Every time is a median over repeats; compared things are measured in the same run, close
 together in time (interleaved where cheap), because the machine may be busy. The bench
@@ -56,11 +60,13 @@ __all__ = [
     "Settings",
     "bench_batch",
     "bench_controller",
+    "bench_env",
     "bench_fixed_frontier",
     "bench_memory",
     "bench_paper_fig7",
     "bench_partition",
     "bench_scaling",
+    "env_probe",
     "machine_info",
     "main",
     "make_report",
@@ -90,6 +96,7 @@ SECTIONS = (
     "controller",
     "walls",
     "planners",
+    "env",
 )
 
 #: Cell side of every synthetic scenario, metres (the paper's).
@@ -152,6 +159,17 @@ class Settings:
     planners_grid: int = 1024
     planners_robots: int = 100
     planners_iterations: int = 5
+    # env: discoverage.env's ParallelEnv on one core (a subprocess with RAYON_NUM_THREADS=1),
+    # random headings: env_robots robots on convex squares and generated offices of each of
+    # env_grids cells a side, and each count of env_team_sizes on the env_grid square; each
+    # repeat steps for env_budget_ms (at most env_steps steps), the median per step.
+    env_grids: tuple[int, ...] = (64, 128, 256)
+    env_robots: int = 8
+    env_grid: int = 128
+    env_team_sizes: tuple[int, ...] = (2, 32)
+    env_steps: int = 300
+    env_budget_ms: int = 300
+    env_repeats: int = 5
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -196,6 +214,8 @@ class Settings:
             controller_geodesic_grid=1000,
             controller_geodesic_repeats=1,
             planners_iterations=2,
+            env_repeats=3,
+            env_budget_ms=150,
         )
 
 
@@ -1169,6 +1189,149 @@ def bench_planners(
     return out
 
 
+def bench_env(settings: Settings) -> dict[str, Any]:
+    """``discoverage.env``'s ``ParallelEnv`` on one core (a subprocess with
+    ``RAYON_NUM_THREADS=1``): for each case, the median time of one ``env.step`` with random
+    headings (observations included) and ``robots / step`` the robot-steps per second;
+    beside it, measured in the same repeats, ``Simulation.apply`` alone and ``apply`` +
+    ``_core.observe`` (the Rust part). Cases: ``env_robots`` robots on convex squares and
+    generated offices (geodesic cells, line of sight, 0.2 m cells) of each of ``env_grids``
+    cells a side, and each of ``env_team_sizes`` on the ``env_grid`` square."""
+    cases: list[dict[str, Any]] = []
+    for kind in ("convex", "office"):
+        cases += [
+            {"map": kind, "grid": g, "robots": settings.env_robots} for g in settings.env_grids
+        ]
+    cases += [
+        {"map": "convex", "grid": settings.env_grid, "robots": n} for n in settings.env_team_sizes
+    ]
+    spec = {
+        "cases": cases,
+        "steps": settings.env_steps,
+        "budget_ms": settings.env_budget_ms,
+        "repeats": settings.env_repeats,
+        "seed": settings.seed,
+    }
+    _log(f"env: {len(cases)} cases in a one-thread subprocess")
+    script = (
+        "import json, sys; from discoverage.bench import env_probe; "
+        "print(json.dumps(env_probe(json.loads(sys.argv[1]))))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script, json.dumps(spec)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "RAYON_NUM_THREADS": "1"},
+        timeout=3600,
+        check=False,
+    )
+    if done.returncode != 0:
+        return {"error": done.stderr.strip().splitlines()[-1:] or ["failed"], "cases": []}
+    return {"threads": 1, "cases": json.loads(done.stdout.strip().splitlines()[-1])}
+
+
+def env_probe(spec: dict[str, Any]) -> list[dict[str, Any]]:
+    """The measurements of :func:`bench_env`, in this process (run it with one thread)."""
+    return [
+        _env_case(
+            c["map"],
+            c["grid"],
+            c["robots"],
+            spec["steps"],
+            spec["budget_ms"],
+            spec["repeats"],
+            spec["seed"],
+        )
+        for c in spec["cases"]
+    ]
+
+
+def _env_case(
+    kind: str, grid: int, robots: int, steps: int, budget_ms: int, repeats: int, seed: int
+) -> dict[str, Any]:
+    from discoverage.env import parallel_env  # needs discoverage[env]
+
+    if kind == "convex":
+        env = parallel_env(_square(grid * RESOLUTION), robots, max_cycles=10**9)
+    else:
+        side = grid * 0.2
+        env = parallel_env("office", robots, 10**9, map_params={"width": side, "height": side})
+    env.reset(seed=seed)
+    shape = env.engine.shape
+    rng = np.random.default_rng(seed)
+    headings = rng.uniform(-math.pi, math.pi, (steps, robots))
+    actions = [dict(zip(env.possible_agents, (np.array([h]) for h in row))) for row in headings]
+    window, mates = env.engine.config.window, env.engine.config.teammates
+    env_s: list[float] = []
+    apply_s: list[float] = []
+    observe_s: list[float] = []
+    fraction = 0.0
+    for _ in range(repeats):
+        env.reset(seed=seed)
+        k = 0
+        t0 = time.perf_counter()
+        while k < steps and env.agents and time.perf_counter() - t0 < budget_ms / 1e3:
+            env.step(actions[k])
+            k += 1
+        env_s.append((time.perf_counter() - t0) / max(k, 1))
+        fraction = env.engine.team_infos()["explored_fraction"]
+        # The same k steps through the engine alone, then with the observations.
+        sim = _core.Simulation(env.scenario)
+        t0 = time.perf_counter()
+        for h in headings[:k]:
+            sim.apply(headings=h)
+        apply_s.append((time.perf_counter() - t0) / max(k, 1))
+        sim = _core.Simulation(env.scenario)
+        t0 = time.perf_counter()
+        for h in headings[:k]:
+            sim.apply(headings=h)
+            _core.observe(sim, window, mates)
+        observe_s.append((time.perf_counter() - t0) / max(k, 1))
+    step = _median(env_s)
+    return {
+        "map": kind,
+        "grid": grid,
+        "shape": list(shape),
+        "robots": robots,
+        "partition": env.scenario.partition,
+        "steps": k,
+        "explored_fraction": fraction,
+        "step_s": step,
+        "robot_steps_per_s": robots / step if step > 0 else math.nan,
+        "apply_s": _median(apply_s),
+        "apply_observe_s": _median(observe_s),
+        "raw_step_s": env_s,
+    }
+
+
+def _render_env(env: dict[str, Any]) -> list[str]:
+    if "error" in env:
+        return [f"env: not measured ({' '.join(env['error'])})", ""]
+    lines = [
+        "env: discoverage.env ParallelEnv.step on one thread, random headings, observations "
+        "included (median ms per step; robot-steps per second; the engine's apply and "
+        "apply + observe alone)"
+    ]
+    lines += _table(
+        ("map", "cells", "robots", "steps", "step", "robot-steps/s", "apply", "apply+obs"),
+        [
+            [
+                f"{c['map']} ({c['partition']})",
+                f"{c['shape'][1]}x{c['shape'][0]}",
+                str(c["robots"]),
+                str(c["steps"]),
+                _ms(c["step_s"]),
+                f"{c['robot_steps_per_s']:.0f}",
+                _ms(c["apply_s"]),
+                _ms(c["apply_observe_s"]),
+            ]
+            for c in env["cases"]
+        ],
+    )
+    lines.append("")
+    return lines
+
+
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
     """Runs the chosen sections with ``settings``; returns every raw number, by section."""
     results: dict[str, Any] = {}
@@ -1239,6 +1402,8 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
                 settings.warmup_iterations,
                 settings.seed,
             )
+        elif section == "env":
+            results[section] = bench_env(settings)
         timings[section] = time.perf_counter() - t0
         others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
     results["section_seconds"] = timings
@@ -1522,6 +1687,8 @@ def render(report: dict[str, Any]) -> str:
             ],
         )
         lines.append("")
+    if "env" in results:
+        lines += _render_env(results["env"])
     return "\n".join(lines) + "\n"
 
 

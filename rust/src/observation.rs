@@ -12,6 +12,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::frontier::FrontierCache;
 use crate::geometry::Vec2;
 use crate::grid::{state, GridMap};
 use crate::partition::Partition;
@@ -87,41 +88,85 @@ pub fn local_maps<T: Mark>(
     let states = belief.states();
     let (nx, ny) = (spec.nx as i64, spec.ny as i64);
     let half = (window / 2) as i64;
+    let voronoi = partition.polygons().filter(|c| c.len() == positions.len());
     out.par_chunks_mut(per_robot.max(1))
         .enumerate()
         .for_each(|(i, robot)| {
             robot.fill(T::ZERO);
             let (cx, cy) = cell_of(positions[i], spec.origin, spec.resolution);
-            // The window's cells of the map that someone may own, and where they sit.
-            let mut cells: Vec<u32> = Vec::with_capacity(plane);
-            let mut slots: Vec<u32> = Vec::with_capacity(plane);
-            for r in 0..window {
-                let iy = cy - half + r as i64;
-                for c in 0..window {
-                    let ix = cx - half + c as i64;
-                    let slot = r * window + c;
-                    if ix < 0 || iy < 0 || ix >= nx || iy >= ny {
-                        robot[channel::OBSTACLE * plane + slot] = T::ONE;
-                        continue;
-                    }
-                    let k = (iy * nx + ix) as usize;
-                    match states[k] {
+            let (x0, y0) = (cx - half, cy - half);
+            // Columns c0..c1 of the window lie on the grid (the same for every row).
+            let c0 = (-x0).clamp(0, window as i64) as usize;
+            let c1 = (nx - x0).clamp(0, window as i64) as usize;
+            let (c1, rows) = (c1.max(c0), (0..window).map(|r| y0 + r as i64));
+            for (r, iy) in rows.enumerate() {
+                let base = r * window;
+                let obstacle = &mut robot[channel::OBSTACLE * plane + base..][..window];
+                if iy < 0 || iy >= ny {
+                    obstacle.fill(T::ONE);
+                    continue;
+                }
+                obstacle[..c0].fill(T::ONE);
+                obstacle[c1..].fill(T::ONE);
+                let k0 = (iy * nx + x0 + c0 as i64) as usize;
+                for (j, &s) in states[k0..k0 + (c1 - c0)].iter().enumerate() {
+                    let slot = base + c0 + j;
+                    match s {
                         state::FREE => robot[channel::FREE * plane + slot] = T::ONE,
-                        state::OBSTACLE => {
-                            robot[channel::OBSTACLE * plane + slot] = T::ONE;
-                            continue;
-                        }
+                        state::OBSTACLE => robot[channel::OBSTACLE * plane + slot] = T::ONE,
                         state::FRONTIER => {
                             robot[channel::UNKNOWN * plane + slot] = T::ONE;
                             robot[channel::FRONTIER * plane + slot] = T::ONE;
                         }
                         _ => robot[channel::UNKNOWN * plane + slot] = T::ONE,
                     }
-                    cells.push(k as u32);
-                    slots.push(slot as u32);
                 }
             }
-            let owners = partition.assign(spec, &cells, None);
+            // The window's cells of the map whose owner the partition must tell, and
+            // where they sit: all of them, or with Voronoi polygons only the cells near
+            // the cell's border (the others are decided row by row, see `VoronoiRows`).
+            let mut cells: Vec<u32> = Vec::new();
+            let mut slots: Vec<u32> = Vec::new();
+            let rows = voronoi
+                .map(|v| VoronoiRows::new(positions, &v[i].neighbours, i, window, spec.resolution));
+            for r in 0..window {
+                let iy = y0 + r as i64;
+                if iy < 0 || iy >= ny || c0 == c1 {
+                    continue;
+                }
+                let y = spec.origin.y + (iy as f64 + 0.5) * spec.resolution;
+                let k0 = (iy * nx + x0) as usize; // the window column 0's cell (may be off)
+                let decided = rows.as_ref().map(|v| v.row(y));
+                for c in c0..c1 {
+                    let k = k0.wrapping_add(c);
+                    if states[k] == state::OBSTACLE {
+                        continue;
+                    }
+                    let slot = r * window + c;
+                    let x = spec.origin.x + ((x0 + c as i64) as f64 + 0.5) * spec.resolution;
+                    match decided.map(|d| d.at(x)) {
+                        Some(Some(true)) => robot[channel::OWN * plane + slot] = T::ONE,
+                        Some(Some(false)) => {}
+                        _ => {
+                            cells.push(k as u32);
+                            slots.push(slot as u32);
+                        }
+                    }
+                }
+            }
+            if cells.is_empty() {
+                return;
+            }
+            // Robot i as every cell's likely owner: the convex partition then checks the
+            // cells of its own Voronoi cell against its few neighbours only.
+            let hints = vec![
+                FrontierCache {
+                    log_weight: 0.0,
+                    owner: i as u32,
+                };
+                cells.len()
+            ];
+            let owners = partition.assign(spec, &cells, Some(&hints));
             for (&o, &slot) in owners.iter().zip(&slots) {
                 if o as usize == i {
                     robot[channel::OWN * plane + slot as usize] = T::ONE;
@@ -129,6 +174,92 @@ pub fn local_maps<T: Mark>(
             }
         });
     Ok(())
+}
+
+/// Robot i's Voronoi cell along the rows of its window, from its neighbours' bisectors:
+/// a cell centre q is i's when `|q - p_j|^2 - |q - p_i|^2 > 0` for every neighbour j,
+/// which along a row is linear in x. Where every margin exceeds `band` the centre is
+/// surely i's, where one is below `-band` surely not (the convex partition's own test,
+/// `ConvexPartition::assign`, decides the same way with a far smaller tolerance); the
+/// centres between are left to the partition.
+struct VoronoiRows {
+    /// Per neighbour: `d = p_j - p_i`, and `|d|^2`.
+    bisectors: Vec<(Vec2, f64)>,
+    p: Vec2,
+    band: f64,
+}
+
+/// One row of [`VoronoiRows`]: x-intervals, metres.
+#[derive(Clone, Copy)]
+struct Row {
+    /// Surely own inside (sure_lo, sure_hi).
+    sure: (f64, f64),
+    /// Possibly own inside [maybe_lo, maybe_hi]; surely not outside.
+    maybe: (f64, f64),
+}
+
+impl VoronoiRows {
+    fn new(positions: &[Vec2], neighbours: &[usize], i: usize, window: usize, res: f64) -> Self {
+        let p = positions[i];
+        let reach = (window as f64 + 2.0) * res;
+        VoronoiRows {
+            bisectors: neighbours
+                .iter()
+                .map(|&j| {
+                    let d = positions[j] - p;
+                    (d, d.norm_squared())
+                })
+                .collect(),
+            p,
+            // Far above the partition's 1e-9 (1 + |q - p_i|^2) and the rounding here.
+            band: 1e-6 * (1.0 + reach * reach),
+        }
+    }
+
+    /// The intervals of the row at height `y`.
+    fn row(&self, y: f64) -> Row {
+        let uy = y - self.p.y;
+        let (mut sure, mut maybe) = (
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        );
+        for &(d, dd) in &self.bisectors {
+            // margin(ux) = |d|^2 - 2 uy dy - 2 ux dx, ux = x - p.x.
+            let a = dd - 2.0 * uy * d.y;
+            let b = -2.0 * d.x;
+            for (bound, level) in [(&mut sure, self.band), (&mut maybe, -self.band)] {
+                // margin(ux) > level
+                if b.abs() < 1e-300 {
+                    if a <= level {
+                        *bound = (f64::INFINITY, f64::NEG_INFINITY);
+                    }
+                } else if b > 0.0 {
+                    bound.0 = bound.0.max((level - a) / b);
+                } else {
+                    bound.1 = bound.1.min((level - a) / b);
+                }
+            }
+        }
+        let shift = |(lo, hi): (f64, f64)| (lo + self.p.x, hi + self.p.x);
+        Row {
+            sure: shift(sure),
+            maybe: shift(maybe),
+        }
+    }
+}
+
+impl Row {
+    /// Whether the centre at `x` is surely own (`Some(true)`), surely not (`Some(false)`),
+    /// or near the border (`None`).
+    fn at(&self, x: f64) -> Option<bool> {
+        if x > self.sure.0 && x < self.sure.1 {
+            Some(true)
+        } else if x < self.maybe.0 || x > self.maybe.1 {
+            Some(false)
+        } else {
+            None
+        }
+    }
 }
 
 /// Fills `out` (`n * POSE` floats) with each robot's x and y, metres from `origin`, and
@@ -257,6 +388,47 @@ mod tests {
             0,
             "beyond the grid belongs to no one"
         );
+    }
+
+    #[test]
+    fn own_cells_decided_by_rows_are_the_partitions_owners() {
+        use crate::random::SplitMix64;
+        let region = square(20.0);
+        let belief = GridMap::for_region(&region, 0.4).unwrap();
+        let spec = *belief.spec();
+        let mut rng = SplitMix64::new(7);
+        for n in [1usize, 2, 5, 12] {
+            let mut positions: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(20.0 * rng.next_f64(), 20.0 * rng.next_f64()))
+                .collect();
+            if n == 12 {
+                // Robots on a bisector's grid line: centres exactly between two robots.
+                positions[0] = Vec2::new(4.0, 10.2);
+                positions[1] = Vec2::new(4.8, 10.2);
+            }
+            let mut partition = ConvexPartition::new(region.clone());
+            partition.update(&belief, &positions);
+            let all: Vec<u32> = (0..(spec.nx * spec.ny) as u32).collect();
+            let owners = partition.assign(&spec, &all, None);
+            let w = 21;
+            let mut out = vec![0u8; n * CHANNELS * w * w];
+            local_maps(&belief, &partition, w, &mut out).unwrap();
+            for (i, p) in positions.iter().enumerate() {
+                let (cx, cy) = cell_of(*p, spec.origin, spec.resolution);
+                for r in 0..w {
+                    for c in 0..w {
+                        let (ix, iy) = (cx - 10 + c as i64, cy - 10 + r as i64);
+                        let own = ix >= 0
+                            && iy >= 0
+                            && (ix as usize) < spec.nx
+                            && (iy as usize) < spec.ny
+                            && owners[iy as usize * spec.nx + ix as usize] as usize == i;
+                        let got = out[i * CHANNELS * w * w + channel::OWN * w * w + r * w + c];
+                        assert_eq!(got, u8::from(own), "n {n} robot {i} at ({r}, {c})");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
