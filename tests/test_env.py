@@ -331,3 +331,19 @@ def test_bad_input_is_a_parameter_error_naming_it() -> None:
         policy("astar")
     # Nothing moved by the refused steps.
     assert cont.engine.cycle == 0 and env.engine.cycle == 0
+
+
+def test_example_loop_discoverage_beats_random_on_the_same_episode() -> None:
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "env_loop.py"
+    spec = importlib.util.spec_from_file_location("example_env_loop", path)
+    assert spec is not None and spec.loader is not None
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    env = parallel_env(robots=4, max_cycles=300, step_cost=example.STEP_COST)
+    expert_return, expert_t90 = example.episode(env, policy("discoverage"), 0)
+    random_return, _ = example.episode(env, policy("random", seed=0), 0)
+    assert expert_t90 is not None and expert_t90 < 300
+    assert expert_return > random_return

@@ -1196,7 +1196,8 @@ def bench_env(settings: Settings) -> dict[str, Any]:
     beside it, measured in the same repeats, ``Simulation.apply`` alone and ``apply`` +
     ``_core.observe`` (the Rust part). Cases: ``env_robots`` robots on convex squares and
     generated offices (geodesic cells, line of sight, 0.2 m cells) of each of ``env_grids``
-    cells a side, and each of ``env_team_sizes`` on the ``env_grid`` square."""
+    cells a side, each of ``env_team_sizes`` on the ``env_grid`` square, and the ``env_grid``
+    office with paths through known free cells only."""
     cases: list[dict[str, Any]] = []
     for kind in ("convex", "office"):
         cases += [
@@ -1205,6 +1206,10 @@ def bench_env(settings: Settings) -> dict[str, Any]:
     cases += [
         {"map": "convex", "grid": settings.env_grid, "robots": n} for n in settings.env_team_sizes
     ]
+    # The office with paths through known free cells only (a cheaper geodesic partition).
+    cases.append(
+        {"map": "office-known-free", "grid": settings.env_grid, "robots": settings.env_robots}
+    )
     spec = {
         "cases": cases,
         "steps": settings.env_steps,
@@ -1255,7 +1260,14 @@ def _env_case(
         env = parallel_env(_square(grid * RESOLUTION), robots, max_cycles=10**9)
     else:
         side = grid * 0.2
-        env = parallel_env("office", robots, 10**9, map_params={"width": side, "height": side})
+        options = {"paths": "known-free"} if kind == "office-known-free" else None
+        env = parallel_env(
+            "office",
+            robots,
+            10**9,
+            map_params={"width": side, "height": side},
+            scenario_options=options,
+        )
     env.reset(seed=seed)
     shape = env.engine.shape
     rng = np.random.default_rng(seed)
@@ -1294,6 +1306,7 @@ def _env_case(
         "shape": list(shape),
         "robots": robots,
         "partition": env.scenario.partition,
+        "paths": env.scenario.paths,
         "steps": k,
         "explored_fraction": fraction,
         "step_s": step,
@@ -1316,7 +1329,7 @@ def _render_env(env: dict[str, Any]) -> list[str]:
         ("map", "cells", "robots", "steps", "step", "robot-steps/s", "apply", "apply+obs"),
         [
             [
-                f"{c['map']} ({c['partition']})",
+                f"{c['map']} ({c['partition']}, {c['paths']})",
                 f"{c['shape'][1]}x{c['shape'][0]}",
                 str(c["robots"]),
                 str(c["steps"]),
