@@ -319,10 +319,15 @@ class Engine:
         n = self.n
         if len(actions) != n:
             raise param_error("actions", f"has {len(actions)} entries for {n} robots")
-        headings = np.zeros(n)
         targets = np.zeros((n, 2))
         to_target = np.zeros(n, dtype=bool)
         k = self.config.headings
+        if k is None and all(type(a) is np.ndarray and a.shape == (1,) for a in actions):
+            # The common case, a learner's headings: one array, checked at once.
+            headings = np.concatenate(actions).astype(np.float64, copy=False)
+            if np.isfinite(headings).all():
+                return headings, targets, to_target
+        headings = np.zeros(n)
         for i, a in enumerate(actions):
             if isinstance(a, Target):
                 targets[i] = (float(a.x), float(a.y))
@@ -381,8 +386,10 @@ class Engine:
         team's mean by `team_share`, minus the step cost (0 before the first cycle)."""
         if self.cycle == 0:
             return np.zeros(self.n)
-        own = self.last["newly_explored"].astype(np.float64)
+        own: npt.NDArray[np.float64] = self.last["newly_explored"].astype(np.float64)
         w = self.config.team_share
+        if w == 0.0:
+            return own - self.config.step_cost
         return np.asarray((1.0 - w) * own + w * own.mean() - self.config.step_cost, np.float64)
 
     def team_infos(self) -> dict[str, Any]:

@@ -179,7 +179,7 @@ class ExploreParallelEnv(ParallelEnv[str, dict[str, npt.NDArray[Any]], Any]):  #
         agents = self.agents
         obs = self._observations()
         infos = self._infos()
-        r = {a: float(rewards[i]) for i, a in enumerate(agents)}
+        r = dict(zip(agents, rewards.tolist()))
         terminations = {a: complete for a in agents}
         truncations = {a: over and not complete for a in agents}
         if over:
@@ -221,11 +221,12 @@ class ExploreParallelEnv(ParallelEnv[str, dict[str, npt.NDArray[Any]], Any]):  #
     def _infos(self) -> dict[str, dict[str, Any]]:
         team = self.engine.team_infos()
         robot = self.engine.robot_infos()
+        columns = {key: values.tolist() for key, values in robot.items()}
         out: dict[str, dict[str, Any]] = {}
         for i, a in enumerate(self.possible_agents):
             info = dict(team)
-            for key, values in robot.items():
-                info[key] = values[i].item()
+            for key, values in columns.items():
+                info[key] = values[i]
             out[a] = info
         return out
 
