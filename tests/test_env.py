@@ -67,6 +67,9 @@ def test_gymnasium_check_env_passes_and_the_id_is_registered() -> None:
     assert obs["pose"].shape == (2, 3) and obs["teammates"].shape == (2, 3, 3)
     assert isinstance(env.unwrapped, ExploreEnv)
     env.close()
+    # The module prefix imports discoverage.env (and so registers the id) first.
+    again = gymnasium.make(f"discoverage.env:{ENV_ID}", robots=2, max_cycles=10, window=9)
+    assert np.array_equal(again.reset(seed=4)[0]["map"], obs["map"])
 
 
 def test_observation_and_action_spaces_are_the_same_object_per_agent() -> None:
