@@ -55,6 +55,12 @@ TINY = bench.Settings(
     planners_grid=64,
     planners_robots=5,
     planners_iterations=2,
+    env_grids=(32, 40),
+    env_grid=32,
+    env_team_sizes=(2,),
+    env_steps=5,
+    env_budget_ms=20,
+    env_repeats=1,
 )
 
 
@@ -200,6 +206,7 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "walls: line of sight",
         "Controller.decide",
         "planners: one decision",
+        "env: discoverage.env ParallelEnv.step",
     ):
         assert heading in table
     assert "target" not in table and "NOT MET" not in table

@@ -350,3 +350,28 @@ def test_example_loop_discoverage_beats_random_on_the_same_episode() -> None:
     random_return, _ = example.episode(env, policy("random", seed=0), 0)
     assert expert_t90 is not None and expert_t90 < 300
     assert expert_return > random_return
+
+
+def test_bench_env_section_measures_each_case_on_one_thread() -> None:
+    from discoverage import bench
+
+    settings = bench.Settings(
+        env_grids=(32,),
+        env_grid=32,
+        env_team_sizes=(3,),
+        env_steps=4,
+        env_budget_ms=1000,
+        env_repeats=2,
+    )
+    out = bench.bench_env(settings)
+    assert out["threads"] == 1
+    cases = {(c["map"], c["robots"]): c for c in out["cases"]}
+    assert set(cases) == {("convex", 8), ("office", 8), ("convex", 3), ("office-known-free", 8)}
+    for c in out["cases"]:
+        assert c["steps"] == 4 and len(c["raw_step_s"]) == 2
+        assert c["robot_steps_per_s"] == pytest.approx(c["robots"] / c["step_s"])
+        assert c["apply_observe_s"] > 0 and c["apply_s"] > 0
+    assert cases[("office", 8)]["partition"] == "geodesic"
+    assert cases[("office-known-free", 8)]["paths"] == "known-free"
+    table = "\n".join(bench._render_env(out))
+    assert "robot-steps/s" in table and "office-known-free (geodesic, known-free)" in table
