@@ -375,3 +375,16 @@ def test_bench_env_section_measures_each_case_on_one_thread() -> None:
     assert cases[("office-known-free", 8)]["paths"] == "known-free"
     table = "\n".join(bench._render_env(out))
     assert "robot-steps/s" in table and "office-known-free (geodesic, known-free)" in table
+
+
+def test_a_preset_with_its_own_starts_is_the_presets_run() -> None:
+    env = parallel_env(scenario="explore-maze-1", starts="scenario", max_cycles=80, window=9)
+    assert env.possible_agents == [f"robot_{i}" for i in range(4)]
+    steps = trajectory(env, "discoverage", seed=0)
+    sim = dc.Simulation(dc.Scenario.preset("explore-maze-1"))
+    assert len(steps) == 80
+    for k, positions in enumerate(steps):
+        sim.step()
+        assert np.array_equal(sim.positions, positions), f"step {k}"
+    fraction = env.engine.team_infos()["explored_fraction"]
+    assert fraction == sim.result().explored_fraction[-1] and fraction > 0.1
