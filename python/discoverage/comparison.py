@@ -602,18 +602,14 @@ def write(
 
 
 def _parquet(rows: list[dict[str, Any]]) -> bytes | None:
-    try:
-        import pyarrow as pa  # type: ignore[import-not-found, unused-ignore]
-        import pyarrow.parquet as pq  # type: ignore[import-not-found, unused-ignore]
-    except ImportError:
+    """The runs as Parquet (the sweeps' writer), or None without pyarrow."""
+    import importlib.util
+
+    if importlib.util.find_spec("pyarrow") is None:
         return None
-    cols: list[str] = []
-    for row in rows:
-        cols.extend(c for c in row if c not in cols)
-    data = pa.table({c: [row.get(c) for row in rows] for c in cols})
-    sink = pa.BufferOutputStream()
-    pq.write_table(data, sink)
-    return bytes(sink.getvalue().to_pybytes())
+    from discoverage.distributed import table_parquet
+
+    return table_parquet(rows)
 
 
 def _fmt(v: Any, digits: int = 1) -> str:

@@ -32,6 +32,7 @@ mod math;
 pub mod metrics;
 pub mod motion;
 pub mod objective;
+pub mod observation;
 pub mod occupancy;
 pub mod partition;
 pub mod planner;
