@@ -129,6 +129,8 @@ def test_truncation_at_max_cycles() -> None:
     for k in range(7):
         _, _, term, trunc, infos = env.step({a: np.array([0.5]) for a in env.agents})
         assert infos["robot_1"]["iteration"] == k + 1
+        assert infos["robot_0"]["wall_contacts"] == infos["robot_0"]["robot_contacts"] == 0
+        assert 0 <= infos["robot_0"]["unemployed_robots"] <= 2
     assert trunc == {"robot_0": True, "robot_1": True}
     assert term == {"robot_0": False, "robot_1": False}
     assert env.agents == []

@@ -398,6 +398,10 @@ class Engine:
         return {
             "explored_fraction": float(self.last["explored_fraction"]),
             "iteration": self.cycle,
+            # The compare metrics of the last cycle (docs/compare.md).
+            "unemployed_robots": int(self.last["unemployed_robots"]),
+            "wall_contacts": int(self.last["wall_contacts"]),
+            "robot_contacts": int(self.last["robot_contacts"]),
         }
 
     def robot_infos(self) -> dict[str, npt.NDArray[Any]]:

@@ -94,6 +94,11 @@ pub(crate) fn observe<'py>(
     out.set_item("newly_explored", Array1::from_vec(newly).into_pyarray(py))?;
     let fraction = history.metrics.last().map_or(0.0, |m| m.explored_fraction);
     out.set_item("explored_fraction", fraction)?;
+    // The compare metrics of the last cycle (docs/compare.md).
+    let last = history.metrics.last();
+    out.set_item("unemployed_robots", last.map_or(0, |m| m.unemployed_robots))?;
+    out.set_item("wall_contacts", last.map_or(0, |m| m.wall_contacts))?;
+    out.set_item("robot_contacts", last.map_or(0, |m| m.robot_contacts))?;
     out.set_item("positions", points_to_py(py, sim.positions()))?;
     Ok(out)
 }
