@@ -78,6 +78,11 @@ pub struct History {
     /// first robot, in index order, whose sensing revealed it, so each entry sums to the
     /// iteration's `newly_explored`.
     pub newly_by_robot: Vec<Vec<u32>>,
+    /// The cells a prior reveal ([`World::reveal`], [`World::reveal_cells`]) made known,
+    /// as (iteration, linear cell index) in the order they were seen: the iteration is the
+    /// one whose record took them (the reveal came after its sensing, before the next
+    /// move). With the scenario, this is what replays a run that used a prior map.
+    pub revealed: Vec<(usize, u32)>,
 }
 
 /// The figures a researcher reports for a run.
@@ -295,6 +300,9 @@ impl World {
     /// The frontier and the current record after a prior reveal; the cells newly explored.
     fn absorb_prior(&mut self) -> usize {
         let newly = self.seen.free.len();
+        let at = self.iteration;
+        let seen = self.seen.free.iter().chain(&self.seen.obstacle);
+        self.history.revealed.extend(seen.map(|&c| (at, c)));
         self.absorb_seen();
         if let Some(m) = self.history.metrics.last_mut() {
             m.explored_cells = self.free_cells;

@@ -153,3 +153,29 @@ fn a_seen_cell_takes_free_or_obstacle_and_is_recorded_once() {
     assert_eq!(belief, vec![state::FREE, state::OBSTACLE, state::OBSTACLE]);
     assert_eq!((seen.free, seen.obstacle), (vec![0], vec![1, 2]));
 }
+
+#[test]
+fn prior_reveals_are_recorded_with_their_iteration_free_cells_then_walls() {
+    let sensor = DiscSensor { radius: 0.4 };
+    let mut w = world(&sensor, Vec2::new(0.5, 0.5));
+    assert!(w.history().revealed.is_empty());
+    // Within 1 m of (5.5, 7.5): the free cell (5, 7), its free neighbours (4, 7), (6, 7),
+    // (5, 8) and the wall's top cell (5, 6).
+    let newly = w.reveal(&[Vec2::new(5.5, 7.5)], 1.0).unwrap();
+    assert_eq!(newly, 4);
+    let at_start: Vec<(usize, u32)> = w.history().revealed.clone();
+    assert_eq!(at_start.len(), 5);
+    assert!(at_start.iter().all(|&(k, _)| k == 0));
+    assert_eq!(
+        at_start.last(),
+        Some(&(0, 65)),
+        "the wall cell comes after the free ones"
+    );
+    let mut free: Vec<u32> = at_start[..4].iter().map(|&(_, c)| c).collect();
+    free.sort_unstable();
+    assert_eq!(free, vec![74, 75, 76, 85]);
+    // A reveal after one iteration is recorded at iteration 1; known cells are left out.
+    w.advance(&[Vec2::new(0.5, 1.5)], &[0.0], None, 0, &sensor);
+    w.reveal_cells(&[75, 76, 77]).unwrap();
+    assert_eq!(&w.history().revealed[5..], &[(1, 77)]);
+}

@@ -408,6 +408,13 @@ pub(crate) struct PyRunResult {
     /// (K+1, n)
     #[pyo3(get)]
     headings: Py<PyArray2<f64>>,
+    /// (M,): the cells a prior reveal (`Simulation.reveal`, `reveal_cells`) made known, in
+    /// the order seen, and (M,) the iteration whose record took each (empty: no reveal, or
+    /// a result pickled before results recorded them).
+    #[pyo3(get)]
+    revealed_cells: Py<PyArray1<u32>>,
+    #[pyo3(get)]
+    revealed_at: Py<PyArray1<u64>>,
     #[pyo3(get)]
     iterations: usize,
     #[pyo3(get)]
@@ -496,6 +503,10 @@ impl PyRunResult {
             min_distance: col_f(|r| r.min_distance),
             positions,
             headings,
+            revealed_cells: PyArray1::from_vec(py, h.revealed.iter().map(|r| r.1).collect())
+                .unbind(),
+            revealed_at: PyArray1::from_vec(py, h.revealed.iter().map(|r| r.0 as u64).collect())
+                .unbind(),
             iterations: s.iterations,
             end_reason: s.end_reason.map(EndReason::name),
             cells_in_region: region_cells,
@@ -594,6 +605,8 @@ impl PyRunResult {
             min_distance: typed(get("min_distance")?, "min_distance")?,
             positions: typed(get("positions")?, "positions")?,
             headings: typed(get("headings")?, "headings")?,
+            revealed_cells: optional_array(state, "revealed_cells")?,
+            revealed_at: optional_array(state, "revealed_at")?,
             iterations: get("iterations")?.extract()?,
             end_reason,
             cells_in_region: get("cells_in_region")?.extract()?,
@@ -645,7 +658,7 @@ impl PyRunResult {
         Ok(())
     }
 
-    fn arrays<'py>(&self, py: Python<'py>) -> [(&'static str, Bound<'py, PyAny>); 9] {
+    fn arrays<'py>(&self, py: Python<'py>) -> [(&'static str, Bound<'py, PyAny>); 11] {
         [
             (
                 "explored_fraction",
@@ -677,6 +690,27 @@ impl PyRunResult {
             ),
             ("positions", self.positions.bind(py).clone().into_any()),
             ("headings", self.headings.bind(py).clone().into_any()),
+            (
+                "revealed_cells",
+                self.revealed_cells.bind(py).clone().into_any(),
+            ),
+            ("revealed_at", self.revealed_at.bind(py).clone().into_any()),
         ]
+    }
+}
+
+/// A 1-D array of the pickled `state`, empty where the state has none: a result pickled
+/// before results recorded their prior reveals loads as one without reveals.
+fn optional_array<T: numpy::Element>(
+    state: &Bound<'_, PyDict>,
+    key: &str,
+) -> PyResult<Py<PyArray1<T>>> {
+    let py = state.py();
+    match state.get_item(key)? {
+        None => Ok(PyArray1::<T>::from_vec(py, Vec::new()).unbind()),
+        Some(value) => Ok(value
+            .cast_into::<PyArray1<T>>()
+            .map_err(|_| param_error(py, &format!("state.{key}"), "has the wrong type"))?
+            .unbind()),
     }
 }
