@@ -412,3 +412,43 @@ def test_animate_a_walled_run_draws_walls_and_cells_in_every_frame(tmp_path: Pat
         rgb = np.asarray(im.convert("RGB")).reshape(-1, 3)
     wall = _hex(plot.WORLD_COLOURS["wall"])[:3]
     assert (np.abs(rgb.astype(int) - wall).sum(axis=1) < 30).sum() > 20  # the walls are drawn
+
+
+# --------------------------------------------------------------------------------------------
+# Runs with a prior map
+# --------------------------------------------------------------------------------------------
+
+
+def revealed_run() -> dc.RunResult:
+    """paper-fig7 with a prior map: two discs at the start, one after iteration 5."""
+    sim = dc.Simulation(dc.Scenario.preset("paper-fig7"))
+    sim.reveal([[4.0, 4.0], [14.0, 10.0]], 2.0)
+    sim.run(max_steps=5)
+    sim.reveal([[16.0, 12.0]], 1.5)
+    return sim.run()
+
+
+def test_figures_of_a_run_with_a_prior_map_show_the_run_that_was_made(tmp_path: Path) -> None:
+    result = revealed_run()
+    at, counts = np.unique(result.revealed_at, return_counts=True)
+    assert at.tolist() == [0, 5] and counts.sum() == len(result.revealed_cells) > 0
+    for k in (0, 5, 6, 20, result.iterations):
+        snap = plot.snapshot(result, k)
+        assert snap.explored_fraction == result.explored_fraction[k]
+        np.testing.assert_array_equal(snap.positions, result.positions[k])
+    plot.plot_map(result, 20)
+    assert plot.animate(result, tmp_path / "r.gif", max_frames=4, dpi=20, figsize=(2, 2)) == 4
+
+
+def test_a_result_pickled_before_reveals_were_recorded_loads_without_them() -> None:
+    result = revealed_run()
+    rebuild, (state,) = result.__reduce__()
+    old = {k: v for k, v in state.items() if k not in ("revealed_cells", "revealed_at")}
+    loaded = rebuild(old)
+    assert len(loaded.revealed_cells) == 0 and len(loaded.revealed_at) == 0
+    assert loaded.revealed_cells.dtype == np.uint32 and loaded.revealed_at.dtype == np.uint64
+    # without its reveals the run cannot be made again: a clear error, not another run
+    with pytest.raises(dc.InputError, match=r"^iteration: running the result's scenario again"):
+        plot.snapshot(loaded, 20)
+    plain = dc.Simulation(dc.Scenario.preset("paper-fig7")).run()
+    assert len(plain.revealed_cells) == 0

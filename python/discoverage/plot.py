@@ -8,8 +8,9 @@ Every drawing function takes ``ax=None`` (a new figure when None) and returns th
 on; the figure is ``ax.figure``. A *source* is a :class:`~discoverage.Simulation` (its current
 state) or a :class:`~discoverage.RunResult` with an ``iteration`` index (0 is the start; None is
 the last). The state of a result at an iteration is not stored in the result, so it is rebuilt
-by running the result's scenario again to that iteration (runs are deterministic; the rebuilt
-positions are checked against the recorded ones).
+by running the result's scenario again to that iteration, with the prior reveals the result
+recorded (:class:`Replay`; runs are deterministic, and the rebuilt positions are checked
+against the recorded ones).
 
 >>> import discoverage as dc
 >>> from discoverage import plot
@@ -24,7 +25,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Union
@@ -34,6 +35,7 @@ import numpy.typing as npt
 
 from discoverage import _core
 from discoverage.errors import InputError
+from discoverage.viewer import to_html
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -47,6 +49,7 @@ __all__ = [
     "WORLD_COLOURS",
     "GifRecorder",
     "ObjectiveCurve",
+    "Replay",
     "Snapshot",
     "animate",
     "cells_rgba",
@@ -65,6 +68,7 @@ __all__ = [
     "robot_paths",
     "snapshot",
     "time_optimal_curve",
+    "to_html",
     "world_outside",
     "world_rgba",
 ]
@@ -225,15 +229,60 @@ def snapshot(
     k = last if iteration is None else int(iteration)
     if not 0 <= k <= last:
         raise InputError(f"iteration: must be in 0..{last}, got {iteration}")
-    sim = _core.Simulation(source.scenario)
-    if k > 0:
-        sim.run(max_steps=k)
-    if sim.iteration != k or not np.array_equal(sim.positions, source.positions[k]):
-        raise InputError(
-            f"iteration: rerunning the result's scenario does not reach the recorded state of "
-            f"iteration {k} (a result from another version of the engine?)"
-        )
-    return Snapshot.of_simulation(sim, paths)
+    replay = Replay(source)
+    replay.advance(k)
+    return Snapshot.of_simulation(replay.sim, paths)
+
+
+class Replay:
+    """A result's run made again, iteration by iteration: a Simulation of its scenario
+    that takes the result's prior reveals (``revealed_cells`` at ``revealed_at``) where the
+    run took them, checked against the recorded positions at every iteration it reaches.
+    Runs are deterministic, so this is the run that was made (DisCoverage's; a run driven
+    by another planner or by ``Simulation.apply`` cannot be made again this way)."""
+
+    def __init__(self, result: _core.RunResult) -> None:
+        self.result = result
+        self.sim = _core.Simulation(result.scenario)
+        at = np.asarray(result.revealed_at, dtype=np.int64)
+        cells = np.asarray(result.revealed_cells, dtype=np.int64)
+        self._reveals = {int(k): cells[at == k] for k in np.unique(at)}
+        self._take_reveals()
+        self._check()
+
+    def advance(self, k: int) -> _core.Simulation:
+        """The simulation at iteration ``k`` (at or after the one it is at)."""
+        if not self.sim.iteration <= k <= self.result.iterations:
+            raise InputError(
+                f"iteration: must be in {self.sim.iteration}..{self.result.iterations}, got {k}"
+            )
+        while self.sim.iteration < k:
+            self.sim.step()
+            self._take_reveals()
+            self._check()
+        return self.sim
+
+    def _take_reveals(self) -> None:
+        cells = self._reveals.get(self.sim.iteration)
+        if cells is not None and len(cells):
+            mask = np.zeros(self.sim.states.shape, dtype=bool)
+            mask.ravel()[cells] = True
+            self.sim.reveal_cells(mask)
+
+    def _check(self) -> None:
+        k = self.sim.iteration
+        recorded = self.result.positions[k]
+        if (
+            not np.array_equal(self.sim.positions, recorded)
+            or self.sim.explored_fraction != self.result.explored_fraction[k]
+            or (self.sim.done and k < self.result.iterations)
+        ):
+            raise InputError(
+                f"iteration: running the result's scenario again does not reach the recorded "
+                f"state of iteration {k}: a run driven by another planner or by "
+                "Simulation.apply, or a result from another version of the engine; draw such "
+                "a run from its Simulation while it runs (Snapshot.of_simulation, GifRecorder)"
+            )
 
 
 def density_at(
@@ -956,6 +1005,7 @@ def animate(
     max_frames: int = 150,
     dpi: int = 80,
     figsize: tuple[float, float] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> int:
     """Writes a GIF of a run (a result; a simulation: its iterations so far; a scenario: run
     to its end) to ``path``: every iteration, or every n-th so that at most ``max_frames``
@@ -964,32 +1014,32 @@ def animate(
     :func:`plot_map` with its defaults (in a world with walls: walls, unknown space, the
     filled cells and the paths). ``figsize``: None for (6, 5), or the world's proportions
     in a world with walls. A long run on a large map costs a second run; :class:`GifRecorder`
-    draws the frames while the run goes on instead."""
+    draws the frames while the run goes on instead. ``progress(done, total)`` is called
+    after each frame drawn."""
     plt = require_matplotlib()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     if max_frames < 2:
         raise InputError(f"max_frames: must be >= 2, got {max_frames}")
-    if isinstance(source, _core.Scenario):
-        scenario, last = source, _core.Simulation(source).run().iterations
-    elif isinstance(source, _core.Simulation):  # the run so far
-        scenario, last = source.scenario, source.iteration
-    else:
-        scenario, last = source.scenario, source.iterations
+    result = _as_result(source, "source")
+    scenario, last = result.scenario, result.iterations
     stride = max(1, math.ceil(last / (max_frames - 1)))
     frames = list(range(0, last + 1, stride))
     if frames[-1] != last:
         frames.append(last)
-    sim = _core.Simulation(scenario)
+    replay = Replay(result)
     outside = world_outside(scenario) if has_walls(scenario) else None
     fig = plt.figure(figsize=_frame_size(scenario, outside) if figsize is None else figsize)
     ax = fig.add_subplot(1, 1, 1)
+    done = [0]
 
     def draw(k: int) -> list[Any]:
-        if k > sim.iteration:
-            sim.run(max_steps=k - sim.iteration)
+        sim = replay.advance(k)
         ax.clear()
         plot_map(Snapshot.of_simulation(sim, outside=outside), ax=ax)
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], len(frames))
         return []
 
     try:
@@ -998,6 +1048,21 @@ def animate(
     finally:
         plt.close(fig)
     return len(frames)
+
+
+def _as_result(
+    source: _core.RunResult | _core.Simulation | _core.Scenario, name: str
+) -> _core.RunResult:
+    """A result: the one given, a simulation's run so far, or a scenario run to its end."""
+    if isinstance(source, _core.RunResult):
+        return source
+    if isinstance(source, _core.Simulation):
+        return source.result()
+    if isinstance(source, _core.Scenario):
+        return _core.Simulation(source).run()
+    raise InputError(
+        f"{name}: must be a RunResult, a Simulation or a Scenario, got {type(source).__name__}"
+    )
 
 
 def _frame_size(
