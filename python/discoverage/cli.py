@@ -20,7 +20,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -128,6 +128,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario = scenario.replace(**changes)
     out = Path(args.out)
     names = [*OUTPUT_FILES, *(["run.png"] if args.plot else []), *(["run.gif"] if args.gif else [])]
+    names += ["run.html"] if args.html else []
     refuse_overwrite(out, names, args.force)  # before the run, not after it
     if args.gif or args.plot:
         _plot_backend()
@@ -145,11 +146,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.gif:
         from discoverage import plot
 
-        files["run.gif"] = plot.gif_bytes(result, fps=args.fps)
+        files["run.gif"] = plot.gif_bytes(result, fps=args.fps, progress=_frame_progress(args))
+    if args.html:
+        from discoverage import viewer
+
+        files["run.html"] = viewer.html(result)
     args.written = write_outputs(out, files, force=args.force)
     print(format_summary(result.summary))
     print(f"  wrote {', '.join(names)} to {out}")
     return 0
+
+
+def _frame_progress(args: argparse.Namespace) -> Callable[[int, int], None] | None:
+    """A progress line on stderr for the GIF's frames, when stderr is a terminal (and
+    --no-progress is not given)."""
+    if getattr(args, "no_progress", False) or not sys.stderr.isatty():
+        return None
+
+    def report(done: int, total: int) -> None:
+        end = "\n" if done == total else ""
+        print(f"\r  run.gif: frame {done} / {total}", end=end, file=sys.stderr, flush=True)
+
+    return report
 
 
 def _plot_backend() -> None:
@@ -357,7 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run a preset or a TOML scenario file (convex, or on a map: `map = ...` "
         "or `obstacles = ...`) to its end and write summary.json, iterations.csv (one row "
         "per iteration), trajectories.csv (one row per robot and iteration) and scenario.toml "
-        "into --out; with --plot also run.png, with --gif run.gif.",
+        "into --out; with --plot also run.png, with --gif run.gif, with --html run.html.",
     )
     run.add_argument(
         "scenario",
@@ -388,6 +406,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--fps", type=checks.POSITIVE.argument, default=6, help="frames per second of the GIF"
+    )
+    run.add_argument(
+        "--html",
+        action="store_true",
+        help="also write run.html, a viewer of the run for the browser (one file, no "
+        "network): play, scrub, layers, hover; the run is replayed after it",
+    )
+    run.add_argument(
+        "--no-progress", action="store_true", help="no progress line for --gif on stderr"
     )
     run.set_defaults(func=cmd_run)
 
