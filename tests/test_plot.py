@@ -7,6 +7,7 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -133,10 +134,13 @@ def test_plot_map_draws_states_cells_contours_and_paths(fig7_result: dc.RunResul
     assert got is ax
     assert len(ax.images) == 1
     image = np.asarray(ax.images[0].get_array())
-    assert np.array_equal(image, plot.snapshot(fig7_result, 10).states)
+    states = plot.snapshot(fig7_result, 10).states
+    inside = ~plot.world_outside(fig7_result.scenario)
+    assert np.array_equal(image[inside], states[inside])  # outside: the outline's fill
     assert ax.collections, "density contours"
-    # region outline + 5 Voronoi cells + per robot: path, start marker, current marker
-    assert len(ax.lines) == 1 + 5 + 3 * 5
+    # region outline + per robot: path, start marker, current marker
+    assert len(ax.lines) == 1 + 3 * 5
+    assert [c.get_gid() for c in ax.collections].count("voronoi") == 1
     assert "iteration 10" in ax.get_title()
     bare = plot.plot_map(
         dc.Simulation(dc.Scenario.preset("paper-fig7f")),
@@ -351,7 +355,7 @@ def test_convex_runs_keep_their_look_and_fill_cells_only_when_asked(
     sim.run(max_steps=10)
     _, ax2 = plt.subplots()
     plot.plot_map(sim, ax=ax2, cells=True, paths=True)
-    assert [im.get_gid() for im in ax2.images] == [None, "cells"]
+    assert [im.get_gid() for im in ax2.images] == ["states", "cells"]
     cells = np.asarray(ax2.images[1].get_array())
     owners = sim.paths()["owners"]
     free = (sim.states == dc.FREE) & (owners == 3)
@@ -452,3 +456,201 @@ def test_a_result_pickled_before_reveals_were_recorded_loads_without_them() -> N
         plot.snapshot(loaded, 20)
     plain = dc.Simulation(dc.Scenario.preset("paper-fig7")).run()
     assert len(plain.revealed_cells) == 0
+
+
+# --------------------------------------------------------------------------------------------
+# Figures a reader trusts (issue 14)
+# --------------------------------------------------------------------------------------------
+
+
+def _texts_outside_the_figure(fig: Any) -> list[str]:
+    """What a plain savefig (no bbox_inches) cuts off: the drawn texts, labels, legends
+    and markers reaching out of the figure, as the texts they hold (or their kind)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    w, h = fig.bbox.width, fig.bbox.height
+    out = []
+    for ax in fig.axes:
+        for artist in ax.get_default_bbox_extra_artists():
+            if not artist.get_visible():
+                continue
+            e = artist.get_window_extent(renderer)
+            if e.width == 0 and e.height == 0:
+                continue
+            if e.x0 < -0.5 or e.y0 < -0.5 or e.x1 > w + 0.5 or e.y1 > h + 0.5:
+                text = getattr(artist, "get_text", None)
+                out.append(text() if text else type(artist).__name__)
+    tight = fig.get_tightbbox(renderer)
+    if tight.x0 < -0.01 or tight.y0 < -0.01 or tight.x1 > w / fig.dpi + 0.01:
+        out.append(f"tight bbox {tight}")
+    return out
+
+
+def test_coverage_and_objective_keep_their_labels_inside_a_plain_savefig(
+    fig7_result: dc.RunResult, fig3: plot.Snapshot
+) -> None:
+    ax = plot.plot_coverage(fig7_result)
+    assert "100% at 53" in [t.get_text() for t in ax.texts]
+    assert _texts_outside_the_figure(ax.figure) == []
+    ax = plot.plot_objective(fig3, theta=0.5)
+    assert _texts_outside_the_figure(ax.figure) == []
+    ax = plot.plot_map(fig7_result, 10)  # with its legend and colour bar
+    assert _texts_outside_the_figure(ax.figure) == []
+
+
+def test_voronoi_edges_are_drawn_once_and_not_over_the_outline(
+    fig7_result: dc.RunResult,
+) -> None:
+    ax = plot.plot_map(fig7_result, 10)
+    (edges,) = [c for c in ax.collections if c.get_gid() == "voronoi"]
+    segments = [np.asarray(s) for s in edges.get_segments()]
+    keys = {tuple(sorted(map(tuple, np.round(s, 6)))) for s in segments}
+    assert len(keys) == len(segments)  # none twice
+    snap = plot.snapshot(fig7_result, 10)
+    region = np.asarray(fig7_result.scenario.region, dtype=float)
+    sides = sum(len(c) for c in snap.cells)
+    on_outline = sum(
+        plot._on_outline(a, b, region)
+        for c in snap.cells
+        for a, b in zip(c, np.roll(c, -1, axis=0))
+    )
+    assert on_outline > 0 and len(segments) == (sides - on_outline) // 2
+
+
+def _render_map(source: Any, k: int | None = None) -> tuple[np.ndarray, Any]:
+    """The map drawn on axes filling a 0.05 m a pixel figure: (rgb, to pixel)."""
+    import io
+
+    from PIL import Image
+
+    sc = source if isinstance(source, dc.Scenario) else source.scenario
+    region = np.asarray(sc.region, dtype=float)
+    lo, hi = region.min(axis=0) - 1.0, region.max(axis=0) + 1.0
+    w, h = (hi - lo) / 0.05
+    fig = plt.figure(figsize=(w / 100, h / 100), dpi=100)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    plot.plot_map(
+        source, k, ax=ax, voronoi=False, density=False, trajectories=False, headings=False
+    )
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("auto")
+    ax.set_axis_off()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    with Image.open(buf) as im:
+        rgb = np.asarray(im.convert("RGB")).astype(int)
+
+    def pixel(x: float, y: float) -> list[int]:
+        col = int((x - lo[0]) / 0.05)
+        row = rgb.shape[0] - 1 - int((y - lo[1]) / 0.05)
+        return rgb[row, col].tolist()
+
+    return rgb, pixel
+
+
+def test_the_cell_raster_fills_the_region_outline_and_no_more() -> None:
+    scenario = dc.Scenario.preset("paper-fig7")
+    region = plot._counter_clockwise(np.asarray(scenario.region, dtype=float))
+    _, pixel = _render_map(scenario)
+    grey = _hex(plot.STATE_COLOURS[0])[:3]
+    checked = 0
+    for a, b in zip(region, np.roll(region, -1, axis=0)):
+        d = b - a
+        if min(abs(d[0]), abs(d[1])) < 1e-9:
+            continue  # the slanted sides only
+        normal = np.array([d[1], -d[0]]) / np.hypot(*d)  # outward for a CCW polygon
+        for t in np.linspace(0.15, 0.85, 8):
+            p = a + t * d
+            if (scenario.robot_positions - p).__pow__(2).sum(axis=1).min() < 3.0**2:
+                continue  # seen at the start: not grey
+            inside, outside = p - 0.12 * normal, p + 0.12 * normal
+            assert pixel(*inside) == grey, (p, "a white gap inside the outline")
+            assert pixel(*outside) == [255, 255, 255], (p, "a grey square outside it")
+            checked += 1
+    assert checked >= 10
+
+
+def test_the_map_has_a_key_and_a_density_colour_bar(fig7_result: dc.RunResult) -> None:
+    ax = plot.plot_map(fig7_result, 10)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == [
+        "unknown",
+        "explored (free)",
+        "frontier",
+        "density φ contours",
+        "Voronoi cell edges",
+        "5 robots, paths",
+    ]
+    assert len(ax.figure.axes) == 2 and ax.figure.axes[1].get_ylabel() == "density φ"
+    _, given = plt.subplots()
+    plot.plot_map(fig7_result, 10, ax=given)  # on axes of a caller's: neither, unless asked
+    assert given.get_legend() is None and len(given.figure.axes) == 1
+
+
+def test_twelve_robots_have_twelve_colours() -> None:
+    scenario = dc.Scenario.preset("paper-fig7f").random_starts(12, 3, min_separation=1.0)
+    sim = dc.Simulation(scenario)
+    sim.run(max_steps=3)
+    ax = plot.plot_map(sim)
+    markers = [
+        ln for ln in ax.lines if ln.get_marker() == "o" and ln.get_markerfacecolor() != "none"
+    ]
+    assert len(markers) == 12
+    assert len({matplotlib.colors.to_hex(ln.get_color()) for ln in markers}) == 12
+    assert plot.robot_colours(12)[:10] == list(plot.ROBOT_COLOURS)
+
+
+def test_objective_axis_starts_at_zero_and_a_maximum_at_pi_is_whole(
+    fig3: plot.Snapshot,
+) -> None:
+    ax = plot.plot_objective(fig3, theta=0.5)
+    assert ax.get_ylim()[0] == 0.0
+    (marks,) = [ln for ln in ax.lines if ln.get_marker() == "v"]
+    assert marks.get_clip_on() is False
+
+
+def test_fig5_legend_sits_beside_its_curves() -> None:
+    from discoverage.reproduce import experiments, figures
+
+    fig = figures.fig5_figure(experiments.fig5(experiments.Settings.make(quick=True)))
+    fig.canvas.draw()
+    (ax_d,) = [a for a in fig.axes if a.get_title().startswith("(d)")]
+    legend = ax_d.get_legend().get_window_extent()
+    assert legend.x0 >= ax_d.get_window_extent().x1  # outside, on the right: hides nothing
+    assert _texts_outside_the_figure(fig) == []
+    assert experiments.Settings.make(quick=True).dpi >= 90
+
+
+def test_scenarios_and_decisions_as_sources(fig3: plot.Snapshot) -> None:
+    scenario = dc.Scenario.preset("paper-fig3")
+    ax = plot.plot_map(scenario)
+    assert "iteration 0" in ax.get_title()
+    curve = plot.objective_curve(scenario, theta=0.5)
+    np.testing.assert_allclose(curve.top, [-PI / 4, 3 * PI / 4], atol=1e-6)
+    plot.plot_objective(scenario)
+    with pytest.raises(dc.InputError, match=r"^results: a Scenario has not run"):
+        plot.plot_coverage(scenario)  # type: ignore[arg-type]
+    with pytest.raises(dc.InputError, match=r"^iteration"):
+        plot.plot_map(scenario, 3)
+    controller = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]])
+    occupancy = np.full((40, 50), -1, dtype=np.int8)
+    occupancy[15:25, 5:15] = 0
+    decision = controller.decide(occupancy, (0.0, 0.0), 0.2, [[2.0, 4.0]], [0.0])
+    with pytest.raises(dc.InputError, match=r"^source: a ControlDecision holds no map"):
+        plot.plot_map(decision)  # type: ignore[arg-type]
+    with pytest.raises(dc.InputError, match=r"^source: a ControlDecision"):
+        plot.plot_objective(decision)  # type: ignore[arg-type]
+
+
+def test_animate_reports_progress_per_frame(tmp_path: Path) -> None:
+    sim = dc.Simulation(dc.Scenario.preset("paper-fig6"))
+    sim.run(max_steps=3)
+    calls: list[tuple[int, int]] = []
+    plot.animate(
+        sim, tmp_path / "p.gif", dpi=20, figsize=(2, 2), progress=lambda d, t: calls.append((d, t))
+    )
+    assert calls[-1] == (4, 4) and [d for d, _ in calls][-4:] == [1, 2, 3, 4]

@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CELL_ALPHA",
+    "DENSITY_COLOUR",
     "MAP_COLOURS",
     "ROBOT_COLOURS",
     "STATE_COLOURS",
@@ -65,16 +66,18 @@ __all__ = [
     "plot_objective",
     "plot_occupancy",
     "require_matplotlib",
+    "robot_colours",
     "robot_paths",
     "snapshot",
     "time_optimal_curve",
     "to_html",
+    "voronoi_edges",
     "world_outside",
     "world_rgba",
 ]
 
 FloatArray = npt.NDArray[np.float64]
-Source = Union[_core.Simulation, _core.RunResult]
+Source = Union[_core.Simulation, _core.RunResult, _core.Scenario]
 
 #: Colours of the cell states 0 unknown, 1 free, 2 obstacle (outside Q), 3 frontier.
 STATE_COLOURS = ("#c8c8c8", "#ffffff", "#ffffff", "#e6550d")
@@ -91,6 +94,8 @@ WORLD_COLOURS = {
     "frontier": "#e6550d",
     "hidden_wall": "#a0a0a0",
 }
+#: Colour of the density contours (their middle level; lighter below, darker above).
+DENSITY_COLOUR = "#31a354"
 #: Opacity of the robots' cells over known free space (half of it over unknown space).
 CELL_ALPHA = 0.4
 ROBOT_COLOURS = (
@@ -124,7 +129,9 @@ def new_axes(ax: Axes | None = None, figsize: tuple[float, float] = (6.0, 5.0)) 
     if ax is not None:
         return ax
     plt = require_matplotlib()
-    fig = plt.figure(figsize=figsize)
+    # constrained layout: labels, titles and legends outside the axes stay in the figure
+    # even when it is saved with a plain savefig
+    fig = plt.figure(figsize=figsize, layout="constrained")
     new: Axes = fig.add_subplot(1, 1, 1)
     return new
 
@@ -218,6 +225,25 @@ def snapshot(
 ) -> Snapshot:
     """The state of a Simulation now, or of a RunResult at ``iteration`` (None: the last);
     ``paths`` as in :meth:`Snapshot.of_simulation`."""
+    if isinstance(source, _core.Scenario):  # its start
+        if iteration not in (None, 0):
+            raise InputError(
+                f"iteration: a Scenario is its start (iteration 0), got {iteration}; "
+                "run it (dc.Simulation(scenario).run()) to look further"
+            )
+        return Snapshot.of_simulation(_core.Simulation(source), paths)
+    if isinstance(source, _core.ControlDecision):
+        raise InputError(
+            "source: a ControlDecision holds no map (the occupancy grid is the robot "
+            "stack's); draw its cells, frontier and targets from decision.cells, "
+            "decision.frontier and decision.targets, or give a Simulation, a RunResult or "
+            "a Scenario"
+        )
+    if not isinstance(source, _core.RunResult) and not isinstance(source, _core.Simulation):
+        raise InputError(
+            "source: must be a Simulation, a RunResult, a Scenario or a Snapshot, got "
+            f"{type(source).__name__}"
+        )
     if isinstance(source, _core.Simulation):
         if iteration is not None and iteration != source.iteration:
             raise InputError(
@@ -494,7 +520,8 @@ def plot_objective(
     marked = curve.top if maxima is None else np.sort(curve.maxima[:maxima])
     if mark_maxima and len(marked):
         vals = np.interp(marked, curve.headings, curve.values) / scale
-        ax.plot(marked, vals, "v", color=line.get_color(), markersize=7)
+        # not clipped: a maximum at -pi or pi sits on the frame and stays whole
+        ax.plot(marked, vals, "v", color=line.get_color(), markersize=7, clip_on=False)
         for group in _clusters(marked, 0.2):
             x = float(np.mean(group))
             text_x = _pi_label(x)
@@ -517,6 +544,7 @@ def plot_objective(
     ax.set_xticklabels(["-π", "-π/2", "0", "π/2", "π"])
     ax.set_xlim(-math.pi, math.pi)
     ax.margins(y=0.2)  # room for the labels of the maxima
+    ax.set_ylim(bottom=0.0)  # H is a sum of non-negative terms
     ax.set_xlabel("heading δ (rad)")
     ax.set_ylabel("H (normalised)" if normalise else "H")
     ax.grid(True, alpha=0.3)
@@ -614,9 +642,11 @@ def cells_rgba(snap: Snapshot, alpha: float = CELL_ALPHA) -> npt.NDArray[np.uint
     owners = snap.owners
     img = np.zeros((*owners.shape, 4), dtype=np.uint8)
     for state, a in ((_FREE, alpha), (_UNKNOWN, alpha / 2)):
-        palette = np.array([_rgba(c, a) for c in ROBOT_COLOURS], dtype=np.uint8)
+        palette = np.array(
+            [_rgba(c, a) for c in robot_colours(len(snap.positions))], dtype=np.uint8
+        )
         mine = (owners >= 0) & (snap.states == state)
-        img[mine] = palette[owners[mine] % len(ROBOT_COLOURS)]
+        img[mine] = palette[owners[mine]]
     return img
 
 
@@ -672,6 +702,8 @@ def plot_map(
     vision: bool = False,
     title: str | None = None,
     density_levels: int = 8,
+    legend: bool | None = None,
+    colorbar: bool | None = None,
 ) -> Axes:
     """The map of one iteration: cell states, the region, the robots' cells, density
     contours (green), trajectories from the start (hollow circle) to now (filled circle,
@@ -696,8 +728,15 @@ def plot_map(
     - ``states``, ``grid_lines``, ``density``, ``trajectories``, ``headings``, ``vision``
       (the vision discs): draw these or not; ``title``: None for name, iteration and explored
       share.
+    - ``legend``: the key to the states, the contours, the cells and the robots, outside
+      the axes on the right; ``colorbar``: the density's colour bar. None: when plot_map
+      makes the figure (not on an ``ax`` given).
+
+    ``source`` may also be a :class:`~discoverage.Scenario`: its start (iteration 0).
     """
-    sc = source.scenario
+    if isinstance(source, _core.ControlDecision) or not hasattr(source, "scenario"):
+        snapshot(source)  # raises the InputError that says why
+    sc = source if isinstance(source, _core.Scenario) else source.scenario
     geodesic = sc.partition == "geodesic"
     draw_cells = geodesic if cells is None else bool(cells)
     draw_paths = geodesic if paths is None else bool(paths)
@@ -726,10 +765,18 @@ def plot_map(
         cols = np.flatnonzero(~np.all(snap.outside, axis=0))
         lo = np.array([ox + res * cols[0], oy + res * rows[0]])
         hi = np.array([ox + res * (cols[-1] + 1), oy + res * (rows[-1] + 1)])
+    own_figure = ax is None
     if ax is None and walls:
         w, h = float(hi[0] - lo[0]), float(hi[1] - lo[1])
         ax = new_axes(None, (6.0, min(12.0, max(3.0, 6.0 * h / max(w, 1e-9) + 0.6))))
-    ax = new_axes(ax, (6.0, 5.0))
+    ax = new_axes(ax, (7.5, 5.0) if own_figure else (6.0, 5.0))
+    show_legend = own_figure if legend is None else bool(legend)
+    colours = robot_colours(len(snap.positions))
+    outline = None
+    if sc.map is None:  # the raster clipped to the region: no square sticks out
+        from matplotlib.patches import Polygon
+
+        outline = Polygon(region, closed=True, transform=ax.transData, facecolor="none")
     if states:
         if walls:
             ax.imshow(
@@ -743,15 +790,18 @@ def plot_map(
         else:
             cmap = ListedColormap(list(STATE_COLOURS))
             norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N)
-            ax.imshow(
-                snap.states,
+            image = ax.imshow(
+                _outline_filled(snap.states),
                 origin="lower",
                 extent=extent,
                 cmap=cmap,
                 norm=norm,
                 interpolation="nearest",
                 zorder=0,
+                gid="states",
             )
+            if outline is not None:
+                image.set_clip_path(outline)
     if draw_cells:
         ax.imshow(
             cells_rgba(snap),
@@ -769,20 +819,28 @@ def plot_map(
     if sc.map is None:  # a map's rectangle bounds nothing: its walls do
         closed = np.vstack([region, region[:1]])
         ax.plot(closed[:, 0], closed[:, 1], color="black", linewidth=1.2, zorder=4)
-    if density:
-        _density_contours(ax, sc, region, extent, density_levels)
-    if voronoi:
-        for cell in snap.cells:
-            if len(cell) >= 3:
-                poly = np.vstack([cell, cell[:1]])
-                ax.plot(poly[:, 0], poly[:, 1], color="0.2", linestyle="--", linewidth=0.8)
+    contours = _density_contours(ax, sc, region, extent, density_levels) if density else None
+    if voronoi and snap.cells:
+        from matplotlib.collections import LineCollection
+
+        edges = voronoi_edges(snap.cells, region if sc.map is None else None)
+        ax.add_collection(
+            LineCollection(
+                list(edges),
+                colors="0.2",
+                linestyles="--",
+                linewidths=0.8,
+                zorder=3.5,
+                gid="voronoi",
+            )
+        )
     n = len(snap.positions)
     heading_length = 2.0 * sc.speed
     if walls:  # arrows and markers readable on a large map
         heading_length = max(heading_length, 0.02 * float(np.max(hi - lo)))
     routes = robot_paths(snap) if draw_paths else [None] * n
     for i in range(n):
-        colour = ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
+        colour = colours[i]
         if trajectories:
             path = snap.trajectories[:, i, :]
             ax.plot(path[:, 0], path[:, 1], color=colour, linewidth=1.3, zorder=5)
@@ -835,7 +893,126 @@ def plot_map(
             f"{100 * snap.explored_fraction:.1f}% explored"
         )
     ax.set_title(title, fontsize=10)
+    if show_legend:
+        _map_legend(ax, snap, walls, draw_cells, density and contours is not None, colours)
+    if contours is not None and (own_figure if colorbar is None else colorbar):
+        bar = ax.figure.colorbar(contours, ax=ax, shrink=0.7, pad=0.02)
+        bar.set_label("density φ")
     return ax
+
+
+def voronoi_edges(cells: Sequence[FloatArray], region: FloatArray | None = None) -> FloatArray:
+    """The edges of the Voronoi cells (E, 2, 2), each once: an edge two cells share is one
+    edge (endpoints equal to 1e-9 m), and with ``region`` an edge on its outline is left
+    out (the outline is drawn on its own: a dashed edge over it would look solid)."""
+    seen: set[tuple[tuple[int, int], tuple[int, int]]] = set()
+    out: list[FloatArray] = []
+    q = 1e9
+    corners = None if region is None else np.asarray(region, dtype=float)
+    for cell in cells:
+        c = np.asarray(cell, dtype=float)
+        if len(c) < 3:
+            continue
+        for a, b in zip(c, np.roll(c, -1, axis=0)):
+            ka = (round(a[0] * q), round(a[1] * q))
+            kb = (round(b[0] * q), round(b[1] * q))
+            key = (ka, kb) if ka <= kb else (kb, ka)
+            if key in seen or ka == kb:
+                continue
+            seen.add(key)
+            if corners is not None and _on_outline(a, b, corners):
+                continue
+            out.append(np.array([a, b]))
+    return np.array(out, dtype=float).reshape(-1, 2, 2)
+
+
+def _on_outline(a: FloatArray, b: FloatArray, corners: FloatArray, tol: float = 1e-7) -> bool:
+    """Whether the segment a-b lies on one side of the polygon ``corners``."""
+    for p, r in zip(corners, np.roll(corners, -1, axis=0)):
+        d = r - p
+        n = math.hypot(float(d[0]), float(d[1]))
+        if n == 0.0:
+            continue
+        da = abs(float(d[0] * (a[1] - p[1]) - d[1] * (a[0] - p[0]))) / n
+        db = abs(float(d[0] * (b[1] - p[1]) - d[1] * (b[0] - p[0]))) / n
+        if da <= tol and db <= tol:
+            return True
+    return False
+
+
+def _outline_filled(states: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    """The states with every cell outside the region (an obstacle of the convex world)
+    next to one inside taking that neighbour's state, so that the raster, clipped to the
+    region's outline, fills the outline to its slanted edges with no white gap."""
+    out = states.copy()
+    outside = states == _OBSTACLE
+    ny, nx = states.shape
+    steps = ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1))
+    todo = outside.copy()
+    for dy, dx in steps:
+        src = np.full_like(states, _OBSTACLE)
+        ys = slice(max(0, -dy), ny - max(0, dy))
+        xs = slice(max(0, -dx), nx - max(0, dx))
+        yd = slice(max(0, dy), ny - max(0, -dy))
+        xd = slice(max(0, dx), nx - max(0, -dx))
+        src[ys, xs] = states[yd, xd]  # the neighbour at (+dy, +dx)
+        take = todo & (src != _OBSTACLE)
+        out[take] = src[take]
+        todo &= ~take
+    return out
+
+
+def _map_legend(
+    ax: Axes,
+    snap: Snapshot,
+    walls: bool,
+    cells: bool,
+    contours: bool,
+    colours: Sequence[str],
+) -> None:
+    """The key to the map, outside the axes on the right: the cell states, the density
+    contours, the Voronoi edges and the robots."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    if walls:
+        states = [
+            ("unknown", WORLD_COLOURS["unknown"]),
+            ("explored (free)", WORLD_COLOURS["free"]),
+            ("wall (seen)", WORLD_COLOURS["wall"]),
+            ("frontier", WORLD_COLOURS["frontier"]),
+        ]
+    else:
+        states = [
+            ("unknown", STATE_COLOURS[_UNKNOWN]),
+            ("explored (free)", STATE_COLOURS[_FREE]),
+            ("frontier", STATE_COLOURS[_FRONTIER]),
+        ]
+    handles: list[Any] = [Patch(facecolor=c, edgecolor="0.5", label=t) for t, c in states]
+    if contours:
+        handles.append(Line2D([], [], color=DENSITY_COLOUR, lw=0.9, label="density φ contours"))
+    if snap.cells and not cells:
+        handles.append(Line2D([], [], color="0.2", ls="--", lw=0.8, label="Voronoi cell edges"))
+    first = colours[0] if colours else "black"
+    handles.append(
+        Line2D([], [], color=first, marker="o", lw=1.3, label=f"{len(colours)} robots, paths")
+    )
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=7,
+        frameon=False,
+        borderaxespad=0.0,
+    )
+
+
+def robot_colours(n: int) -> list[str]:
+    """One colour per robot: :data:`ROBOT_COLOURS` for the first ten, then distinct hues
+    (:func:`discoverage.viewer.robot_colours`): no two robots share a colour."""
+    from discoverage.viewer import robot_colours as colours
+
+    return colours(n)
 
 
 def plot_occupancy(
@@ -888,12 +1065,12 @@ def _density_contours(
     region: FloatArray,
     extent: tuple[float, float, float, float],
     levels: int,
-) -> None:
+) -> Any:
     """Contour lines of phi inside the region (none for a constant phi: there is nothing to
     draw, and matplotlib would warn)."""
     kind = scenario.density.get("kind", "uniform")
     if kind == "uniform":
-        return
+        return None
     if kind == "grid":
         values = np.asarray(scenario.density["values"], dtype=float)
         ny, nx = values.shape
@@ -911,9 +1088,12 @@ def _density_contours(
         gx.shape
     )
     if not np.any(inside) or np.ptp(phi[inside]) <= 1e-12 * max(1.0, float(np.max(phi))):
-        return
+        return None
     masked = np.ma.masked_where(~inside, phi)
-    ax.contour(gx, gy, masked, levels=levels, colors="#31a354", linewidths=0.7, zorder=3)
+    from matplotlib.colors import LinearSegmentedColormap
+
+    greens = LinearSegmentedColormap.from_list("phi", ["#a1d99b", DENSITY_COLOUR, "#00441b"])
+    return ax.contour(gx, gy, masked, levels=levels, cmap=greens, linewidths=0.8, zorder=3)
 
 
 # --------------------------------------------------------------------------------------------
@@ -940,6 +1120,11 @@ def plot_coverage(
 ) -> Axes:
     """Explored percentage over the iterations, with the time-optimal line of the first
     result (Fig. 7e) and the iterations at which ``marks`` percent were reached."""
+    if isinstance(results, _core.Scenario):
+        raise InputError(
+            "results: a Scenario has not run yet; give its RunResult "
+            "(dc.Simulation(scenario).run()) or a Simulation"
+        )
     if isinstance(results, _core.Simulation):
         runs: list[_core.RunResult] = [results.result()]
     elif isinstance(results, _core.RunResult):
@@ -963,14 +1148,17 @@ def plot_coverage(
         (line,) = ax.plot(k, 100 * r.explored_fraction, label=name, linewidth=1.5)
         for level, at in reached:
             ax.plot(at, 100 * r.explored_fraction[at], "o", color=line.get_color(), ms=4)
-            if len(runs) == 1:
+            if len(runs) == 1:  # inside the axes: right of a mark on the left, else left
+                right = at > 0.6 * max(longest, 1)
                 ax.annotate(
                     f"{level}% at {at}",
                     (at, 100 * float(r.explored_fraction[at])),
                     textcoords="offset points",
-                    xytext=(4, -12 if level == 100 else -14),
+                    xytext=(-5 if right else 4, -12 if level == 100 else -22),
+                    ha="right" if right else "left",
                     fontsize=7,
                     color=line.get_color(),
+                    annotation_clip=False,
                 )
     if time_optimal:
         r0 = runs[0]
@@ -1043,7 +1231,10 @@ def animate(
         return []
 
     try:
-        anim = FuncAnimation(fig, draw, frames=frames, blit=False, repeat=False)
+        # init_func: no extra draw of the first frame before the frames are saved
+        anim = FuncAnimation(
+            fig, draw, frames=frames, init_func=lambda: [], blit=False, repeat=False
+        )
         anim.save(str(Path(path)), writer=PillowWriter(fps=max(1, fps)), dpi=dpi)
     finally:
         plt.close(fig)

@@ -90,7 +90,8 @@ COARSE_POINTS = 11
 @dataclass(frozen=True)
 class Settings:
     """How much to run. ``quick``: 5 sweep values instead of 51, 10 random starts instead
-    of 100, two grid resolutions for Fig. 3 instead of four, small figures, no GIF."""
+    of 100, two grid resolutions for Fig. 3 instead of four, figures at 90 dpi instead of
+    110, no GIF."""
 
     quick: bool = False
     threads: int | None = None
@@ -111,7 +112,8 @@ class Settings:
         quick: bool = False, threads: int | None = None, progress: Progress = True
     ) -> Settings:
         if quick:
-            return Settings(True, threads, progress, 5, 10, (0.1, 0.05), 45, False)
+            # 90 dpi: quick, and still readable (45 was not)
+            return Settings(True, threads, progress, 5, 10, (0.1, 0.05), 90, False)
         return Settings(False, threads, progress)
 
     def numbers(self) -> dict[str, Any]:

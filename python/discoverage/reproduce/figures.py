@@ -36,6 +36,7 @@ if TYPE_CHECKING:
 __all__ = [
     "draw_all",
     "fig3_png",
+    "fig5_figure",
     "fig5_png",
     "fig6_png",
     "fig7_gif",
@@ -98,6 +99,11 @@ def fig3_png(data: Fig3, st: Settings) -> bytes:
 
 
 def fig5_png(data: Fig5, st: Settings) -> bytes:
+    """Fig. 5 (:func:`fig5_figure`) as PNG."""
+    return _png(fig5_figure(data), st)
+
+
+def fig5_figure(data: Fig5) -> Figure:
     """(a)-(b) the corridor at the end without and with the distance component, (c) H at
     the start, (d) x over the iterations, (e) explored over the iterations."""
     runs, first = data.runs, data.first
@@ -110,7 +116,7 @@ def fig5_png(data: Fig5, st: Settings) -> bytes:
         runs[0].snapshot(True),
         ax=ax_a,
         voronoi=False,
-        title=f"(a) without the distance component (global maximum): after {runs[0].iterations} "
+        title=f"(a) without the distance component (global maximum):\nafter {runs[0].iterations} "
         f"iterations the robot still swings between x = {swing[0]:.1f} "
         f"and {swing[1]:.1f} m, {100 * runs[0].explored[-1]:.0f}% explored",
     )
@@ -140,7 +146,8 @@ def fig5_png(data: Fig5, st: Settings) -> bytes:
     ax_d.set_xlabel("iteration k")
     ax_d.set_ylabel("x (m)")
     ax_d.set_title("(d) x position (grey: explored at the start)", fontsize=10)
-    ax_d.legend(fontsize=7)
+    # beside the axes, not over the four curves it names
+    ax_d.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     ax_d.grid(True, alpha=0.3)
     ax_e = fig.add_subplot(gs[3, :])
     for r, (colour, dash) in zip(runs, styles):
@@ -157,7 +164,7 @@ def fig5_png(data: Fig5, st: Settings) -> bytes:
     ax_e.set_title("(e) explored over the iterations", fontsize=10)
     ax_e.legend(fontsize=7, loc="center right")
     ax_e.grid(True, alpha=0.3)
-    return _png(fig, st)
+    return fig
 
 
 def fig6_png(data: Fig6, st: Settings) -> bytes:
