@@ -55,6 +55,10 @@ TINY = bench.Settings(
     planners_grid=64,
     planners_robots=5,
     planners_iterations=2,
+    viewer_grid=64,
+    viewer_robots=4,
+    viewer_loads=1,
+    viewer_frames=3,
 )
 
 
@@ -200,6 +204,7 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "walls: line of sight",
         "Controller.decide",
         "planners: one decision",
+        "viewer: a run of N=4 on 64^2",
     ):
         assert heading in table
     assert "target" not in table and "NOT MET" not in table

@@ -90,6 +90,7 @@ SECTIONS = (
     "controller",
     "walls",
     "planners",
+    "viewer",
 )
 
 #: Cell side of every synthetic scenario, metres (the paper's).
@@ -152,6 +153,13 @@ class Settings:
     planners_grid: int = 1024
     planners_robots: int = 100
     planners_iterations: int = 5
+    # viewer: a run of `viewer_robots` seeded robots on a `viewer_grid`^2 square to its end,
+    # its HTML page (size, write time), and in headless Chromium (when installed) the load
+    # time, median of `viewer_loads`, and the draw time of `viewer_frames` iterations.
+    viewer_grid: int = 1024
+    viewer_robots: int = 1000
+    viewer_loads: int = 3
+    viewer_frames: int = 30
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -196,6 +204,10 @@ class Settings:
             controller_geodesic_grid=1000,
             controller_geodesic_repeats=1,
             planners_iterations=2,
+            viewer_grid=512,
+            viewer_robots=250,
+            viewer_loads=1,
+            viewer_frames=10,
         )
 
 
@@ -1169,6 +1181,76 @@ def bench_planners(
     return out
 
 
+def bench_viewer(grid: int, robots: int, loads: int, frames: int, seed: int = 1) -> dict[str, Any]:
+    """The run viewer (``discoverage.viewer``) of a whole run: ``robots`` seeded robots on
+    an obstacle-free ``grid`` x ``grid`` square to complete exploration. The page's size
+    (and each data field's), the time to write it (the run made again included), and in a
+    headless Chromium, when one is installed: the time from navigation to a page ready to
+    scrub (median of ``loads``; ``in_page_s`` is the page's own decoding and set-up), and
+    the time to draw ``frames`` iterations spread over the run, each for the first time
+    (every layer on: the belief, the Voronoi cells computed in the page, the headings)."""
+    import json as _json
+    import tempfile
+
+    from discoverage import viewer
+
+    _log(f"viewer: a run of N={robots} on {grid}^2 and its page")
+    scenario = _scenario(grid, robots, seed, f"viewer-{grid}-{robots}")
+    t0 = time.perf_counter()
+    result = _core.Simulation(scenario).run()
+    run_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    text = viewer.html(result)
+    html_s = time.perf_counter() - t0
+    data = viewer.viewer_data(result)
+    fields = {k: len(v["data"]) for k, v in data.items() if isinstance(v, dict) and "data" in v}
+    out: dict[str, Any] = {
+        "grid": grid,
+        "robots": robots,
+        "iterations": result.iterations,
+        "end_reason": result.end_reason,
+        "run_s": run_s,
+        "html_s": html_s,
+        "bytes": len(text.encode("utf-8")),
+        "field_bytes": fields,
+        "json_bytes": len(_json.dumps(data)),
+        "browser": None,
+    }
+    from discoverage._chromium import Browser, chromium_path
+
+    if chromium_path() is None:
+        out["browser_skipped"] = "no chromium installed"
+        return out
+    with tempfile.TemporaryDirectory() as tmp:
+        page = Path(tmp) / "run.html"
+        page.write_text(text, encoding="utf-8")
+        url = page.as_uri()
+        with Browser(width=1200, height=900) as b:
+            load_s: list[float] = []
+            in_page: list[float] = []
+            for _ in range(loads):
+                b.open("about:blank")
+                t0 = time.perf_counter()
+                b.open(url)
+                b.evaluate("viewer.ready")
+                load_s.append(time.perf_counter() - t0)
+                in_page.append(float(b.evaluate("viewer.loadMs")) / 1000.0)
+            ks = sorted({round(x) for x in np.linspace(0, result.iterations, frames)})
+            draw = [float(b.evaluate(f"viewer.timeDraw({k})")) / 1000.0 for k in ks]
+            again = [float(b.evaluate(f"viewer.timeDraw({k})")) / 1000.0 for k in ks]
+            out["browser"] = {
+                "load_s": _median(load_s),
+                "load_raw_s": load_s,
+                "in_page_s": _median(in_page),
+                "draw_s": _median(draw),
+                "draw_max_s": max(draw),
+                "draw_raw_s": draw,
+                "draw_again_s": _median(again),
+                "errors": list(b.errors),
+            }
+    return out
+
+
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
     """Runs the chosen sections with ``settings``; returns every raw number, by section."""
     results: dict[str, Any] = {}
@@ -1237,6 +1319,14 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
                 settings.explored_fraction,
                 settings.planners_iterations,
                 settings.warmup_iterations,
+                settings.seed,
+            )
+        elif section == "viewer":
+            results[section] = bench_viewer(
+                settings.viewer_grid,
+                settings.viewer_robots,
+                settings.viewer_loads,
+                settings.viewer_frames,
                 settings.seed,
             )
         timings[section] = time.perf_counter() - t0
@@ -1521,6 +1611,26 @@ def render(report: dict[str, Any]) -> str:
                 for name, e in pl["planners"].items()
             ],
         )
+        lines.append("")
+    if "viewer" in results:
+        v = results["viewer"]
+        lines.append(
+            f"viewer: a run of N={v['robots']} on {v['grid']}^2 ({v['iterations']} iterations, "
+            f"{v['end_reason']}): run {v['run_s']:.1f} s, page written in {v['html_s']:.1f} s, "
+            f"{v['bytes'] / 1e6:.2f} MB ("
+            + ", ".join(f"{k} {n / 1e6:.2f}" for k, n in v["field_bytes"].items())
+            + ")"
+        )
+        br = v["browser"]
+        if br is None:
+            lines.append(f"  in the browser: not measured ({v.get('browser_skipped')})")
+        else:
+            lines.append(
+                f"  headless Chromium: ready to scrub {_ms(br['load_s'])} ms after navigation "
+                f"(in the page {_ms(br['in_page_s'])} ms); an iteration drawn in "
+                f"{_ms(br['draw_s'])} ms (median, first time; max {_ms(br['draw_max_s'])}, "
+                f"again {_ms(br['draw_again_s'])}); errors: {len(br['errors'])}"
+            )
         lines.append("")
     return "\n".join(lines) + "\n"
 

@@ -128,7 +128,7 @@ def viewer_data(source: Source, *, title: str | None = None) -> dict[str, Any]:
         "region": None if sc.map is not None else plot._counter_clockwise(region).tolist(),
         "view": [float(v) for v in view],
         "walls": plot.has_walls(sc),
-        "convex": sc.partition == "convex",
+        "convex": sc.partition == "convex" and sc.region is not None and sc.map is None,
         "neighbourhood": sc.neighbourhood,
         "speed": sc.speed,
         "vision_radius": sc.vision_radius,
