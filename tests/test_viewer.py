@@ -172,6 +172,10 @@ def test_the_page_shows_the_engines_belief_and_cells(
         assert _area(np.array(mine)) == pytest.approx(_area(theirs), rel=1e-6)
         assert len(mine) == len(theirs)
         np.testing.assert_allclose(np.mean(mine, axis=0), np.mean(theirs, axis=0), atol=1e-5)
+    # the dashed edges: each once, none over the outline, as the figures draw them
+    region = np.asarray(fig7.scenario.region, dtype=float)
+    drawn = plot.voronoi_edges(snap.cells, region)
+    assert len(browser.evaluate("viewer.edges(20)")) == len(drawn) > 0
 
 
 def _area(poly: np.ndarray) -> float:
@@ -258,3 +262,23 @@ def test_a_world_with_walls_is_shown_with_its_walls(browser: Browser, tmp_path: 
     np.testing.assert_array_equal(shown, engine_states(result, 12))
     assert browser.evaluate("document.getElementById('layer-cells').disabled") is True
     assert browser.errors == []
+
+
+def test_cli_run_gif_reports_its_frames_on_a_terminal(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    err = Terminal()
+    monkeypatch.setattr("sys.stderr", err)
+    out = tmp_path / "run"
+    args = ["run", "paper-fig7", "--out", str(out), "--max-iterations", "3", "--gif"]
+    assert cli.main(args) == 0
+    lines = err.getvalue().split("\r")
+    assert [ln.strip() for ln in lines if ln.strip()][-1] == "run.gif: frame 4 / 4"
+    quiet = Terminal()
+    monkeypatch.setattr("sys.stderr", quiet)
+    assert cli.main([*args, "--force", "--no-progress"]) == 0
+    assert "frame" not in quiet.getvalue()
