@@ -45,7 +45,9 @@ def test_campus_example_writes_the_figure_and_the_gif_of_a_short_run(
         assert im.format == "PNG"
         w, h = im.size
         rgb = np.asarray(im.convert("RGB")).reshape(-1, 3).astype(int)
-    assert 500 <= w <= 660 and 500 <= h <= 726  # 6 x 6.6 inches at 110 dpi, cropped tight
+    # 6 x 6.6 inches at 110 dpi, cropped tight: at most the figure and the 0.1 inch pad
+    # around it (the map's key beside the axes fills the width)
+    assert 500 <= w <= 682 and 500 <= h <= 748
     wall = np.array([int(plot.WORLD_COLOURS["wall"][k : k + 2], 16) for k in (1, 3, 5)])
     assert np.mean(np.abs(rgb - wall).sum(axis=1) < 12) > 0.001  # walls seen are drawn
     # a second run refuses to overwrite them, and leaves them as they were

@@ -96,6 +96,8 @@ def test_to_html_writes_the_file_whole_and_can_refuse_to_replace(
     text = path.read_text(encoding="utf-8")
     assert "<title>Fig. 7 &lt;run&gt;</title>" in text
     assert page_data(text)["title"] == "Fig. 7 <run>"
+    hostile = "</script><!--<script>"
+    assert page_data(viewer.html(fig7, title=hostile))["title"] == hostile
     assert plot.to_html is viewer.to_html
     with pytest.raises(dc.DiscoverageError):
         viewer.to_html(fig7, path, force=False)
