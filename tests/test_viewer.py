@@ -28,9 +28,12 @@ def page_data(text: str) -> dict[str, Any]:
     return data
 
 
-def unpack(field: dict[str, str]) -> np.ndarray:
-    dtype = {"f32": "<f4", "u16": "<u2", "u8": "u1"}[field["type"]]
-    return np.frombuffer(zlib.decompress(base64.b64decode(field["data"])), dtype=dtype)
+def unpack(field: dict[str, Any]) -> np.ndarray:
+    dtype = np.dtype({"f32": "<f4", "u16": "<u2", "u8": "u1"}[field["type"]])
+    raw = np.frombuffer(zlib.decompress(base64.b64decode(field["data"])), dtype=np.uint8)
+    assert field["shuffle"] == dtype.itemsize
+    planes = raw.reshape(dtype.itemsize, -1)  # byte-shuffled: the k-th bytes together
+    return np.ascontiguousarray(planes.T).view(dtype).ravel()
 
 
 def small_world() -> dc.Scenario:

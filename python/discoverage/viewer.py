@@ -174,12 +174,18 @@ def to_html(
     return target
 
 
-def _pack(array: npt.ArrayLike, dtype: Any, name: str) -> dict[str, str]:
+def _pack(array: npt.ArrayLike, dtype: Any, name: str) -> dict[str, Any]:
     """An array as little-endian ``dtype``, zlib-compressed, base64 (the page inflates it
-    with the browser's DecompressionStream)."""
+    with the browser's DecompressionStream). Multi-byte values are byte-shuffled first (all
+    first bytes, then all second bytes, ...: ``shuffle`` is the value's size), which lets
+    zlib find the slowly changing high bytes of positions and headings (a quarter smaller)."""
     raw = np.ascontiguousarray(np.asarray(array), dtype=np.dtype(dtype).newbyteorder("<"))
-    packed = base64.b64encode(zlib.compress(raw.tobytes(), 6)).decode("ascii")
-    return {"type": name, "data": packed}
+    size = raw.dtype.itemsize
+    data = raw.tobytes()
+    if size > 1:
+        data = np.ascontiguousarray(raw.view(np.uint8).reshape(-1, size).T).tobytes()
+    packed = base64.b64encode(zlib.compress(data, 6)).decode("ascii")
+    return {"type": name, "shuffle": size, "data": packed}
 
 
 def _density_field(scenario: _core.Scenario, view: list[float]) -> dict[str, Any] | None:
