@@ -533,7 +533,15 @@ def _render_map(source: Any, k: int | None = None) -> tuple[np.ndarray, Any]:
     fig = plt.figure(figsize=(w / 100, h / 100), dpi=100)
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     plot.plot_map(
-        source, k, ax=ax, voronoi=False, density=False, trajectories=False, headings=False
+        source,
+        k,
+        ax=ax,
+        voronoi=False,
+        density=False,
+        trajectories=False,
+        headings=False,
+        cells=False,
+        paths=False,
     )
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])

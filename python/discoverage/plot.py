@@ -779,6 +779,8 @@ def plot_map(
         outline = Polygon(region, closed=True, transform=ax.transData, facecolor="none")
     if states:
         if walls:
+            # a world of cells (a map; a region with obstacles becomes one): its border
+            # is the cells' own, so nothing to clip
             ax.imshow(
                 world_rgba(snap, truth),
                 origin="lower",
@@ -791,7 +793,7 @@ def plot_map(
             cmap = ListedColormap(list(STATE_COLOURS))
             norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N)
             image = ax.imshow(
-                _outline_filled(snap.states),
+                _outline_filled(snap.states, snap.states == _OBSTACLE),
                 origin="lower",
                 extent=extent,
                 cmap=cmap,
@@ -940,23 +942,25 @@ def _on_outline(a: FloatArray, b: FloatArray, corners: FloatArray, tol: float = 
     return False
 
 
-def _outline_filled(states: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
-    """The states with every cell outside the region (an obstacle of the convex world)
-    next to one inside taking that neighbour's state, so that the raster, clipped to the
-    region's outline, fills the outline to its slanted edges with no white gap."""
-    out = states.copy()
-    outside = states == _OBSTACLE
-    ny, nx = states.shape
+def _outline_filled(values: npt.NDArray[Any], outside: npt.NDArray[np.bool_]) -> npt.NDArray[Any]:
+    """``values`` (ny, nx, ...) with every cell ``outside`` the region that touches one
+    inside taking that neighbour's value (sides first, then corners), so that the raster,
+    clipped to the region's outline, fills the outline to its slanted edges with no gap."""
+    out = values.copy()
+    ny, nx = outside.shape
     steps = ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1))
     todo = outside.copy()
     for dy, dx in steps:
-        src = np.full_like(states, _OBSTACLE)
+        # the neighbour at (+dy, +dx) of each cell, where there is one inside the region
+        src = np.zeros_like(values)
+        ok = np.zeros((ny, nx), dtype=bool)
         ys = slice(max(0, -dy), ny - max(0, dy))
         xs = slice(max(0, -dx), nx - max(0, dx))
         yd = slice(max(0, dy), ny - max(0, -dy))
         xd = slice(max(0, dx), nx - max(0, -dx))
-        src[ys, xs] = states[yd, xd]  # the neighbour at (+dy, +dx)
-        take = todo & (src != _OBSTACLE)
+        src[ys, xs] = values[yd, xd]
+        ok[ys, xs] = ~outside[yd, xd]
+        take = todo & ok
         out[take] = src[take]
         todo &= ~take
     return out
