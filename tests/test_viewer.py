@@ -265,7 +265,28 @@ def test_a_world_with_walls_is_shown_with_its_walls(browser: Browser, tmp_path: 
     load(browser, viewer.to_html(result, tmp_path / "walls.html"), 12)
     shown = np.array(browser.evaluate("viewer.states(12)"))
     np.testing.assert_array_equal(shown, engine_states(result, 12))
+    # the geodesic cells: every cell's owner as Simulation.paths() gives it
+    assert browser.evaluate("document.getElementById('layer-cells').disabled") is False
+    for k in (0, 7, 12):
+        owners = np.array(browser.evaluate(f"viewer.owners({k})"))
+        want = plot.snapshot(result, k, paths=True).owners
+        assert want is not None
+        np.testing.assert_array_equal(owners, want.ravel(), err_msg=f"iteration {k}")
+    assert browser.errors == []
+
+
+def test_geodesic_cells_over_the_budget_are_left_out_and_said_so(
+    browser: Browser, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    result = dc.Simulation(small_world()).run(max_steps=12)
+    monkeypatch.setattr(viewer, "OWNER_BUDGET", 24 * 16 * 13 - 1)
+    path = viewer.to_html(result, tmp_path / "walls.html")
+    data = page_data(path.read_text(encoding="utf-8"))
+    assert data["owners"] is None
+    assert data["owners_note"].startswith("geodesic cells not drawn: 384 cells x 13 iterations")
+    load(browser, path)
     assert browser.evaluate("document.getElementById('layer-cells').disabled") is True
+    assert browser.evaluate("viewer.owners(3)") is None
     assert browser.errors == []
 
 

@@ -39,12 +39,16 @@ import numpy.typing as npt
 from discoverage import _core
 from discoverage.errors import InputError
 
-__all__ = ["NEVER", "html", "robot_colours", "to_html", "viewer_data"]
+__all__ = ["NEVER", "OWNER_BUDGET", "html", "robot_colours", "to_html", "viewer_data"]
 
 Source = Union[_core.RunResult, _core.Simulation, _core.Scenario]
 
 #: ``known_at`` of a cell never known in the run.
 NEVER = 65535
+#: The most cells x iterations for which the page holds geodesic cells (every cell's owner
+#: at every iteration, from ``Simulation.paths()``): the labelling of each iteration costs
+#: a run's time again, and the frames memory in the page.
+OWNER_BUDGET = 16_000_000
 # Cell kinds in the page's data: what a cell turned out to be.
 _UNKNOWN_AT_END, _FREE, _WALL, _OUTSIDE = 0, 1, 2, 4
 _DENSITY_SIDE = 256
@@ -85,9 +89,20 @@ def viewer_data(source: Source, *, title: str | None = None) -> dict[str, Any]:
     known_at = np.full(ny * nx, NEVER, dtype=np.uint16)
     states = sim.states.ravel()
     outside = plot.world_outside(sc).ravel() if plot.has_walls(sc) else (states == plot._OBSTACLE)
+    geodesic = sc.partition == "geodesic"
+    take_owners = geodesic and ny * nx * (result.iterations + 1) <= OWNER_BUDGET
+    owner_type = np.uint8 if sc.num_robots < 255 else np.uint16
+    none = np.iinfo(owner_type).max
+    frames: list[npt.NDArray[Any]] = []
+    previous = np.zeros(ny * nx, dtype=owner_type)
     for k in range(result.iterations + 1):
         if k:
             states = replay.advance(k).states.ravel()
+        if take_owners:  # each frame XOR the one before: mostly zeros, which zlib packs
+            owners = np.asarray(replay.sim.paths()["owners"]).ravel()
+            frame = np.where(owners < 0, none, owners).astype(owner_type)
+            frames.append(frame ^ previous)
+            previous = frame
         known = (states == plot._FREE) | (states == plot._OBSTACLE)
         known_at[known & (known_at == NEVER)] = k
         free = int(np.count_nonzero(states == plot._FREE))
@@ -140,6 +155,17 @@ def viewer_data(source: Source, *, title: str | None = None) -> dict[str, Any]:
         "known_at": _pack(known_at, np.uint16, "u16"),
         "kind": _pack(kind, np.uint8, "u8"),
         "density": _density_field(sc, view),
+        "owners": (
+            _pack(np.concatenate(frames), owner_type, "u8" if owner_type == np.uint8 else "u16")
+            if take_owners
+            else None
+        ),
+        "owners_note": (
+            None
+            if take_owners or not geodesic
+            else f"geodesic cells not drawn: {ny * nx} cells x {result.iterations + 1} "
+            f"iterations is over the viewer's budget of {OWNER_BUDGET}"
+        ),
     }
 
 
