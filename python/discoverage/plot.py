@@ -264,8 +264,10 @@ class Replay:
     """A result's run made again, iteration by iteration: a Simulation of its scenario
     that takes the result's prior reveals (``revealed_cells`` at ``revealed_at``) where the
     run took them, checked against the recorded positions at every iteration it reaches.
-    Runs are deterministic, so this is the run that was made (DisCoverage's; a run driven
-    by another planner or by ``Simulation.apply`` cannot be made again this way)."""
+    Runs are deterministic, so this is the run that was made, with the scenario's planner.
+    A run driven otherwise cannot be made again this way and raises an InputError: by
+    ``Simulation(scenario, planner=...)`` (the result's scenario does not record that
+    choice), by a planner written in Python (``run_planner``) or by ``Simulation.apply``."""
 
     def __init__(self, result: _core.RunResult) -> None:
         self.result = result
