@@ -41,6 +41,8 @@ class Browser:
         if program is None:
             raise RuntimeError("no chromium found: apt-get install chromium")
         self._profile = tempfile.mkdtemp(prefix="discoverage-chromium-")
+        # the browser's log into a file, not a pipe nobody reads (a full pipe blocks it)
+        self._log = open(os.path.join(self._profile, "stderr.log"), "w+", encoding="utf-8")
         self._proc = subprocess.Popen(
             [
                 program,
@@ -59,8 +61,7 @@ class Browser:
             ],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
+            stderr=self._log,
         )
         self.timeout = timeout
         self.errors: list[str] = []
@@ -82,8 +83,8 @@ class Browser:
         deadline = time.monotonic() + self.timeout
         while time.monotonic() < deadline:
             if self._proc.poll() is not None:
-                err = self._proc.stderr.read() if self._proc.stderr else ""
-                raise RuntimeError(f"chromium exited at start: {err[-2000:]}")
+                self._log.seek(0)
+                raise RuntimeError(f"chromium exited at start: {self._log.read()[-2000:]}")
             try:
                 with open(path, encoding="ascii") as f:
                     first = f.readline().strip()
@@ -181,8 +182,7 @@ class Browser:
             except subprocess.TimeoutExpired:
                 self._proc.kill()
                 self._proc.wait()
-        if self._proc.stderr is not None:
-            self._proc.stderr.close()
+        self._log.close()
         shutil.rmtree(self._profile, ignore_errors=True)
 
     def __enter__(self) -> Browser:
