@@ -63,6 +63,10 @@ TINY = bench.Settings(
     env_steps=5,
     env_budget_ms=20,
     env_repeats=1,
+    viewer_grid=64,
+    viewer_robots=4,
+    viewer_loads=1,
+    viewer_frames=3,
 )
 
 
@@ -209,6 +213,7 @@ def test_every_section_gives_json_and_a_table(tiny_report: dict[str, Any]) -> No
         "Controller.decide",
         "planners: one decision",
         "env: discoverage.env ParallelEnv.step",
+        "viewer: a run of N=4 on 64^2",
     ):
         assert heading in table
     assert "target" not in table and "NOT MET" not in table

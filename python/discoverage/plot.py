@@ -8,8 +8,9 @@ Every drawing function takes ``ax=None`` (a new figure when None) and returns th
 on; the figure is ``ax.figure``. A *source* is a :class:`~discoverage.Simulation` (its current
 state) or a :class:`~discoverage.RunResult` with an ``iteration`` index (0 is the start; None is
 the last). The state of a result at an iteration is not stored in the result, so it is rebuilt
-by running the result's scenario again to that iteration (runs are deterministic; the rebuilt
-positions are checked against the recorded ones).
+by running the result's scenario again to that iteration, with the prior reveals the result
+recorded (:class:`Replay`; runs are deterministic, and the rebuilt positions are checked
+against the recorded ones).
 
 >>> import discoverage as dc
 >>> from discoverage import plot
@@ -24,7 +25,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Union
@@ -34,6 +35,7 @@ import numpy.typing as npt
 
 from discoverage import _core
 from discoverage.errors import InputError
+from discoverage.viewer import to_html
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -41,12 +43,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CELL_ALPHA",
+    "DENSITY_COLOUR",
     "MAP_COLOURS",
     "ROBOT_COLOURS",
     "STATE_COLOURS",
     "WORLD_COLOURS",
     "GifRecorder",
     "ObjectiveCurve",
+    "Replay",
     "Snapshot",
     "animate",
     "cells_rgba",
@@ -62,15 +66,18 @@ __all__ = [
     "plot_objective",
     "plot_occupancy",
     "require_matplotlib",
+    "robot_colours",
     "robot_paths",
     "snapshot",
     "time_optimal_curve",
+    "to_html",
+    "voronoi_edges",
     "world_outside",
     "world_rgba",
 ]
 
 FloatArray = npt.NDArray[np.float64]
-Source = Union[_core.Simulation, _core.RunResult]
+Source = Union[_core.Simulation, _core.RunResult, _core.Scenario]
 
 #: Colours of the cell states 0 unknown, 1 free, 2 obstacle (outside Q), 3 frontier.
 STATE_COLOURS = ("#c8c8c8", "#ffffff", "#ffffff", "#e6550d")
@@ -87,6 +94,8 @@ WORLD_COLOURS = {
     "frontier": "#e6550d",
     "hidden_wall": "#a0a0a0",
 }
+#: Colour of the density contours (their middle level; lighter below, darker above).
+DENSITY_COLOUR = "#31a354"
 #: Opacity of the robots' cells over known free space (half of it over unknown space).
 CELL_ALPHA = 0.4
 ROBOT_COLOURS = (
@@ -120,7 +129,9 @@ def new_axes(ax: Axes | None = None, figsize: tuple[float, float] = (6.0, 5.0)) 
     if ax is not None:
         return ax
     plt = require_matplotlib()
-    fig = plt.figure(figsize=figsize)
+    # constrained layout: labels, titles and legends outside the axes stay in the figure
+    # even when it is saved with a plain savefig
+    fig = plt.figure(figsize=figsize, layout="constrained")
     new: Axes = fig.add_subplot(1, 1, 1)
     return new
 
@@ -214,6 +225,25 @@ def snapshot(
 ) -> Snapshot:
     """The state of a Simulation now, or of a RunResult at ``iteration`` (None: the last);
     ``paths`` as in :meth:`Snapshot.of_simulation`."""
+    if isinstance(source, _core.Scenario):  # its start
+        if iteration not in (None, 0):
+            raise InputError(
+                f"iteration: a Scenario is its start (iteration 0), got {iteration}; "
+                "run it (dc.Simulation(scenario).run()) to look further"
+            )
+        return Snapshot.of_simulation(_core.Simulation(source), paths)
+    if isinstance(source, _core.ControlDecision):
+        raise InputError(
+            "source: a ControlDecision holds no map (the occupancy grid is the robot "
+            "stack's); draw its cells, frontier and targets from decision.cells, "
+            "decision.frontier and decision.targets, or give a Simulation, a RunResult or "
+            "a Scenario"
+        )
+    if not isinstance(source, _core.RunResult) and not isinstance(source, _core.Simulation):
+        raise InputError(
+            "source: must be a Simulation, a RunResult, a Scenario or a Snapshot, got "
+            f"{type(source).__name__}"
+        )
     if isinstance(source, _core.Simulation):
         if iteration is not None and iteration != source.iteration:
             raise InputError(
@@ -225,15 +255,62 @@ def snapshot(
     k = last if iteration is None else int(iteration)
     if not 0 <= k <= last:
         raise InputError(f"iteration: must be in 0..{last}, got {iteration}")
-    sim = _core.Simulation(source.scenario)
-    if k > 0:
-        sim.run(max_steps=k)
-    if sim.iteration != k or not np.array_equal(sim.positions, source.positions[k]):
-        raise InputError(
-            f"iteration: rerunning the result's scenario does not reach the recorded state of "
-            f"iteration {k} (a result from another version of the engine?)"
-        )
-    return Snapshot.of_simulation(sim, paths)
+    replay = Replay(source)
+    replay.advance(k)
+    return Snapshot.of_simulation(replay.sim, paths)
+
+
+class Replay:
+    """A result's run made again, iteration by iteration: a Simulation of its scenario
+    that takes the result's prior reveals (``revealed_cells`` at ``revealed_at``) where the
+    run took them, checked against the recorded positions at every iteration it reaches.
+    Runs are deterministic, so this is the run that was made, with the scenario's planner.
+    A run driven otherwise cannot be made again this way and raises an InputError: by
+    ``Simulation(scenario, planner=...)`` (the result's scenario does not record that
+    choice), by a planner written in Python (``run_planner``) or by ``Simulation.apply``."""
+
+    def __init__(self, result: _core.RunResult) -> None:
+        self.result = result
+        self.sim = _core.Simulation(result.scenario)
+        at = np.asarray(result.revealed_at, dtype=np.int64)
+        cells = np.asarray(result.revealed_cells, dtype=np.int64)
+        self._reveals = {int(k): cells[at == k] for k in np.unique(at)}
+        self._take_reveals()
+        self._check()
+
+    def advance(self, k: int) -> _core.Simulation:
+        """The simulation at iteration ``k`` (at or after the one it is at)."""
+        if not self.sim.iteration <= k <= self.result.iterations:
+            raise InputError(
+                f"iteration: must be in {self.sim.iteration}..{self.result.iterations}, got {k}"
+            )
+        while self.sim.iteration < k:
+            self.sim.step()
+            self._take_reveals()
+            self._check()
+        return self.sim
+
+    def _take_reveals(self) -> None:
+        cells = self._reveals.get(self.sim.iteration)
+        if cells is not None and len(cells):
+            mask = np.zeros(self.sim.states.shape, dtype=bool)
+            mask.ravel()[cells] = True
+            self.sim.reveal_cells(mask)
+
+    def _check(self) -> None:
+        k = self.sim.iteration
+        recorded = self.result.positions[k]
+        if (
+            not np.array_equal(self.sim.positions, recorded)
+            or self.sim.explored_fraction != self.result.explored_fraction[k]
+            or (self.sim.done and k < self.result.iterations)
+        ):
+            raise InputError(
+                f"iteration: running the result's scenario again does not reach the recorded "
+                f"state of iteration {k}: a run driven by another planner or by "
+                "Simulation.apply, or a result from another version of the engine; draw such "
+                "a run from its Simulation while it runs (Snapshot.of_simulation, GifRecorder)"
+            )
 
 
 def density_at(
@@ -445,7 +522,8 @@ def plot_objective(
     marked = curve.top if maxima is None else np.sort(curve.maxima[:maxima])
     if mark_maxima and len(marked):
         vals = np.interp(marked, curve.headings, curve.values) / scale
-        ax.plot(marked, vals, "v", color=line.get_color(), markersize=7)
+        # not clipped: a maximum at -pi or pi sits on the frame and stays whole
+        ax.plot(marked, vals, "v", color=line.get_color(), markersize=7, clip_on=False)
         for group in _clusters(marked, 0.2):
             x = float(np.mean(group))
             text_x = _pi_label(x)
@@ -468,6 +546,7 @@ def plot_objective(
     ax.set_xticklabels(["-π", "-π/2", "0", "π/2", "π"])
     ax.set_xlim(-math.pi, math.pi)
     ax.margins(y=0.2)  # room for the labels of the maxima
+    ax.set_ylim(bottom=0.0)  # H is a sum of non-negative terms
     ax.set_xlabel("heading δ (rad)")
     ax.set_ylabel("H (normalised)" if normalise else "H")
     ax.grid(True, alpha=0.3)
@@ -565,9 +644,11 @@ def cells_rgba(snap: Snapshot, alpha: float = CELL_ALPHA) -> npt.NDArray[np.uint
     owners = snap.owners
     img = np.zeros((*owners.shape, 4), dtype=np.uint8)
     for state, a in ((_FREE, alpha), (_UNKNOWN, alpha / 2)):
-        palette = np.array([_rgba(c, a) for c in ROBOT_COLOURS], dtype=np.uint8)
+        palette = np.array(
+            [_rgba(c, a) for c in robot_colours(len(snap.positions))], dtype=np.uint8
+        )
         mine = (owners >= 0) & (snap.states == state)
-        img[mine] = palette[owners[mine] % len(ROBOT_COLOURS)]
+        img[mine] = palette[owners[mine]]
     return img
 
 
@@ -623,6 +704,8 @@ def plot_map(
     vision: bool = False,
     title: str | None = None,
     density_levels: int = 8,
+    legend: bool | None = None,
+    colorbar: bool | None = None,
 ) -> Axes:
     """The map of one iteration: cell states, the region, the robots' cells, density
     contours (green), trajectories from the start (hollow circle) to now (filled circle,
@@ -647,8 +730,15 @@ def plot_map(
     - ``states``, ``grid_lines``, ``density``, ``trajectories``, ``headings``, ``vision``
       (the vision discs): draw these or not; ``title``: None for name, iteration and explored
       share.
+    - ``legend``: the key to the states, the contours, the cells and the robots, outside
+      the axes on the right; ``colorbar``: the density's colour bar. None: when plot_map
+      makes the figure (not on an ``ax`` given).
+
+    ``source`` may also be a :class:`~discoverage.Scenario`: its start (iteration 0).
     """
-    sc = source.scenario
+    if isinstance(source, _core.ControlDecision) or not hasattr(source, "scenario"):
+        snapshot(source)  # raises the InputError that says why
+    sc = source if isinstance(source, _core.Scenario) else source.scenario
     geodesic = sc.partition == "geodesic"
     draw_cells = geodesic if cells is None else bool(cells)
     draw_paths = geodesic if paths is None else bool(paths)
@@ -677,12 +767,22 @@ def plot_map(
         cols = np.flatnonzero(~np.all(snap.outside, axis=0))
         lo = np.array([ox + res * cols[0], oy + res * rows[0]])
         hi = np.array([ox + res * (cols[-1] + 1), oy + res * (rows[-1] + 1)])
+    own_figure = ax is None
     if ax is None and walls:
         w, h = float(hi[0] - lo[0]), float(hi[1] - lo[1])
         ax = new_axes(None, (6.0, min(12.0, max(3.0, 6.0 * h / max(w, 1e-9) + 0.6))))
-    ax = new_axes(ax, (6.0, 5.0))
+    ax = new_axes(ax, (7.5, 5.0) if own_figure else (6.0, 5.0))
+    show_legend = own_figure if legend is None else bool(legend)
+    colours = robot_colours(len(snap.positions))
+    outline = None
+    if sc.map is None:  # the raster clipped to the region: no square sticks out
+        from matplotlib.patches import Polygon
+
+        outline = Polygon(region, closed=True, transform=ax.transData, facecolor="none")
     if states:
         if walls:
+            # a world of cells (a map; a region with obstacles becomes one): its border
+            # is the cells' own, so nothing to clip
             ax.imshow(
                 world_rgba(snap, truth),
                 origin="lower",
@@ -694,15 +794,18 @@ def plot_map(
         else:
             cmap = ListedColormap(list(STATE_COLOURS))
             norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N)
-            ax.imshow(
-                snap.states,
+            image = ax.imshow(
+                _outline_filled(snap.states, snap.states == _OBSTACLE),
                 origin="lower",
                 extent=extent,
                 cmap=cmap,
                 norm=norm,
                 interpolation="nearest",
                 zorder=0,
+                gid="states",
             )
+            if outline is not None:
+                image.set_clip_path(outline)
     if draw_cells:
         ax.imshow(
             cells_rgba(snap),
@@ -720,20 +823,28 @@ def plot_map(
     if sc.map is None:  # a map's rectangle bounds nothing: its walls do
         closed = np.vstack([region, region[:1]])
         ax.plot(closed[:, 0], closed[:, 1], color="black", linewidth=1.2, zorder=4)
-    if density:
-        _density_contours(ax, sc, region, extent, density_levels)
-    if voronoi:
-        for cell in snap.cells:
-            if len(cell) >= 3:
-                poly = np.vstack([cell, cell[:1]])
-                ax.plot(poly[:, 0], poly[:, 1], color="0.2", linestyle="--", linewidth=0.8)
+    contours = _density_contours(ax, sc, region, extent, density_levels) if density else None
+    if voronoi and snap.cells:
+        from matplotlib.collections import LineCollection
+
+        edges = voronoi_edges(snap.cells, region if sc.map is None else None)
+        ax.add_collection(
+            LineCollection(
+                list(edges),
+                colors="0.2",
+                linestyles="--",
+                linewidths=0.8,
+                zorder=3.5,
+                gid="voronoi",
+            )
+        )
     n = len(snap.positions)
     heading_length = 2.0 * sc.speed
     if walls:  # arrows and markers readable on a large map
         heading_length = max(heading_length, 0.02 * float(np.max(hi - lo)))
     routes = robot_paths(snap) if draw_paths else [None] * n
     for i in range(n):
-        colour = ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
+        colour = colours[i]
         if trajectories:
             path = snap.trajectories[:, i, :]
             ax.plot(path[:, 0], path[:, 1], color=colour, linewidth=1.3, zorder=5)
@@ -786,7 +897,128 @@ def plot_map(
             f"{100 * snap.explored_fraction:.1f}% explored"
         )
     ax.set_title(title, fontsize=10)
+    if show_legend:
+        _map_legend(ax, snap, walls, draw_cells, density and contours is not None, colours)
+    if contours is not None and (own_figure if colorbar is None else colorbar):
+        bar = ax.figure.colorbar(contours, ax=ax, shrink=0.7, pad=0.02)
+        bar.set_label("density φ")
     return ax
+
+
+def voronoi_edges(cells: Sequence[FloatArray], region: FloatArray | None = None) -> FloatArray:
+    """The edges of the Voronoi cells (E, 2, 2), each once: an edge two cells share is one
+    edge (endpoints equal to 1e-9 m), and with ``region`` an edge on its outline is left
+    out (the outline is drawn on its own: a dashed edge over it would look solid)."""
+    seen: set[tuple[tuple[int, int], tuple[int, int]]] = set()
+    out: list[FloatArray] = []
+    q = 1e9
+    corners = None if region is None else np.asarray(region, dtype=float)
+    for cell in cells:
+        c = np.asarray(cell, dtype=float)
+        if len(c) < 3:
+            continue
+        for a, b in zip(c, np.roll(c, -1, axis=0)):
+            ka = (round(a[0] * q), round(a[1] * q))
+            kb = (round(b[0] * q), round(b[1] * q))
+            key = (ka, kb) if ka <= kb else (kb, ka)
+            if key in seen or ka == kb:
+                continue
+            seen.add(key)
+            if corners is not None and _on_outline(a, b, corners):
+                continue
+            out.append(np.array([a, b]))
+    return np.array(out, dtype=float).reshape(-1, 2, 2)
+
+
+def _on_outline(a: FloatArray, b: FloatArray, corners: FloatArray, tol: float = 1e-7) -> bool:
+    """Whether the segment a-b lies on one side of the polygon ``corners``."""
+    for p, r in zip(corners, np.roll(corners, -1, axis=0)):
+        d = r - p
+        n = math.hypot(float(d[0]), float(d[1]))
+        if n == 0.0:
+            continue
+        da = abs(float(d[0] * (a[1] - p[1]) - d[1] * (a[0] - p[0]))) / n
+        db = abs(float(d[0] * (b[1] - p[1]) - d[1] * (b[0] - p[0]))) / n
+        if da <= tol and db <= tol:
+            return True
+    return False
+
+
+def _outline_filled(values: npt.NDArray[Any], outside: npt.NDArray[np.bool_]) -> npt.NDArray[Any]:
+    """``values`` (ny, nx, ...) with every cell ``outside`` the region that touches one
+    inside taking that neighbour's value (sides first, then corners), so that the raster,
+    clipped to the region's outline, fills the outline to its slanted edges with no gap."""
+    out = values.copy()
+    ny, nx = outside.shape
+    steps = ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1))
+    todo = outside.copy()
+    for dy, dx in steps:
+        # the neighbour at (+dy, +dx) of each cell, where there is one inside the region
+        src = np.zeros_like(values)
+        ok = np.zeros((ny, nx), dtype=bool)
+        ys = slice(max(0, -dy), ny - max(0, dy))
+        xs = slice(max(0, -dx), nx - max(0, dx))
+        yd = slice(max(0, dy), ny - max(0, -dy))
+        xd = slice(max(0, dx), nx - max(0, -dx))
+        src[ys, xs] = values[yd, xd]
+        ok[ys, xs] = ~outside[yd, xd]
+        take = todo & ok
+        out[take] = src[take]
+        todo &= ~take
+    return out
+
+
+def _map_legend(
+    ax: Axes,
+    snap: Snapshot,
+    walls: bool,
+    cells: bool,
+    contours: bool,
+    colours: Sequence[str],
+) -> None:
+    """The key to the map, outside the axes on the right: the cell states, the density
+    contours, the Voronoi edges and the robots."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    if walls:
+        states = [
+            ("unknown", WORLD_COLOURS["unknown"]),
+            ("explored (free)", WORLD_COLOURS["free"]),
+            ("wall (seen)", WORLD_COLOURS["wall"]),
+            ("frontier", WORLD_COLOURS["frontier"]),
+        ]
+    else:
+        states = [
+            ("unknown", STATE_COLOURS[_UNKNOWN]),
+            ("explored (free)", STATE_COLOURS[_FREE]),
+            ("frontier", STATE_COLOURS[_FRONTIER]),
+        ]
+    handles: list[Any] = [Patch(facecolor=c, edgecolor="0.5", label=t) for t, c in states]
+    if contours:
+        handles.append(Line2D([], [], color=DENSITY_COLOUR, lw=0.9, label="density φ contours"))
+    if snap.cells and not cells:
+        handles.append(Line2D([], [], color="0.2", ls="--", lw=0.8, label="Voronoi cell edges"))
+    first = colours[0] if colours else "black"
+    handles.append(
+        Line2D([], [], color=first, marker="o", lw=1.3, label=f"{len(colours)} robots, paths")
+    )
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=7,
+        frameon=False,
+        borderaxespad=0.0,
+    )
+
+
+def robot_colours(n: int) -> list[str]:
+    """One colour per robot: :data:`ROBOT_COLOURS` for the first ten, then distinct hues
+    (:func:`discoverage.viewer.robot_colours`): no two robots share a colour."""
+    from discoverage.viewer import robot_colours as colours
+
+    return colours(n)
 
 
 def plot_occupancy(
@@ -839,12 +1071,12 @@ def _density_contours(
     region: FloatArray,
     extent: tuple[float, float, float, float],
     levels: int,
-) -> None:
+) -> Any:
     """Contour lines of phi inside the region (none for a constant phi: there is nothing to
     draw, and matplotlib would warn)."""
     kind = scenario.density.get("kind", "uniform")
     if kind == "uniform":
-        return
+        return None
     if kind == "grid":
         values = np.asarray(scenario.density["values"], dtype=float)
         ny, nx = values.shape
@@ -862,9 +1094,12 @@ def _density_contours(
         gx.shape
     )
     if not np.any(inside) or np.ptp(phi[inside]) <= 1e-12 * max(1.0, float(np.max(phi))):
-        return
+        return None
     masked = np.ma.masked_where(~inside, phi)
-    ax.contour(gx, gy, masked, levels=levels, colors="#31a354", linewidths=0.7, zorder=3)
+    from matplotlib.colors import LinearSegmentedColormap
+
+    greens = LinearSegmentedColormap.from_list("phi", ["#a1d99b", DENSITY_COLOUR, "#00441b"])
+    return ax.contour(gx, gy, masked, levels=levels, cmap=greens, linewidths=0.8, zorder=3)
 
 
 # --------------------------------------------------------------------------------------------
@@ -891,6 +1126,11 @@ def plot_coverage(
 ) -> Axes:
     """Explored percentage over the iterations, with the time-optimal line of the first
     result (Fig. 7e) and the iterations at which ``marks`` percent were reached."""
+    if isinstance(results, _core.Scenario):
+        raise InputError(
+            "results: a Scenario has not run yet; give its RunResult "
+            "(dc.Simulation(scenario).run()) or a Simulation"
+        )
     if isinstance(results, _core.Simulation):
         runs: list[_core.RunResult] = [results.result()]
     elif isinstance(results, _core.RunResult):
@@ -914,14 +1154,17 @@ def plot_coverage(
         (line,) = ax.plot(k, 100 * r.explored_fraction, label=name, linewidth=1.5)
         for level, at in reached:
             ax.plot(at, 100 * r.explored_fraction[at], "o", color=line.get_color(), ms=4)
-            if len(runs) == 1:
+            if len(runs) == 1:  # inside the axes: right of a mark on the left, else left
+                right = at > 0.6 * max(longest, 1)
                 ax.annotate(
                     f"{level}% at {at}",
                     (at, 100 * float(r.explored_fraction[at])),
                     textcoords="offset points",
-                    xytext=(4, -12 if level == 100 else -14),
+                    xytext=(-5 if right else 4, -12 if level == 100 else -22),
+                    ha="right" if right else "left",
                     fontsize=7,
                     color=line.get_color(),
+                    annotation_clip=False,
                 )
     if time_optimal:
         r0 = runs[0]
@@ -956,6 +1199,7 @@ def animate(
     max_frames: int = 150,
     dpi: int = 80,
     figsize: tuple[float, float] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> int:
     """Writes a GIF of a run (a result; a simulation: its iterations so far; a scenario: run
     to its end) to ``path``: every iteration, or every n-th so that at most ``max_frames``
@@ -964,40 +1208,58 @@ def animate(
     :func:`plot_map` with its defaults (in a world with walls: walls, unknown space, the
     filled cells and the paths). ``figsize``: None for (6, 5), or the world's proportions
     in a world with walls. A long run on a large map costs a second run; :class:`GifRecorder`
-    draws the frames while the run goes on instead."""
+    draws the frames while the run goes on instead. ``progress(done, total)`` is called
+    after each frame drawn."""
     plt = require_matplotlib()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     if max_frames < 2:
         raise InputError(f"max_frames: must be >= 2, got {max_frames}")
-    if isinstance(source, _core.Scenario):
-        scenario, last = source, _core.Simulation(source).run().iterations
-    elif isinstance(source, _core.Simulation):  # the run so far
-        scenario, last = source.scenario, source.iteration
-    else:
-        scenario, last = source.scenario, source.iterations
+    result = _as_result(source, "source")
+    scenario, last = result.scenario, result.iterations
     stride = max(1, math.ceil(last / (max_frames - 1)))
     frames = list(range(0, last + 1, stride))
     if frames[-1] != last:
         frames.append(last)
-    sim = _core.Simulation(scenario)
+    replay = Replay(result)
     outside = world_outside(scenario) if has_walls(scenario) else None
     fig = plt.figure(figsize=_frame_size(scenario, outside) if figsize is None else figsize)
     ax = fig.add_subplot(1, 1, 1)
+    done = [0]
 
     def draw(k: int) -> list[Any]:
-        if k > sim.iteration:
-            sim.run(max_steps=k - sim.iteration)
+        sim = replay.advance(k)
         ax.clear()
         plot_map(Snapshot.of_simulation(sim, outside=outside), ax=ax)
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], len(frames))
         return []
 
     try:
-        anim = FuncAnimation(fig, draw, frames=frames, blit=False, repeat=False)
+        # init_func: no extra draw of the first frame before the frames are saved
+        anim = FuncAnimation(
+            fig, draw, frames=frames, init_func=lambda: [], blit=False, repeat=False
+        )
         anim.save(str(Path(path)), writer=PillowWriter(fps=max(1, fps)), dpi=dpi)
     finally:
         plt.close(fig)
     return len(frames)
+
+
+def _as_result(
+    source: _core.RunResult | _core.Simulation | _core.Scenario, name: str
+) -> _core.RunResult:
+    """A result: the one given, a simulation's run so far, or a scenario run to its end."""
+    if isinstance(source, _core.RunResult):
+        return source
+    if isinstance(source, _core.Simulation):
+        return source.result()
+    if isinstance(source, _core.Scenario):
+        return _core.Simulation(source).run()
+    raise InputError(
+        f"{name}: must be a RunResult, a Simulation or a Scenario, got {type(source).__name__}"
+    )
 
 
 def _frame_size(
