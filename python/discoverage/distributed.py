@@ -462,7 +462,7 @@ def run_chunked(
         if d.results is not None:
             results[d.number] = d.results
 
-    with _progress(progress, label, len(tasks)) as tick:
+    with _ProgressContext(progress, label, len(tasks)) as tick:
         runs_done = sum(len(r) for r in done_rows.values())
         tick(runs_done)
         if executor is None:
@@ -563,7 +563,7 @@ class _Tick:
             self.callback(done, self.total)
 
 
-class _progress:
+class _ProgressContext:
     """The progress callback as a context: a bar of :class:`ProgressBar` closed at the end."""
 
     def __init__(self, progress: Progress, label: str, total: int) -> None:
