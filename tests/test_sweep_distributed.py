@@ -5,6 +5,7 @@ Ctrl-C, and the errors for an unreachable scheduler and unfit workers."""
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import functools
 import json
 import multiprocessing
@@ -401,3 +402,29 @@ def test_resume_on_an_empty_folder_starts_the_sweep(fig7: dc.Scenario, tmp_path:
     out = tmp_path / "new"
     done = run_sweep(fig7, seeds=range(3), out=out, resume=True, progress=False)
     assert len(done.rows) == 3 and read_table(out) == done.rows
+
+
+class _LateWorkerPool(cf.ThreadPoolExecutor):
+    """Passes the version probe, then runs the chunks as a worker of another version would."""
+
+    def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> cf.Future[Any]:
+        from discoverage import distributed as d
+
+        if fn is not d.run_chunk:
+            return super().submit(fn, *args, **kwargs)
+
+        def other(chunk: Any) -> Any:
+            done = d.run_chunk(chunk)
+            return dataclasses.replace(done, version="0.0.0+late")
+
+        return super().submit(other, *args)
+
+
+def test_a_chunk_from_a_worker_of_another_version_is_not_saved(
+    fig7: dc.Scenario, tmp_path: Path
+) -> None:
+    tasks = [(k, fig7.random_starts(5, k)) for k in range(4)]
+    with _LateWorkerPool(2) as p:
+        with pytest.raises(ExecutorError, match=r"chunk [01]: ran on a worker with .*0\.0\.0\+late"):
+            run_chunked(tasks, metrics, executor=p, chunk_size=2, out=tmp_path, progress=False)
+    assert not list((tmp_path / "chunks").glob("*.parquet"))
