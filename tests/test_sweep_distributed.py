@@ -425,6 +425,8 @@ def test_a_chunk_from_a_worker_of_another_version_is_not_saved(
 ) -> None:
     tasks = [(k, fig7.random_starts(5, k)) for k in range(4)]
     with _LateWorkerPool(2) as p:
-        with pytest.raises(ExecutorError, match=r"chunk [01]: ran on a worker with .*0\.0\.0\+late"):
+        with pytest.raises(
+            ExecutorError, match=r"chunk [01]: ran on a worker with .*0\.0\.0\+late"
+        ):
             run_chunked(tasks, metrics, executor=p, chunk_size=2, out=tmp_path, progress=False)
     assert not list((tmp_path / "chunks").glob("*.parquet"))
