@@ -450,33 +450,51 @@ def run_chunked(
         part = tasks[k * chunk_size : (k + 1) * chunk_size]
         return _Chunk(k, part, record, threads, keep_results, f"discoverage-chunk-{call}-{k}")
 
-    def finished(d: _Done) -> None:
+    digest = None if folder is None else _digest_of(folder)
+
+    def finished(d: _Done, writer: cf.Executor | None = None) -> cf.Future[None] | None:
+        """Takes a chunk in and saves it (on ``writer``, when given: the write's future)."""
         if d.version != _core.__version__:  # a worker that joined after the probe
             raise ExecutorError(
                 f"chunk {d.number}: ran on a worker with discoverage {d.version}, this "
                 f"process has {_core.__version__}; install the same version everywhere"
             )
-        if folder is not None:
-            _write_chunk(folder, d, _digest_of(folder))
+        saving = None
+        if folder is not None and digest is not None:
+            if writer is None:
+                _write_chunk(folder, d, digest)
+            else:
+                saving = writer.submit(_write_chunk, folder, d, digest)
         done_rows[d.number] = d.rows
         if d.results is not None:
             results[d.number] = d.results
+        return saving
 
     with _ProgressContext(progress, label, len(tasks)) as tick:
         runs_done = sum(len(r) for r in done_rows.values())
         tick(runs_done)
         if executor is None:
-            for k in todo:
-                c = chunk(k)
-                offset = runs_done
+            # Here, a chunk file is written while the next chunk runs (the batch releases
+            # the GIL): the fsyncs of a write would otherwise idle every core.
+            with cf.ThreadPoolExecutor(1, thread_name_prefix="discoverage-chunk-writer") as w:
+                saving: cf.Future[None] | None = None
+                try:
+                    for k in todo:
+                        c = chunk(k)
+                        offset = runs_done
 
-                def inner(d: int, total: int, offset: int = offset) -> None:
-                    tick(offset + d)
+                        def inner(d: int, total: int, offset: int = offset) -> None:
+                            tick(offset + d)
 
-                d = run_chunk(c, inner if tick.on else None)
-                finished(d)
-                runs_done += len(d.rows)
-                tick(runs_done)
+                        d = run_chunk(c, inner if tick.on else None)
+                        if saving is not None:
+                            saving.result()  # one write at a time; its error, if any, here
+                        saving = finished(d, w)
+                        runs_done += len(d.rows)
+                        tick(runs_done)
+                finally:
+                    if saving is not None:  # even on Ctrl-C: a finished chunk is kept
+                        saving.result()
         else:
             for d in _submit_windowed(executor, todo, chunk, 2 * workers, folder, count):
                 finished(d)
