@@ -347,7 +347,7 @@ def test_run_seeds_are_fixed_and_distinct() -> None:
 def test_default_chunk_sizes() -> None:
     assert default_chunk_size(20_000, 2) == 500  # capped
     assert default_chunk_size(4_000, 2) == 250  # 8 chunks per worker
-    assert default_chunk_size(1_000, 8) == 100  # the floor
+    assert default_chunk_size(1_000, 8) == 250  # the floor
     assert default_chunk_size(30, 2) == 30  # never more than the runs
 
 

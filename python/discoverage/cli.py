@@ -539,7 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--chunk-size",
         type=checks.POSITIVE.argument,
-        help="runs per chunk (default: about 8 chunks per worker, 100 to 500 runs each)",
+        help="runs per chunk (default: about 8 chunks per worker, 250 to 500 runs each)",
     )
     sw.add_argument(
         "--threads",

@@ -96,9 +96,10 @@ FORMAT = 1
 #: The default chunk size aims at this many chunks per worker thread (balance at the end
 #: of a sweep: the last chunks are short against the whole) ...
 CHUNKS_PER_WORKER = 8
-#: ... within these bounds: a paper-fig7 run takes about 1.5 ms, so 100 runs are about
-#: 0.15 s of work against a few milliseconds of a Dask task's overhead.
-MIN_CHUNK = 100
+#: ... within these bounds: a chunk costs about 10 ms of CPU as a Dask task (measured:
+#: 120 against 12 tasks for the same 6000 runs) and a paper-fig7 run, one of the quickest,
+#: about 1.5 ms, so 250 runs keep the per-task overhead under 3 %, 500 runs near 1 %.
+MIN_CHUNK = 250
 MAX_CHUNK = 500
 #: Seconds to wait for the first worker of a Dask cluster before giving up.
 WORKER_WAIT = 120.0
