@@ -269,3 +269,15 @@ def test_the_cli_sends_the_runs_to_a_process_pool_with_the_same_table(tmp_path: 
 
     assert table("pool") == table("here")
     assert (tmp_path / "pool" / "runs.parquet").exists()
+
+
+def test_the_report_links_one_viewer_page_per_run(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    t = dc.compare(maps=["paper-fig7"], planners=["discoverage", "lloyd"], robots=[2], seeds=1,
+                   progress=False, viewers=True, out=out, figures=False)  # fmt: skip
+    assert sorted(t.pages) == ["run-0000.html", "run-0001.html"]
+    report = (out / "report.md").read_text()
+    assert "| 1 | paper-fig7 | lloyd | 2 | 0 |" in report
+    assert "[run-0001.html](run-0001.html)" in report
+    page = (out / "run-0001.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and "paper-fig7: lloyd, 2 robots, seed 0" in page

@@ -135,3 +135,11 @@ def test_run_batch_runs_the_scenarios_planner() -> None:
     assert batch.positions.shape != other.positions.shape or not np.array_equal(
         batch.positions, other.positions
     )
+
+
+def test_the_planner_given_to_simulation_is_the_one_its_result_records() -> None:
+    s = dc.Scenario.preset("paper-fig7")
+    result = dc.Simulation(s, planner="lloyd").run()
+    assert result.scenario.planner == "lloyd"
+    again = dc.Simulation(result.scenario).run()
+    assert again == result

@@ -310,6 +310,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             command=command,
             executor=executor,
             chunk_size=args.chunk_size,
+            viewers=args.html,
         )
     complete = sum(r["end_reason"] == "complete" for r in table.runs)
     print(
@@ -669,6 +670,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--threads", type=checks.POSITIVE.argument, help="threads (default: all cores)"
     )
     cmp.add_argument("--no-figures", action="store_true", help="no figures in the report")
+    cmp.add_argument(
+        "--html",
+        action="store_true",
+        help="also one viewer page per run (run-K.html), linked from report.md",
+    )
     cmp.add_argument(
         "--executor",
         choices=["local", "process", "dask"],

@@ -117,6 +117,8 @@ class CompareResult:
     curves: dict[tuple[str, str, int], list[np.ndarray]] = field(repr=False)
     time_step: float = 1.0
     seconds: float = 0.0
+    #: The viewer page of each run (``viewers=True``), by file name, in run order.
+    pages: dict[str, str] = field(default_factory=dict, repr=False)
 
     def to_csv(self, table: str = "runs") -> str:
         """``runs``, ``robots`` or ``summary`` as CSV (floats at full precision, empty
@@ -281,6 +283,7 @@ def compare(
     command: str | None = None,
     executor: Executor | None = None,
     chunk_size: int | None = None,
+    viewers: bool = False,
 ) -> CompareResult:
     """Runs every planner on every map with every team size from every seed's start
     positions (``seeds``: a count, the seeds 0..count-1, or the seeds themselves; the
@@ -296,7 +299,9 @@ def compare(
     ``executor``: any :class:`concurrent.futures.Executor` (a process pool, a Dask
     cluster's: ``docs/sweeps.md``) runs the built-in planners' runs in chunks of
     ``chunk_size`` (:func:`discoverage.distributed.run_chunked`; ``threads`` per chunk);
-    the tables are the same as without one."""
+    the tables are the same as without one. ``viewers``: also make one self-contained
+    viewer page per run (:func:`discoverage.viewer.html`, written as ``run-K.html`` beside
+    the report, which links them); each run is made again for its page."""
     t0 = time.perf_counter()
     if not (
         isinstance(time_step, (int, float))
@@ -375,6 +380,20 @@ def compare(
         time_step=float(time_step),
         seconds=time.perf_counter() - t0,
     )
+    if viewers:
+        from discoverage import viewer
+
+        for j, (labels, scenario, spec) in enumerate(jobs):
+            result = (
+                _core.Simulation(scenario).run()
+                if isinstance(spec, str)
+                else _run_python(scenario, spec)[0]
+            )
+            title = (
+                f"{labels['map']}: {labels['planner']}, {labels['robots']} robots, "
+                f"seed {labels['seed']}"
+            )
+            table.pages[_page_name(j)] = viewer.html(result, title=title)
     if out is not None:
         write(table, out, force=force, figures=figures, command=command)
     return table
@@ -597,8 +616,13 @@ def write(
             for name, png in comparison_figures.figures(table).items():
                 files[name] = png
                 links[name] = name
+    files.update(table.pages)
     files["report.md"] = table.report(command, links if figures else None)
     return write_outputs(Path(out), files, force)
+
+
+def _page_name(run: int) -> str:
+    return f"run-{run:04d}.html"
 
 
 def _parquet(rows: list[dict[str, Any]]) -> bytes | None:
@@ -692,6 +716,23 @@ def _report(table: CompareResult, command: str | None, figures: Mapping[str, str
         + f". Contacts with walls or between robots over all runs: {contacts}.",
         "",
     ]
+    if table.pages:
+        lines += [
+            "## Viewers",
+            "",
+            "One page per run (play, scrub, layers; opens offline in a browser):",
+            "",
+            "| run | map | planner | robots | seed | end | page |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for j, r in enumerate(runs):
+            name = _page_name(j)
+            if name in table.pages:
+                lines.append(
+                    f"| {j} | {r['map']} | {r['planner']} | {r['robots']} | {r['seed']} | "
+                    f"{r['end_reason']} | [{name}]({name}) |"
+                )
+        lines.append("")
     if figures:
         lines += ["## Figures", ""]
         for name, link in figures.items():

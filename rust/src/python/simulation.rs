@@ -8,8 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::planner::Planner;
-use crate::planners::{self, PlannerKind};
+use crate::planners::PlannerKind;
 use crate::scenario::Scenario;
 use crate::simulation::{EndReason, History, Parts, Simulation, Summary};
 
@@ -36,7 +35,7 @@ impl PySimulation {
     #[pyo3(signature = (scenario, *, planner=None))]
     fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>, planner: Option<&str>) -> PyResult<Self> {
         // A preset's name stands for the preset.
-        let s = if let Ok(name) = scenario.extract::<String>() {
+        let mut s = if let Ok(name) = scenario.extract::<String>() {
             Scenario::preset(&name).or_raise(py)?
         } else if let Ok(sc) = scenario.cast::<PyScenario>() {
             sc.get().inner.clone()
@@ -46,18 +45,13 @@ impl PySimulation {
                 scenario.get_type().name()?
             )));
         };
-        let planner: Option<Box<dyn Planner>> = match planner {
-            None => None,
-            Some(name) => {
-                let kind = PlannerKind::from_name(name).or_raise(py)?;
-                Some(planners::build_kind(&s, kind).or_raise(py)?)
-            }
-        };
-        let parts = Parts {
-            planner,
-            ..Parts::default()
-        };
-        let inner = guarded(py, move || Simulation::with_parts(&s, parts))?.or_raise(py)?;
+        // The planner given is the run's: the scenario the run records says so (its
+        // figures, its replay, its table rows).
+        if let Some(name) = planner {
+            s.planner = PlannerKind::from_name(name).or_raise(py)?;
+        }
+        let inner =
+            guarded(py, move || Simulation::with_parts(&s, Parts::default()))?.or_raise(py)?;
         Ok(PySimulation { inner })
     }
 
