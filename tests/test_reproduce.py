@@ -90,6 +90,11 @@ def test_reproduce_numbers_beside_the_papers(quick_out: Path) -> None:
     assert len(csv_rows) == 1 + 2 * 5
     rs = n["random_starts"]
     assert rs["local"]["complete"] == rs["global"]["complete"] == 10
+    offsets = f7["grid_offsets"]
+    assert offsets["runs"] == len(offsets["iterations_to_98"]) == 16
+    assert offsets["iterations_to_98"][0] == g["iterations_to_98"]  # the unshifted grid
+    assert offsets["iterations_to_100"][0] == g["iterations"]
+    assert offsets["before_paper_98"] == sum(k < 50 for k in offsets["iterations_to_98"])
     assert n["choices"][0]["choice"] == "ours"
     assert n["choices"][0]["fig7_iterations_to_100"] == GOLDEN["paper-fig7"]["iterations"]
 

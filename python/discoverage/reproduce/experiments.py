@@ -614,7 +614,37 @@ def fig7(st: Settings) -> Fig7:
         "scene": _scene(base),
         "fig7f_iterations": flat.iterations,
     }
+    numbers["grid_offsets"] = grid_offsets(base, st)
     return Fig7(numbers, local, flat, glob)
+
+
+#: The sub-cell shifts of the lattice that Fig. 7 is run over (``grid_offset``, x and y).
+OFFSET_STEPS = (0.0, 0.25, 0.5, 0.75)
+
+
+def grid_offsets(base: _core.Scenario, st: Settings) -> dict[str, Any]:
+    """Fig. 7 over the 16 shifts of the cell lattice against the region (the paper leaves
+    the grid's placement open; it moves the run's end most): the iterations to 98 % and to
+    100 % of each, and how many reach each level before the paper does."""
+    shifts = [(ox, oy) for oy in OFFSET_STEPS for ox in OFFSET_STEPS]
+    runs = run_scenarios(
+        [base.replace(grid_offset=list(o)) for o in shifts], threads=st.threads, progress=False
+    )
+    at98 = [r.summary["iterations_to_98"] for r in runs]
+    at100 = [r.summary["iterations_to_100"] for r in runs]
+
+    def before(values: list[int | None], paper: int) -> int:
+        return sum(v is not None and v < paper for v in values)
+
+    return {
+        "runs": len(shifts),
+        "steps": list(OFFSET_STEPS),
+        "offsets": [list(o) for o in shifts],
+        "iterations_to_98": at98,
+        "iterations_to_100": at100,
+        "before_paper_98": before(at98, PAPER["fig7_iterations_to_98"]),
+        "before_paper_100": before(at100, PAPER["fig7_iterations_to_100"]),
+    }
 
 
 # --------------------------------------------------------------------------------------------

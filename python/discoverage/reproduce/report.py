@@ -442,7 +442,38 @@ def _fig7(n: Numbers) -> list[str]:
         ),
         "",
     ]
+    g = f7.get("grid_offsets")
+    if g:
+        lines += _grid_offsets(g, p98, p100)
     return lines
+
+
+def _grid_offsets(g: dict[str, Any], p98: float, p100: float) -> list[str]:
+    """(E): Fig. 7 over the 16 sub-cell shifts of the grid, as a distribution."""
+
+    def spread(values: list[int | None]) -> str:
+        have = sorted(v for v in values if v is not None)
+        if not have:
+            return "never"
+        median = have[len(have) // 2]
+        missing = len(values) - len(have)
+        return f"{have[0]}-{have[-1]} (median {median}" + (
+            f"; {missing} never)" if missing else ")"
+        )
+
+    runs = g["runs"]
+    steps = ", ".join(f"{x:g}" for x in g["steps"])
+    return [
+        f"**(E)** Where the grid lies against the region is not given either: run over the "
+        f"{runs} shifts of the cell lattice by {steps} of a cell in x and in y "
+        "(the scenario key `grid_offset`), Fig. 7 reaches 98 % after "
+        f"{spread(g['iterations_to_98'])} iterations and completes after "
+        f"{spread(g['iterations_to_100'])}. {g['before_paper_98']} of {runs} shifts reach "
+        f"98 % before the paper's {p98:g}, {g['before_paper_100']} of {runs} complete "
+        f"before its {p100:g}: the paper's run lies within what the grid's placement alone "
+        "produces.",
+        "",
+    ]
 
 
 def _sweeps(n: Numbers) -> list[str]:
