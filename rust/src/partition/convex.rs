@@ -108,14 +108,21 @@ impl ConvexPartition {
                 (a..=b).for_each(|ix| one(ix, false));
             } else {
                 (a..ra).for_each(|ix| one(ix, false));
-                // The run's cells, less the obstacle cells, in obstacle-free pieces.
-                let mut start = ra;
-                for piece in row[ra..=rb].split(|&s| s == state::OBSTACLE) {
-                    if !piece.is_empty() {
-                        let (s, sx) = phi.row_sums(iy, start, start + piece.len() - 1, unit);
-                        run = (run.0 + s, run.1 + sx);
+                // The run's cells, less the obstacle cells, in obstacle-free pieces (most
+                // runs have none: `contains` on bytes is a vectorised memchr, the split a
+                // byte at a time).
+                let cells = &row[ra..=rb];
+                if !cells.contains(&state::OBSTACLE) {
+                    run = phi.row_sums(iy, ra, rb, unit);
+                } else {
+                    let mut start = ra;
+                    for piece in cells.split(|&s| s == state::OBSTACLE) {
+                        if !piece.is_empty() {
+                            let (s, sx) = phi.row_sums(iy, start, start + piece.len() - 1, unit);
+                            run = (run.0 + s, run.1 + sx);
+                        }
+                        start += piece.len() + 1;
                     }
-                    start += piece.len() + 1;
                 }
                 (rb + 1..=b).for_each(|ix| one(ix, false));
             }
