@@ -66,6 +66,18 @@ def test_reproduction_docs_quote_the_grid_offset_distribution_and_the_radius_tie
     s = runs[0]
     tie = (s["iterations_to_98"], s["iterations"], strict["iterations_to_98"], strict["iterations"])
     assert "moves Fig. 7 from {} / {} to {} / {}".format(*tie) in text
+    by_rule = {
+        rule: dc.Simulation(paper.replace(sensing_rule=rule)).run().summary
+        for rule in ("centre", "cell_inside", "cell_touches")
+    }
+    phrases = {
+        "cell_inside": "Fig. 7 reaches 98 % at {} and completes at {};",
+        "cell_touches": "(any part within r) at {} and {};",
+        "centre": "the default `centre` at {} and {}.",
+    }
+    for rule, phrase in phrases.items():
+        r = by_rule[rule]
+        assert phrase.format(r["iterations_to_98"], r["iterations"]) in text, rule
 
 
 def test_ci_runs_exactly_the_readme_test_command() -> None:

@@ -136,7 +136,7 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
     walls = {"map", "obstacles", "sensor", "partition", "paths"}
     # Options written only where they are not the default (overlap off: docs/compare.md;
     # the lattice unshifted: docs/reproduction.md).
-    switches = {"record_overlap", "grid_offset"}
+    switches = {"record_overlap", "grid_offset", "sensing_rule"}
     assert set(schema_keys()) == set(defaults) | {"region", "robots", "headings"} | walls | switches
     assert defaults == {
         "name": "",
@@ -171,6 +171,11 @@ def test_every_default_has_one_value_whichever_way_the_scenario_came_in() -> Non
     for key, value in defaults.items():
         assert getattr(s, key) == value, key
     assert s.record_overlap is False and s.grid_offset == (0.0, 0.0)
+    assert s.sensing_rule == "centre"
+    touches = s.replace(sensing_rule="cell_touches")
+    assert dc.Scenario.from_toml_str(touches.to_toml()) == touches != s
+    with pytest.raises(dc.ParameterError, match="sensing_rule"):
+        s.replace(sensing_rule="inside")
     assert "record_overlap" not in s.to_toml()
     on = s.replace(record_overlap=True)
     assert "record_overlap = true" in on.to_toml() and on != s

@@ -101,6 +101,7 @@ class Scenario:
         planner_params: Mapping[str, Mapping[str, float | int]] | None = ...,
         record_overlap: bool | None = ...,
         grid_offset: _ArrayLike | None = ...,
+        sensing_rule: Literal["centre", "cell_inside", "cell_touches"] | None = ...,
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
@@ -147,6 +148,7 @@ class Scenario:
         planner_params: Mapping[str, Mapping[str, float | int]] | None = ...,
         record_overlap: bool | None = ...,
         grid_offset: _ArrayLike | None = ...,
+        sensing_rule: Literal["centre", "cell_inside", "cell_touches"] | None = ...,
         name: str | None = ...,
     ) -> Scenario: ...
     @overload
@@ -211,6 +213,8 @@ class Scenario:
     def record_overlap(self) -> bool: ...
     @property
     def grid_offset(self) -> tuple[float, float]: ...
+    @property
+    def sensing_rule(self) -> Literal["centre", "cell_inside", "cell_touches"]: ...
     @property
     def grid_shape(self) -> tuple[int, int]: ...
     @property

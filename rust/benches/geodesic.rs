@@ -223,7 +223,7 @@ fn bench_iteration(c: &mut Criterion) {
                 heading: 0.0,
             })
             .collect();
-        let sensor = LosSensor { radius: 2.0 };
+        let sensor = LosSensor::new(2.0);
         let world = || {
             let spec = *truth.spec();
             let belief = GridMap::from_states(spec, vec![state::UNKNOWN; spec.len()]).unwrap();
@@ -312,7 +312,7 @@ fn bench_campus(c: &mut Criterion) {
             heading: 0.0,
         })
         .collect();
-    let sensor = LosSensor { radius: 4.0 };
+    let sensor = LosSensor::new(4.0);
     let world = || {
         let w = map.world_maps(&starts, Neighbourhood::Four).unwrap();
         World::new(

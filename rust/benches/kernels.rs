@@ -126,7 +126,7 @@ fn frontier(c: &mut Criterion) {
     let mut group = c.benchmark_group("frontier");
     let centre = Vec2::new(200.0, 200.0);
     let (grid, frontier) = explored_blob(centre);
-    let sensor = DiscSensor { radius: 2.0 };
+    let sensor = DiscSensor::new(2.0);
     // A robot at the blob's edge, one step (0.4 m) further out than the edge.
     let at = centre + Vec2::new(20.4, 0.0);
     group.bench_function("sense_and_update", |b| {

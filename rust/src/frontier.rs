@@ -369,7 +369,7 @@ mod tests {
             let mut grid = GridMap::for_region(&region, 0.4).unwrap();
             let mut frontier = Frontier::scan(&mut grid, nb);
             assert!(frontier.is_empty());
-            let sensor = DiscSensor { radius: 1.3 };
+            let sensor = DiscSensor::new(1.3);
             let mut revealed = Vec::new();
             for k in 0..40 {
                 let t = k as f64 * 0.37;
@@ -392,12 +392,12 @@ mod tests {
         let mut grid = GridMap::for_region(&region, 1.0).unwrap();
         let mut frontier = Frontier::scan(&mut grid, Neighbourhood::Eight);
         let mut revealed = Vec::new();
-        DiscSensor { radius: 0.1 }.reveal(&mut grid, Vec2::new(0.5, 0.5), &mut revealed);
+        DiscSensor::new(0.1).reveal(&mut grid, Vec2::new(0.5, 0.5), &mut revealed);
         assert_eq!(revealed, vec![0]);
         frontier.update(&mut grid, &revealed);
         assert_eq!(frontier.cells(), &[1, 5, 6]);
         revealed.clear();
-        DiscSensor { radius: 0.1 }.reveal(&mut grid, Vec2::new(1.5, 0.5), &mut revealed);
+        DiscSensor::new(0.1).reveal(&mut grid, Vec2::new(1.5, 0.5), &mut revealed);
         frontier.update(&mut grid, &revealed);
         assert_eq!(frontier.cells(), &[2, 5, 6, 7]);
     }

@@ -59,6 +59,6 @@ pub use partition::{ConvexPartition, GeodesicOptions, GeodesicPartition, MotionL
 pub use planner::{Action, Lloyd, Planner, View};
 pub use planners::{PlannerKind, PlannerParams};
 pub use scenario::{RobotStart, Scenario, PRESETS};
-pub use sensing::{DiscSensor, LosSensor, Seen, Sensor, Truth};
+pub use sensing::{DiscSensor, LosSensor, Seen, SensingRule, Sensor, Truth};
 pub use simulation::{CellPaths, Parts, PhaseTimes, RunRecord, Simulation};
 pub use world::{EndLimits, EndReason, History, IterationMetrics, Summary, World};

@@ -111,6 +111,9 @@ pub struct Scenario {
     /// along x and y (`[0, 0]`: the lattice starts at the region's lower-left bounding-box
     /// corner, the paper's reading). Only for a region's own grid, not a map's.
     pub grid_offset: [f64; 2],
+    /// Which cells the vision disc covers: centre inside (the default), whole cell inside,
+    /// or any part inside (`docs/reproduction.md` measures each).
+    pub sensing_rule: crate::sensing::SensingRule,
 }
 
 /// The preset names, with a line saying what each is.
@@ -334,6 +337,7 @@ impl Scenario {
             planner_params: PlannerParams::default(),
             record_overlap: false,
             grid_offset: [0.0, 0.0],
+            sensing_rule: crate::sensing::SensingRule::Centre,
         }
     }
 
@@ -837,6 +841,7 @@ impl Scenario {
             planner_params,
             record_overlap,
             grid_offset,
+            sensing_rule,
         } = self;
         let ControllerParams {
             theta,
@@ -899,6 +904,7 @@ impl Scenario {
         for x in grid_offset {
             f(*x).hash(state);
         }
+        sensing_rule.hash(state);
         let PlannerParams {
             nearest_frontier: nf,
             utility,
@@ -1038,6 +1044,7 @@ impl PartialEq for Scenario {
             planner_params,
             record_overlap,
             grid_offset,
+            sensing_rule,
         } = self;
         let same_region = *region == other.region || self.corners_ccw() == other.corners_ccw();
         same_region
@@ -1058,6 +1065,7 @@ impl PartialEq for Scenario {
             && *planner_params == other.planner_params
             && *record_overlap == other.record_overlap
             && *grid_offset == other.grid_offset
+            && *sensing_rule == other.sensing_rule
     }
 }
 

@@ -98,24 +98,26 @@ pub trait Sensor: Send + Sync {
     }
 }
 
-/// The cells whose centre lies within `radius` of `position` (the disc of [`DiscSensor`],
-/// with its tolerance), row by row, each passed to `visit`.
+/// The cells the disc of `radius` at `position` covers by `rule` (the disc of
+/// [`DiscSensor`], with its tolerance), row by row, each passed to `visit`.
 fn for_disc_cells(
     spec: &GridSpec,
     position: Vec2,
     radius: f64,
+    rule: SensingRule,
     mut visit: impl FnMut(usize, usize),
 ) {
     let r2 = radius * radius * (1.0 + EPS_SENSE);
-    let reach = Vec2::new(radius, radius) * (1.0 + 1e-9);
+    let half = 0.5 * spec.resolution;
+    let reach = Vec2::repeat(rule.reach(radius, half)) * (1.0 + 1e-9);
     let Some(((x0, x1), (y0, y1))) = spec.cell_range(position - reach, position + reach) else {
         return;
     };
     for iy in y0..=y1 {
-        let dy = spec.centre_of(0, iy).y - position.y;
+        let dy = rule.axis(spec.centre_of(0, iy).y - position.y, half);
         let dy2 = dy * dy;
         for ix in x0..=x1 {
-            let dx = spec.centre_of(ix, 0).x - position.x;
+            let dx = rule.axis(spec.centre_of(ix, 0).x - position.x, half);
             if dx * dx + dy2 <= r2 {
                 visit(ix, iy);
             }
@@ -123,12 +125,93 @@ fn for_disc_cells(
     }
 }
 
+/// Which cells of the grid a disc of radius r covers (the scenario key `sensing_rule`; the
+/// paper leaves it open, `docs/reproduction.md` measures it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SensingRule {
+    /// The cell's centre lies within r (`docs/algorithm.md` §3; the default).
+    #[default]
+    Centre,
+    /// The whole cell lies within r: its four corners do (the authors' later tool).
+    CellInside,
+    /// Some part of the cell lies within r: its square touches the disc.
+    CellTouches,
+}
+
+impl SensingRule {
+    /// Every rule, the default first.
+    pub const ALL: [SensingRule; 3] = [
+        SensingRule::Centre,
+        SensingRule::CellInside,
+        SensingRule::CellTouches,
+    ];
+
+    /// `"centre"`, `"cell_inside"` or `"cell_touches"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensingRule::Centre => "centre",
+            SensingRule::CellInside => "cell_inside",
+            SensingRule::CellTouches => "cell_touches",
+        }
+    }
+
+    /// The rule named `name` (an error naming `sensing_rule` otherwise).
+    pub fn from_name(name: &str) -> crate::error::Result<SensingRule> {
+        SensingRule::ALL
+            .into_iter()
+            .find(|r| r.name() == name)
+            .ok_or_else(|| {
+                crate::error::Error::param(
+                    "sensing_rule",
+                    format!(
+                        "must be one of \"centre\", \"cell_inside\", \"cell_touches\", got {name:?}"
+                    ),
+                )
+            })
+    }
+
+    /// The offset along one axis that the rule compares with r, for a cell whose centre lies
+    /// `d` from the robot along that axis (`half`: half a cell): the centre's own offset, its
+    /// farthest edge's, or its nearest edge's (0 inside the cell). Per axis, so the squared
+    /// distance stays a sum of a column's and a row's term.
+    #[inline]
+    pub fn axis(self, d: f64, half: f64) -> f64 {
+        match self {
+            SensingRule::Centre => d,
+            SensingRule::CellInside => d.abs() + half,
+            SensingRule::CellTouches => (d.abs() - half).max(0.0),
+        }
+    }
+
+    /// How far (per axis) a cell centre can lie and still be covered.
+    #[inline]
+    fn reach(self, r: f64, half: f64) -> f64 {
+        match self {
+            SensingRule::CellTouches => r + half,
+            _ => r,
+        }
+    }
+}
+
 /// Ideal omni-directional sensing: every cell whose centre lies within `radius` metres
-/// (`docs/algorithm.md` §3, with a relative tolerance of 1e-9 on the squared distance).
+/// (`docs/algorithm.md` §3, with a relative tolerance of 1e-9 on the squared distance), or
+/// by another [`SensingRule`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DiscSensor {
     /// Vision radius r, metres.
     pub radius: f64,
+    /// Which cells the disc covers.
+    pub rule: SensingRule,
+}
+
+impl DiscSensor {
+    /// The disc of `radius` metres with the centre rule.
+    pub fn new(radius: f64) -> DiscSensor {
+        DiscSensor {
+            radius,
+            rule: SensingRule::Centre,
+        }
+    }
 }
 
 /// Relative tolerance on `r²`, so a cell centre at exactly distance r is seen.
@@ -155,17 +238,18 @@ impl Sensor for DiscSensor {
         position: Vec2,
         cells: &mut Vec<u32>,
     ) -> bool {
-        for_disc_cells(spec, position, self.radius, |ix, iy| {
+        for_disc_cells(spec, position, self.radius, self.rule, |ix, iy| {
             cells.push((iy * spec.nx + ix) as u32);
         });
         true
     }
 
     fn sense(&self, truth: &Truth, grid: &mut GridMap, position: Vec2, seen: &mut Seen) {
-        let r = self.radius;
+        let (r, rule) = (self.radius, self.rule);
         let r2 = r * r * (1.0 + EPS_SENSE);
         let spec = *grid.spec();
-        let reach = Vec2::new(r, r) * (1.0 + 1e-9);
+        let half = 0.5 * spec.resolution;
+        let reach = Vec2::repeat(rule.reach(r, half)) * (1.0 + 1e-9);
         let Some(((x0, x1), (y0, y1))) = spec.cell_range(position - reach, position + reach) else {
             return;
         };
@@ -173,13 +257,13 @@ impl Sensor for DiscSensor {
         // same bits), then one add and compare per cell.
         let dx2: Vec<f64> = (x0..=x1)
             .map(|ix| {
-                let dx = spec.centre_of(ix, 0).x - position.x;
+                let dx = rule.axis(spec.centre_of(ix, 0).x - position.x, half);
                 dx * dx
             })
             .collect();
         let states = grid.states_mut();
         for iy in y0..=y1 {
-            let dy = spec.centre_of(0, iy).y - position.y;
+            let dy = rule.axis(spec.centre_of(0, iy).y - position.y, half);
             let dy2 = dy * dy;
             let row = iy * spec.nx;
             let cells = &mut states[row + x0..=row + x1];
@@ -223,6 +307,25 @@ impl Sensor for DiscSensor {
 pub struct LosSensor {
     /// Vision radius r, metres.
     pub radius: f64,
+    /// Which cells of the disc are in reach (then each needs a clear line to its centre).
+    pub rule: SensingRule,
+}
+
+impl LosSensor {
+    /// Line of sight within `radius` metres, with the centre rule.
+    pub fn new(radius: f64) -> LosSensor {
+        LosSensor {
+            radius,
+            rule: SensingRule::Centre,
+        }
+    }
+
+    fn disc(&self) -> DiscSensor {
+        DiscSensor {
+            radius: self.radius,
+            rule: self.rule,
+        }
+    }
 }
 
 impl Sensor for LosSensor {
@@ -234,12 +337,7 @@ impl Sensor for LosSensor {
         cells: &mut Vec<u32>,
     ) -> bool {
         let map = match truth {
-            Truth::KnownBorder => {
-                return DiscSensor {
-                    radius: self.radius,
-                }
-                .footprint(truth, spec, position, cells)
-            }
+            Truth::KnownBorder => return self.disc().footprint(truth, spec, position, cells),
             Truth::Map(map) if map.spec() == spec => map,
             Truth::Map(_) => return true, // nothing to see on another grid (as in `sense`)
         };
@@ -253,7 +351,7 @@ impl Sensor for LosSensor {
                 || iy >= ny
                 || truth_states[(iy * nx + ix) as usize] == state::OBSTACLE
         };
-        for_disc_cells(spec, position, self.radius, |ix, iy| {
+        for_disc_cells(spec, position, self.radius, self.rule, |ix, iy| {
             let to = Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5);
             if segment_clear(from, to, false, &blocked) {
                 cells.push((iy * spec.nx + ix) as u32);
@@ -264,21 +362,17 @@ impl Sensor for LosSensor {
 
     fn sense(&self, truth: &Truth, grid: &mut GridMap, position: Vec2, seen: &mut Seen) {
         let map = match truth {
-            Truth::KnownBorder => {
-                return DiscSensor {
-                    radius: self.radius,
-                }
-                .sense(truth, grid, position, seen)
-            }
+            Truth::KnownBorder => return self.disc().sense(truth, grid, position, seen),
             Truth::Map(map) => map,
         };
-        let r = self.radius;
+        let (r, rule) = (self.radius, self.rule);
         let r2 = r * r * (1.0 + EPS_SENSE);
         let spec = *grid.spec();
         if map.spec() != &spec {
             return; // World::new refuses such a truth; nothing to see on another grid.
         }
-        let reach = Vec2::new(r, r) * (1.0 + 1e-9);
+        let half = 0.5 * spec.resolution;
+        let reach = Vec2::repeat(rule.reach(r, half)) * (1.0 + 1e-9);
         let Some(((x0, x1), (y0, y1))) = spec.cell_range(position - reach, position + reach) else {
             return;
         };
@@ -294,11 +388,11 @@ impl Sensor for LosSensor {
         };
         let states = grid.states_mut();
         for iy in y0..=y1 {
-            let dy = spec.centre_of(0, iy).y - position.y;
+            let dy = rule.axis(spec.centre_of(0, iy).y - position.y, half);
             let dy2 = dy * dy;
             for ix in x0..=x1 {
                 // The same products as the disc sensor's, so the same cells are in reach.
-                let dx = spec.centre_of(ix, 0).x - position.x;
+                let dx = rule.axis(spec.centre_of(ix, 0).x - position.x, half);
                 let c = iy * spec.nx + ix;
                 let s = states[c];
                 if dx * dx + dy2 <= r2

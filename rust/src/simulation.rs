@@ -634,10 +634,10 @@ impl Clock {
 
 /// The scenario's sensor ([`Scenario::sensor_kind`]) with its vision radius.
 fn default_sensor(scenario: &Scenario) -> Box<dyn Sensor> {
-    let radius = scenario.vision_radius;
+    let (radius, rule) = (scenario.vision_radius, scenario.sensing_rule);
     match scenario.sensor_kind() {
-        SensorKind::Disc => Box::new(DiscSensor { radius }),
-        SensorKind::LineOfSight => Box::new(LosSensor { radius }),
+        SensorKind::Disc => Box::new(DiscSensor { radius, rule }),
+        SensorKind::LineOfSight => Box::new(LosSensor { radius, rule }),
     }
 }
 

@@ -371,7 +371,7 @@ impl World {
                 format!("must be finite and >= 0, got {radius}"),
             ));
         }
-        let sensor = DiscSensor { radius };
+        let sensor = DiscSensor::new(radius);
         self.seen.clear();
         for &p in points {
             sensor.sense(&self.truth, &mut self.belief, p, &mut self.seen);

@@ -25,7 +25,7 @@ proptest! {
         let mut free_before = grid.count_states().free;
         for (u, v, r) in reveals {
             revealed.clear();
-            DiscSensor { radius: r }.reveal(&mut grid, Vec2::new(u * width, v * height), &mut revealed);
+            DiscSensor::new(r).reveal(&mut grid, Vec2::new(u * width, v * height), &mut revealed);
             frontier.update(&mut grid, &revealed);
             let mut fresh = grid.clone();
             let full = Frontier::scan(&mut fresh, nb);
@@ -58,7 +58,7 @@ proptest! {
         let mut revealed = Vec::new();
         for (u, v, r) in reveals {
             revealed.clear();
-            DiscSensor { radius: r }.reveal(&mut grid, Vec2::new(u * side, v * side), &mut revealed);
+            DiscSensor::new(r).reveal(&mut grid, Vec2::new(u * side, v * side), &mut revealed);
             let before: std::collections::BTreeSet<u32> = frontier.cells().iter().copied().collect();
             let made = std::cell::Cell::new(0usize);
             frontier.update_with(&mut grid, &revealed, &mut payload, &|c| {

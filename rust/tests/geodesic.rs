@@ -29,9 +29,7 @@ fn paper_world(scenario: &Scenario) -> World {
             max_iterations: scenario.max_iterations,
             stall_iterations: scenario.stall_iterations,
         },
-        &DiscSensor {
-            radius: scenario.vision_radius,
-        },
+        &DiscSensor::new(scenario.vision_radius),
     )
     .unwrap()
 }
@@ -213,7 +211,7 @@ fn run_walled(
 ) -> Simulation {
     let mut scenario = walled_scenario(truth, robots, 2.0);
     scenario.controller.robot_radius = robot_radius;
-    let sensor = discoverage::LosSensor { radius: 2.0 };
+    let sensor = discoverage::LosSensor::new(2.0);
     let spec = *truth.spec();
     let belief = GridMap::from_states(spec, vec![state::UNKNOWN; spec.len()]).unwrap();
     let world = World::new(

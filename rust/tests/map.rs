@@ -248,9 +248,7 @@ fn a_map_of_the_paper_region_runs_the_paper_run_to_the_last_digit() {
     let map = OccupancyMap::from_region(&region, scenario.resolution).unwrap();
     let starts: Vec<Vec2> = scenario.robots.iter().map(|r| r.position).collect();
     let w = map.world_maps(&starts, Neighbourhood::Four).unwrap();
-    let sensor = DiscSensor {
-        radius: scenario.vision_radius,
-    };
+    let sensor = DiscSensor::new(scenario.vision_radius);
     let world = World::new(
         w.truth,
         w.belief,

@@ -7,7 +7,7 @@ use discoverage::grid::{state, GridMap, GridSpec};
 use discoverage::random::SplitMix64;
 use discoverage::scenario::PAPER_REGION;
 use discoverage::sensing::{segment_clear, walk_segment};
-use discoverage::{DiscSensor, LosSensor, Seen, Sensor, Truth, Vec2};
+use discoverage::{DiscSensor, LosSensor, Seen, SensingRule, Sensor, Truth, Vec2};
 use proptest::prelude::*;
 
 /// Senses once from `p` with `sensor` on a fresh copy of `belief`.
@@ -46,8 +46,8 @@ fn line_of_sight_equals_the_disc_on_an_open_map() {
     let mut compared = 0;
     for p in positions(&spec, &mut rng, 200) {
         for radius in [0.3, 1.0, 2.0, 3.7] {
-            let (a, sa) = sense(&DiscSensor { radius }, &truth, &belief, p);
-            let (b, sb) = sense(&LosSensor { radius }, &truth, &belief, p);
+            let (a, sa) = sense(&DiscSensor::new(radius), &truth, &belief, p);
+            let (b, sb) = sense(&LosSensor::new(radius), &truth, &belief, p);
             assert_eq!(a.states(), b.states(), "at {p} radius {radius}");
             assert_eq!(sa, sb, "at {p} radius {radius}");
             compared += sa.free.len();
@@ -68,8 +68,8 @@ fn line_of_sight_equals_the_disc_with_the_papers_known_border() {
         if !region.contains(p) {
             continue;
         }
-        let (a, sa) = sense(&DiscSensor { radius: 2.0 }, &Truth::KnownBorder, &belief, p);
-        let (b, sb) = sense(&LosSensor { radius: 2.0 }, &Truth::KnownBorder, &belief, p);
+        let (a, sa) = sense(&DiscSensor::new(2.0), &Truth::KnownBorder, &belief, p);
+        let (b, sb) = sense(&LosSensor::new(2.0), &Truth::KnownBorder, &belief, p);
         assert_eq!(a.states(), b.states());
         assert_eq!(sa, sb);
         compared += 1;
@@ -120,8 +120,8 @@ fn line_of_sight_never_sees_through_a_wall() {
         let belief = GridMap::from_states(spec, vec![state::UNKNOWN; spec.len()]).unwrap();
         let disc_truth = Truth::Map(truth.clone());
         for p in positions(&spec, &mut rng, 8) {
-            let (b, seen) = sense(&LosSensor { radius: 6.0 }, &disc_truth, &belief, p);
-            let (d, _) = sense(&DiscSensor { radius: 6.0 }, &disc_truth, &belief, p);
+            let (b, seen) = sense(&LosSensor::new(6.0), &disc_truth, &belief, p);
+            let (d, _) = sense(&DiscSensor::new(6.0), &disc_truth, &belief, p);
             for c in 0..spec.len() {
                 let seen_here = b.state(c) != state::UNKNOWN;
                 let in_disc = d.state(c) != state::UNKNOWN;
@@ -292,4 +292,34 @@ proptest! {
         prop_assert_eq!(corners, k);
         prop_assert_eq!(cells, k + 1);
     }
+}
+
+#[test]
+fn the_sensing_rule_decides_which_cells_of_the_disc_are_seen() {
+    // A robot at a cell centre of 1 m cells, r = 1 m: its cell and the four neighbours have
+    // their centres within r; only its own cell lies whole inside; its 3 x 3 block touches.
+    let spec = GridSpec::new(Vec2::zeros(), 1.0, 9, 9).unwrap();
+    let p = Vec2::new(4.5, 4.5);
+    let count = |rule: SensingRule| {
+        let mut cells = Vec::new();
+        DiscSensor { radius: 1.0, rule }.footprint(&Truth::KnownBorder, &spec, p, &mut cells);
+        let mut grid = GridMap::from_states(spec, vec![state::UNKNOWN; 81]).unwrap();
+        let mut seen = Seen::default();
+        DiscSensor { radius: 1.0, rule }.sense(&Truth::KnownBorder, &mut grid, p, &mut seen);
+        assert_eq!(
+            seen.free.len(),
+            cells.len(),
+            "{rule:?}: sense and footprint agree"
+        );
+        cells.len()
+    };
+    assert_eq!(count(SensingRule::Centre), 5);
+    assert_eq!(count(SensingRule::CellInside), 1);
+    assert_eq!(count(SensingRule::CellTouches), 9);
+    // The names round-trip; a wrong one names the key.
+    for rule in SensingRule::ALL {
+        assert_eq!(SensingRule::from_name(rule.name()).unwrap(), rule);
+    }
+    let e = SensingRule::from_name("inside").unwrap_err().to_string();
+    assert!(e.contains("sensing_rule"), "{e}");
 }

@@ -38,7 +38,7 @@ fn world(sensor: &dyn Sensor, at: Vec2) -> World {
 
 #[test]
 fn sensing_marks_the_truths_obstacles_and_keeps_them_out_of_the_frontier() {
-    let sensor = DiscSensor { radius: 1.5 };
+    let sensor = DiscSensor::new(1.5);
     let w = world(&sensor, Vec2::new(4.5, 3.5));
     let states = w.belief().states();
     // Within 1.5 m of (4.5, 3.5): columns 3..=5 of rows 2..=4 (9 cells, the corners at
@@ -76,7 +76,7 @@ fn sensing_marks_the_truths_obstacles_and_keeps_them_out_of_the_frontier() {
 
 #[test]
 fn a_world_is_complete_when_every_free_cell_is_known() {
-    let sensor = DiscSensor { radius: 20.0 };
+    let sensor = DiscSensor::new(20.0);
     let w = world(&sensor, Vec2::new(1.5, 1.5));
     assert_eq!(w.end_reason(), Some(EndReason::Complete));
     assert_eq!(w.explored_fraction(), 1.0);
@@ -86,7 +86,7 @@ fn a_world_is_complete_when_every_free_cell_is_known() {
 
 #[test]
 fn advance_moves_senses_and_records() {
-    let sensor = DiscSensor { radius: 0.6 };
+    let sensor = DiscSensor::new(0.6);
     let mut w = world(&sensor, Vec2::new(0.5, 9.5));
     for k in 1..=9 {
         let p = Vec2::new(0.5 + k as f64, 9.5);
@@ -117,7 +117,7 @@ fn a_truth_of_another_shape_is_an_error() {
             max_iterations: 10,
             stall_iterations: 1,
         },
-        &DiscSensor { radius: 1.0 },
+        &DiscSensor::new(1.0),
     )
     .unwrap_err();
     assert!(e.to_string().contains("truth"), "{e}");
@@ -128,7 +128,7 @@ fn a_simulation_runs_on_a_world_of_the_callers() {
     let mut s = discoverage::Scenario::preset("paper-fig7").unwrap();
     s.region = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
     s.density = Density::Uniform;
-    let sensor = DiscSensor { radius: 2.0 };
+    let sensor = DiscSensor::new(2.0);
     let w = world(&sensor, Vec2::new(8.5, 8.5));
     let mut sim =
         discoverage::Simulation::with_world(&s, w, discoverage::Parts::default()).unwrap();
@@ -164,7 +164,7 @@ fn a_seen_cell_takes_free_or_obstacle_and_is_recorded_once() {
 #[test]
 fn each_robot_counts_the_cells_it_saw_and_overlap_is_their_sum_over_the_union_minus_one() {
     let (truth, belief) = walled();
-    let sensor = DiscSensor { radius: 1.0 };
+    let sensor = DiscSensor::new(1.0);
     // Two robots one metre apart on the row y = 8.5: discs of 5 cells (the centre and its
     // four neighbours), sharing the two cells between them.
     let mut w = World::new(
@@ -204,7 +204,7 @@ fn each_robot_counts_the_cells_it_saw_and_overlap_is_their_sum_over_the_union_mi
 
 #[test]
 fn a_world_without_tracking_has_no_overlap_figures() {
-    let sensor = DiscSensor { radius: 1.0 };
+    let sensor = DiscSensor::new(1.0);
     let s = world(&sensor, Vec2::new(1.5, 8.5)).summary(0.0);
     assert_eq!(
         (s.seen_by_robot, s.seen_cells, s.overlap),
@@ -215,7 +215,7 @@ fn a_world_without_tracking_has_no_overlap_figures() {
 
 #[test]
 fn prior_reveals_are_recorded_with_their_iteration_free_cells_then_walls() {
-    let sensor = DiscSensor { radius: 0.4 };
+    let sensor = DiscSensor::new(0.4);
     let mut w = world(&sensor, Vec2::new(0.5, 0.5));
     assert!(w.history().revealed.is_empty());
     // Within 1 m of (5.5, 7.5): the free cell (5, 7), its free neighbours (4, 7), (6, 7),

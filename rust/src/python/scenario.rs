@@ -336,6 +336,11 @@ impl PyScenario {
     fn paths(&self) -> &'static str {
         self.inner.paths.name()
     }
+    /// Which cells the vision disc covers: "centre", "cell_inside" or "cell_touches".
+    #[getter]
+    fn sensing_rule(&self) -> &'static str {
+        self.inner.sensing_rule.name()
+    }
     /// The shift of the cell lattice against the region, (x, y) fractions of a cell.
     #[getter]
     fn grid_offset(&self) -> (f64, f64) {

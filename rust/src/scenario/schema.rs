@@ -354,6 +354,9 @@ struct ScenarioFile {
     /// Written where it is not [0, 0].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     grid_offset: Option<[f64; 2]>,
+    /// Written where it is not the centre rule.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sensing_rule: Option<String>,
     /// Replaces every robot's heading (never written: the robots carry theirs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     headings: Option<Vec<f64>>,
@@ -483,6 +486,10 @@ impl ScenarioFile {
             planner_params: self.planner_params.params(),
             record_overlap: self.record_overlap,
             grid_offset: self.grid_offset.unwrap_or([0.0, 0.0]),
+            sensing_rule: match self.sensing_rule.as_deref() {
+                Some(name) => crate::sensing::SensingRule::from_name(name)?,
+                None => crate::sensing::SensingRule::Centre,
+            },
         })
     }
 
@@ -525,6 +532,8 @@ impl ScenarioFile {
             planner: s.planner.name().to_string(),
             record_overlap: s.record_overlap,
             grid_offset: (s.grid_offset != [0.0, 0.0]).then_some(s.grid_offset),
+            sensing_rule: (s.sensing_rule != crate::sensing::SensingRule::Centre)
+                .then(|| s.sensing_rule.name().to_string()),
             planner_params: PlannerParamsFile::of(&s.planner_params),
             headings: None,
             density: DensityFile(density),
@@ -1135,6 +1144,7 @@ fn is_top_level_key(field: &str) -> bool {
             "region",
             "record_overlap",
             "grid_offset",
+            "sensing_rule",
         ]
         .contains(&field)
 }

@@ -1,12 +1,13 @@
-//! The Fig. 7 run over sub-cell shifts of the cell lattice (`grid_offset`), and with the
-//! cells at exactly the vision radius left out: how much the paper's open grid choices move
-//! the iterations to 98 % and 100 % explored (`docs/reproduction.md`).
+//! The Fig. 7 run over sub-cell shifts of the cell lattice (`grid_offset`), with the cells
+//! at exactly the vision radius left out, and with each sensing rule (`sensing_rule`): how
+//! much the paper's open grid choices move the iterations to 98 % and 100 % explored
+//! (`docs/reproduction.md`).
 //!
 //! ```sh
-//! cargo run --release --example grid_offsets
+//! cargo run --release --example fidelity
 //! ```
 
-use discoverage::{Scenario, Simulation};
+use discoverage::{Scenario, SensingRule, Simulation};
 
 fn levels(s: &Scenario) -> (Option<usize>, Option<usize>) {
     let mut sim = Simulation::new(s).expect("a valid scenario");
@@ -58,4 +59,16 @@ fn main() {
         show(c),
         show(d)
     );
+    // The sensing rule: which cells of the disc count as seen.
+    for rule in SensingRule::ALL {
+        let mut s = paper.clone();
+        s.sensing_rule = rule;
+        let (a, b) = levels(&s);
+        println!(
+            "sensing rule {}: 98 % at {}, 100 % at {}",
+            rule.name(),
+            show(a),
+            show(b)
+        );
+    }
 }
