@@ -757,14 +757,14 @@ CHOICES: list[tuple[str, str, dict[str, Any]]] = [
     ("4-neighbourhood", "frontier rule with 4 neighbours instead of 8", {"neighbourhood": 4}),
     ("free motion", "no cut at the own Voronoi cell's border", {"stay_in_cell": False}),
     (
-        "sensing r = 1.8",
-        "a cell needs to lie deeper in the disc (r - half a cell)",
-        {"vision_radius": 1.8},
+        "sensing: whole cell inside",
+        "a cell is seen when all of it lies within r (the authors' later tool)",
+        {"sensing_rule": "cell_inside"},
     ),
     (
-        "sensing r = 2.2",
-        "a cell counts when it touches the disc (about r + half a cell)",
-        {"vision_radius": 2.2},
+        "sensing: cell touches",
+        "a cell is seen when any part of it lies within r",
+        {"sensing_rule": "cell_touches"},
     ),
 ]
 
