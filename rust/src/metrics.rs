@@ -158,12 +158,16 @@ fn touches_obstacle(
     false
 }
 
-/// Pairs of robots closer than `contact` metres (or coinciding): for robots of radius r,
+/// Pairs of robots closer than `contact` metres, less a relative 1e-9 (or coinciding): for
+/// robots of radius r,
 /// `contact` is `2 r`, and never less than the partition's least separation
 /// ([`crate::partition::contact_distance`]). `min_distance` is the smallest pairwise
 /// distance, already known: nothing is counted, at no cost, when it rules every pair out.
 pub fn robot_contacts(positions: &[Vec2], contact: f64, min_distance: f64) -> usize {
-    let touching = |d: f64| d < contact || d == 0.0;
+    // Less a relative 1e-9: the motion law holds robots at exactly the gap, which rounding
+    // can put a few ulps inside it.
+    let limit = contact * (1.0 - 1e-9);
+    let touching = |d: f64| d < limit || d == 0.0;
     if !touching(min_distance) {
         return 0;
     }
@@ -256,5 +260,10 @@ mod tests {
         assert_eq!(robot_contacts(&p, 0.0, min), 0);
         let same = [Vec2::new(1.0, 1.0), Vec2::new(1.0, 1.0)];
         assert_eq!(robot_contacts(&same, 0.0, 0.0), 1);
+        // Held at the gap, a few ulps inside it by rounding: not touching.
+        let held = [Vec2::new(0.0, 0.0), Vec2::new(5e-5 * (1.0 - 1e-15), 0.0)];
+        let min = crate::world::min_pairwise_distance(&held);
+        assert_eq!(robot_contacts(&held, 5e-5, min), 0);
+        assert_eq!(robot_contacts(&held, 5e-5 * (1.0 + 1e-6), min), 1);
     }
 }

@@ -1227,7 +1227,8 @@ impl GeodesicPartition {
                 // Past a neighbour that does not see it, the robot may come nearer to a
                 // robot that is no Voronoi neighbour: every robot whose bisector the step
                 // can reach.
-                let reach = 2.0 * (rho + step.norm());
+                // From where the step starts (a slide starts away from p).
+                let reach = 2.0 * (rho + (from - p).norm() + step.norm());
                 let mut near = Vec::new();
                 index.for_each_within(p, reach, |j, q| {
                     if j != i && q != p {
@@ -1251,7 +1252,7 @@ impl GeodesicPartition {
             // Out of their cells, robots still keep off each other: the bisector, shrunk by
             // the gap, of every robot the step can reach bounds it (as in the convex cut).
             let gap = super::robot_gap(inner.region(), limits);
-            let reach = 2.0 * (gap + step.norm());
+            let reach = 2.0 * (gap + (from - p).norm() + step.norm());
             index.for_each_within(p, reach, |j, q| {
                 if j != i && q != p {
                     limit(HalfPlane::bisector(p, q).shrunk(gap));
