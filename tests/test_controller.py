@@ -393,3 +393,33 @@ def test_frontier_of_a_large_grid_is_every_unknown_cell_next_to_a_free_one() -> 
         iy, ix = np.nonzero(unknown & near[1:-1, 1:-1])
         expected = np.column_stack([(ix + 0.5) * 0.1, (iy + 0.5) * 0.1])
         np.testing.assert_array_equal(d.frontier, expected)
+
+
+@pytest.mark.parametrize(
+    ("keys", "name", "got"),
+    [
+        ({"theta": "0.5"}, "theta", "'0.5' (str)"),
+        ({"speed": None}, "speed", "None (NoneType)"),
+        ({"robot_radius": True}, "robot_radius", "True"),
+        ({"heading_mode": 3}, "heading_mode", "3 (int)"),
+        ({"stay_in_cell": "yes"}, "stay_in_cell", "'yes' (str)"),
+        ({"cells": 1.0}, "cells", "1.0 (float)"),
+    ],
+)
+def test_controller_arguments_of_the_wrong_type_name_the_argument_and_what_it_got(
+    keys: dict[str, object], name: str, got: str
+) -> None:
+    with pytest.raises(dc.ParameterError, match=name) as e:
+        dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], **keys)  # type: ignore[arg-type]
+    assert e.value.parameter == name and got in str(e.value)
+
+
+def test_controller_arguments_left_as_none_take_their_defaults() -> None:
+    c = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], heading_mode=None, cells=None)
+    assert (c.heading_mode, c.cells, c.paths, c.stay_in_cell) == (
+        "local",
+        "auto",
+        "freespace",
+        True,
+    )
+    assert dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], theta=np.float32(0.75)).theta == 0.75

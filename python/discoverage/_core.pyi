@@ -365,14 +365,14 @@ class Controller:
         theta: float = ...,
         sigma: float = ...,
         speed: float = ...,
-        heading_mode: _HeadingMode = ...,
+        heading_mode: _HeadingMode | None = None,
         neighbourhood: int = ...,
-        stay_in_cell: bool = ...,
+        stay_in_cell: bool | None = None,
         robot_radius: float = ...,
         free_threshold: int = 25,
         occupied_threshold: int = 65,
-        cells: Literal["auto", "convex", "geodesic"] = "auto",
-        paths: Literal["freespace", "known-free"] = "freespace",
+        cells: Literal["auto", "convex", "geodesic"] | None = None,
+        paths: Literal["freespace", "known-free"] | None = None,
     ) -> Controller: ...
     def decide(
         self,

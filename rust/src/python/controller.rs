@@ -58,35 +58,54 @@ pub(crate) struct PyDecision {
 impl PyController {
     #[new]
     // The decision parameters default to the scenario's defaults, from their one home.
-    #[pyo3(signature = (region, *, density=None, theta=ControllerParams::default().theta,
-        sigma=ControllerParams::default().sigma, speed=ControllerParams::default().speed,
-        heading_mode=ControllerParams::default().heading_mode.name(),
+    #[pyo3(signature = (region, *, density=None,
+        theta=Real::from(ControllerParams::default().theta),
+        sigma=Real::from(ControllerParams::default().sigma),
+        speed=Real::from(ControllerParams::default().speed),
+        heading_mode=None,
         neighbourhood=Whole::from(i64::from(Neighbourhood::default().size())),
-        stay_in_cell=ControllerParams::default().stay_in_cell,
-        robot_radius=ControllerParams::default().robot_radius,
+        stay_in_cell=None,
+        robot_radius=Real::from(ControllerParams::default().robot_radius),
         free_threshold=Whole::from(25), occupied_threshold=Whole::from(65),
-        cells=CellModel::default().name(), paths=PathModel::default().name()),
+        cells=None, paths=None),
         // The thresholds' defaults, shown (a default of a Rust type shows as `...`).
         text_signature = "(region, *, density=None, theta=..., sigma=..., speed=..., \
-            heading_mode=..., neighbourhood=..., stay_in_cell=..., robot_radius=..., \
-            free_threshold=25, occupied_threshold=65, cells='auto', paths='freespace')")]
+            heading_mode=None, neighbourhood=..., stay_in_cell=None, robot_radius=..., \
+            free_threshold=25, occupied_threshold=65, cells=None, paths=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         region: Bound<'_, PyAny>,
         density: Option<Bound<'_, PyAny>>,
-        theta: f64,
-        sigma: f64,
-        speed: f64,
-        heading_mode: &str,
+        theta: Real,
+        sigma: Real,
+        speed: Real,
+        heading_mode: Option<Bound<'_, PyAny>>,
         neighbourhood: Whole,
-        stay_in_cell: bool,
-        robot_radius: f64,
+        stay_in_cell: Option<Bound<'_, PyAny>>,
+        robot_radius: Real,
         free_threshold: Whole,
         occupied_threshold: Whole,
-        cells: &str,
-        paths: &str,
+        cells: Option<Bound<'_, PyAny>>,
+        paths: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        // Wrong types are ParameterErrors naming the argument, as for scenario keys.
+        let (theta, sigma, speed) = (
+            theta.get(py, "theta")?,
+            sigma.get(py, "sigma")?,
+            speed.get(py, "speed")?,
+        );
+        let robot_radius = robot_radius.get(py, "robot_radius")?;
+        // None (or left out) takes the default, as for scenario keys.
+        let text = |o: Option<Bound<'_, PyAny>>, name: &str, default: &str| -> PyResult<String> {
+            o.map_or_else(|| Ok(default.to_string()), |o| text_arg(&o, name))
+        };
+        let defaults = ControllerParams::default();
+        let heading_mode = text(heading_mode, "heading_mode", defaults.heading_mode.name())?;
+        let stay_in_cell =
+            stay_in_cell.map_or(Ok(defaults.stay_in_cell), |o| flag_arg(&o, "stay_in_cell"))?;
+        let cells = text(cells, "cells", CellModel::default().name())?;
+        let paths = text(paths, "paths", PathModel::default().name())?;
         let region = region_from_py(&region)?;
         let thresholds = OccupancyThresholds::new(
             free_threshold.i64(py, "free_threshold")?,
@@ -97,13 +116,13 @@ impl PyController {
             theta,
             sigma,
             speed,
-            heading_mode: HeadingMode::from_name(heading_mode).or_raise(py)?,
+            heading_mode: HeadingMode::from_name(&heading_mode).or_raise(py)?,
             stay_in_cell,
             robot_radius,
         };
         let density = density_from_py(density.as_ref())?;
-        let cells = CellModel::from_name(cells).or_raise(py)?;
-        let paths = PathModel::from_name(paths).or_raise(py)?;
+        let cells = CellModel::from_name(&cells).or_raise(py)?;
+        let paths = PathModel::from_name(&paths).or_raise(py)?;
         Ok(PyController {
             inner: Controller::new(region, density, params)
                 .or_raise(py)?

@@ -107,6 +107,85 @@ pub(crate) fn param_error(py: Python<'_>, name: &str, reason: impl Into<String>)
     to_pyerr(py, Error::param(name, reason))
 }
 
+/// A real-number argument as Python gave it: an int or a float (numpy's too), not a bool;
+/// anything else is kept as its repr, so that [`Real::get`] raises a `ParameterError`
+/// naming the parameter and saying what it got (the rule of scenario keys), not pyo3's
+/// nameless `TypeError`.
+#[derive(Clone, Debug)]
+pub(crate) struct Real(std::result::Result<f64, String>);
+
+impl From<f64> for Real {
+    fn from(value: f64) -> Self {
+        Real(Ok(value))
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Real {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        use pyo3::types::PyBool;
+        if obj.is_instance_of::<PyBool>() {
+            return Ok(Real(Err(obj.repr()?.to_string())));
+        }
+        let number = obj.hasattr("__float__")? && !obj.hasattr("encode")?;
+        match number.then(|| obj.extract::<f64>()) {
+            Some(Ok(v)) => Ok(Real(Ok(v))),
+            _ => Ok(Real(Err(format!(
+                "{} ({})",
+                obj.repr()?,
+                obj.get_type().name()?
+            )))),
+        }
+    }
+}
+
+impl Real {
+    /// The value, or a `ParameterError` naming `name` for a value that is not a number.
+    pub(crate) fn get(&self, py: Python<'_>, name: &str) -> PyResult<f64> {
+        self.0
+            .clone()
+            .map_err(|got| param_error(py, name, format!("must be a number, got {got}")))
+    }
+}
+
+/// A bool argument (a Python bool or numpy's), or a `ParameterError` naming `name`.
+pub(crate) fn flag_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    let py = obj.py();
+    let is_bool = obj.is_instance_of::<pyo3::types::PyBool>() || obj.get_type().name()? == "bool_";
+    match is_bool.then(|| obj.is_truthy()) {
+        Some(Ok(b)) => Ok(b),
+        _ => Err(param_error(
+            py,
+            name,
+            format!(
+                "must be true or false, got {} ({})",
+                obj.repr()?,
+                obj.get_type().name()?
+            ),
+        )),
+    }
+}
+
+/// A string argument, or a `ParameterError` naming `name`.
+pub(crate) fn text_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    obj.extract::<String>().map_err(|_| {
+        let got = obj
+            .repr()
+            .map(|r| {
+                format!(
+                    "{r} ({})",
+                    obj.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                )
+            })
+            .unwrap_or_else(|_| "?".into());
+        param_error(obj.py(), name, format!("must be a string, got {got}"))
+    })
+}
+
 /// A whole-number argument as Python gave it, of any size: a pyo3 argument type that takes
 /// every Python int (and whatever has `__index__`), so that a value beyond 64 bits is a
 /// `ParameterError` naming the parameter ([`Whole::non_negative`], [`Whole::i64`]) instead
