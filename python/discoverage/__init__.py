@@ -35,6 +35,7 @@ from discoverage.comparison import CompareResult, compare
 from discoverage.errors import (
     DiscoverageError,
     DiscoverageIOError,
+    ExecutorError,
     InputError,
     InternalError,
     ParameterError,
@@ -57,6 +58,7 @@ __all__ = [
     "Controller",
     "DiscoverageError",
     "DiscoverageIOError",
+    "ExecutorError",
     "InputError",
     "InternalError",
     "Map",

@@ -55,7 +55,7 @@ import numpy as np
 
 from discoverage import _core, checks
 from discoverage.atomic import recover, refuse_overwrite, write_outputs
-from discoverage.errors import DiscoverageError, DiscoverageIOError, InputError
+from discoverage.errors import DiscoverageError, DiscoverageIOError, ExecutorError, InputError
 
 __all__ = [
     "CHUNKS",
@@ -103,12 +103,6 @@ MIN_CHUNK = 250
 MAX_CHUNK = 500
 #: Seconds to wait for the first worker of a Dask cluster before giving up.
 WORKER_WAIT = 120.0
-
-
-class ExecutorError(DiscoverageError):
-    """The executor could not run the chunks: the scheduler cannot be reached, a worker
-    lacks discoverage or has another version than this process, or a worker died. The
-    chunks finished before are saved (with ``out``): a resume runs the rest."""
 
 
 @dataclass

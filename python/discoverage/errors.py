@@ -15,6 +15,7 @@ from __future__ import annotations
 __all__ = [
     "DiscoverageError",
     "DiscoverageIOError",
+    "ExecutorError",
     "InputError",
     "InternalError",
     "ParameterError",
@@ -62,3 +63,10 @@ class DiscoverageIOError(DiscoverageError, OSError):
 
 class InternalError(DiscoverageError):
     """A bug in discoverage (a Rust panic caught at the boundary). Please report it."""
+
+
+class ExecutorError(DiscoverageError):
+    """The executor of a sweep or comparison could not run the chunks: the scheduler cannot
+    be reached, a worker lacks discoverage or has another version than this process, or a
+    worker died. The chunks finished before are saved (with ``out``): a resume runs the
+    rest (``docs/sweeps.md``)."""
