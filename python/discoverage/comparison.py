@@ -19,8 +19,6 @@ thread count.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
@@ -33,7 +31,7 @@ from typing import Any, Callable, Union
 
 import numpy as np
 
-from discoverage import _core, checks
+from discoverage import _core, checks, distributed
 from discoverage.atomic import refuse_overwrite, write_outputs
 from discoverage.errors import InputError, ParameterError
 from discoverage.planning import apply_output, view_of
@@ -126,7 +124,7 @@ class CompareResult:
         rows = {"runs": self.runs, "robots": self.robots, "summary": self.summary}.get(table)
         if rows is None:
             raise InputError(f"table: must be 'runs', 'robots' or 'summary', got {table!r}")
-        return _csv(rows)
+        return distributed.table_csv(rows)  # the sweeps' CSV: one format
 
     def report(self, command: str | None = None, figures: Mapping[str, str] | None = None) -> str:
         """``report.md``: what was run, the summary tables (T90 / T99 by team size, path
@@ -329,8 +327,6 @@ def compare(
         native = [j for j, (_, _, spec) in enumerate(jobs) if isinstance(spec, str)]
         chunk = 64  # results are reduced to rows chunk by chunk: memory stays flat
         if executor is not None and native:
-            from discoverage import distributed
-
             chunked = distributed.run_chunked(
                 [(j, jobs[j][1]) for j in native],
                 record,
@@ -564,30 +560,6 @@ def _summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------------------------
 
 
-def _cell(v: Any) -> str:
-    if isinstance(v, np.generic):
-        v = v.item()
-    if v is None:
-        return ""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ""
-    return str(v)
-
-
-def _csv(rows: list[dict[str, Any]]) -> str:
-    cols: list[str] = []
-    for row in rows:
-        cols.extend(c for c in row if c not in cols)
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for row in rows:
-        w.writerow([_cell(row.get(c)) for c in cols])
-    return buf.getvalue()
-
-
 def write(
     table: CompareResult,
     out: str | os.PathLike[str],
@@ -631,9 +603,7 @@ def _parquet(rows: list[dict[str, Any]]) -> bytes | None:
 
     if importlib.util.find_spec("pyarrow") is None:
         return None
-    from discoverage.distributed import table_parquet
-
-    return table_parquet(rows)
+    return distributed.table_parquet(rows)
 
 
 def _fmt(v: Any, digits: int = 1) -> str:

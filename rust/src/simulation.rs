@@ -223,17 +223,7 @@ impl Simulation {
         let mut clock = Clock::start(self.profiling);
         let (owners, partition_time, ownership_time) = self.cells_and_owners(&mut clock);
         let world = &self.world;
-        let view = View {
-            belief: world.belief(),
-            frontier: world.frontier().cells(),
-            cache: Some(world.frontier_cache()),
-            owners: &owners,
-            positions: world.positions(),
-            headings: world.headings(),
-            density: world.density(),
-            partition: self.partition.as_ref(),
-            speed: self.speed,
-        };
+        let view = view_of(world, self.partition.as_ref(), self.speed, &owners);
         let mut actions = std::mem::take(&mut self.actions);
         let decide = std::time::Instant::now();
         let planned = self
@@ -286,17 +276,7 @@ impl Simulation {
     pub fn decide_with(&mut self, planner: &mut dyn Planner) -> Result<Vec<Action>> {
         let (owners, _, _) = self.cells_and_owners(&mut Clock::start(false));
         let world = &self.world;
-        let view = View {
-            belief: world.belief(),
-            frontier: world.frontier().cells(),
-            cache: Some(world.frontier_cache()),
-            owners: &owners,
-            positions: world.positions(),
-            headings: world.headings(),
-            density: world.density(),
-            partition: self.partition.as_ref(),
-            speed: self.speed,
-        };
+        let view = view_of(world, self.partition.as_ref(), self.speed, &owners);
         let mut actions = Vec::new();
         planner.plan(&view, &mut actions)?;
         motion::check_actions(&mut actions, world.positions().len())?;
@@ -598,6 +578,28 @@ impl Simulation {
     /// The summary figures of the run so far.
     pub fn summary(&self) -> Summary {
         self.world.summary(self.scenario.time_optimal_rate())
+    }
+}
+
+/// What a planner sees of `world`: its belief, frontier and robots, the cells of
+/// `partition` and the frontier cells' `owners` in it ([`Simulation::step`] and
+/// [`Simulation::decide_with`] give their planners the same view).
+fn view_of<'a>(
+    world: &'a World,
+    partition: &'a dyn Partition,
+    speed: f64,
+    owners: &'a [u32],
+) -> View<'a> {
+    View {
+        belief: world.belief(),
+        frontier: world.frontier().cells(),
+        cache: Some(world.frontier_cache()),
+        owners,
+        positions: world.positions(),
+        headings: world.headings(),
+        density: world.density(),
+        partition,
+        speed,
     }
 }
 
