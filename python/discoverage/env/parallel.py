@@ -17,12 +17,13 @@ from pettingzoo import ParallelEnv
 
 from discoverage._core import Scenario
 from discoverage.env._engine import Config, Engine, Maps, check_config, param_error
+from discoverage.env._render import RENDER_FPS, Rendering
 
 #: The environment's metadata (PettingZoo's keys).
 METADATA: dict[str, Any] = {
     "name": "discoverage_explore_v0",
     "render_modes": ["human", "rgb_array"],
-    "render_fps": 10,
+    "render_fps": RENDER_FPS,
     "is_parallelizable": True,
 }
 
@@ -106,7 +107,7 @@ def state_space(engine: Engine) -> spaces.Box:
     return spaces.Box(0, 3, engine.shape, np.uint8)
 
 
-class ExploreParallelEnv(ParallelEnv[str, dict[str, npt.NDArray[Any]], Any]):  # type: ignore[misc]
+class ExploreParallelEnv(Rendering, ParallelEnv[str, dict[str, npt.NDArray[Any]], Any]):  # type: ignore[misc]
     """The environment ``parallel_env`` makes."""
 
     metadata = METADATA
@@ -193,22 +194,6 @@ class ExploreParallelEnv(ParallelEnv[str, dict[str, npt.NDArray[Any]], Any]):  #
             raise param_error("state", "exists after reset()")
         return self.engine.sim.states
 
-    def render(self) -> npt.NDArray[np.uint8] | None:
-        if self.render_mode is None or self.engine.sim is None:
-            return None
-        image = self.engine.render()
-        if self.render_mode == "rgb_array":
-            return image
-        self._figure = _show(self._figure, image)
-        return None
-
-    def close(self) -> None:
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._figure[0])
-            self._figure = None
-
     def _observations(self) -> dict[str, dict[str, npt.NDArray[Any]]]:
         last = self.engine.last
         maps, poses, mates = last["maps"], last["poses"], last["teammates"]
@@ -235,32 +220,3 @@ def _copy(space: spaces.Space[Any]) -> spaces.Space[Any]:
     import copy
 
     return copy.deepcopy(space)
-
-
-def _show(figure: Any, image: npt.NDArray[np.uint8]) -> Any:
-    """Draws `image` in a matplotlib window (``discoverage[plot]``), created at the first
-    call; on a backend without windows (Agg) the figure is drawn and not shown."""
-    try:
-        import matplotlib
-        import matplotlib.pyplot as plt
-    except ImportError as e:  # pragma: no cover - the test extra has matplotlib
-        raise param_error(
-            "render_mode", "'human' draws with matplotlib: pip install 'discoverage[plot]'"
-        ) from e
-    if figure is None:
-        fig, ax = plt.subplots()
-        ax.set_axis_off()
-        artist = ax.imshow(image)
-        figure = (fig, artist)
-        if matplotlib.get_backend().lower() not in _HEADLESS:
-            plt.show(block=False)
-    else:
-        figure[1].set_data(image)
-    figure[0].canvas.draw_idle()
-    if matplotlib.get_backend().lower() not in _HEADLESS:
-        plt.pause(1.0 / METADATA["render_fps"])
-    return figure
-
-
-#: Matplotlib backends that draw to files, never to a window.
-_HEADLESS = frozenset({"agg", "pdf", "ps", "svg", "cairo", "pgf", "template"})

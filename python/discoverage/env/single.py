@@ -13,10 +13,11 @@ from gymnasium import spaces
 
 from discoverage._core import Scenario
 from discoverage.env._engine import Engine, Maps, check_config, param_error
-from discoverage.env.parallel import METADATA, _show, observation_space, parallel_env
+from discoverage.env._render import Rendering
+from discoverage.env.parallel import METADATA, observation_space, parallel_env
 
 
-class ExploreEnv(gymnasium.Env[dict[str, Any], Any]):
+class ExploreEnv(Rendering, gymnasium.Env[dict[str, Any], Any]):
     """The whole team as one agent: the observation stacks every robot's (a leading axis
     of robots), the action is every robot's heading (``Box(-pi, pi, (n,))``, or with
     ``headings=K`` a ``MultiDiscrete``), the reward the sum of the robots' rewards.
@@ -103,22 +104,6 @@ class ExploreEnv(gymnasium.Env[dict[str, Any], Any]):
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, complete, truncated, self._info()
-
-    def render(self) -> npt.NDArray[np.uint8] | None:
-        if self.render_mode is None or self.engine.sim is None:
-            return None
-        image = self.engine.render()
-        if self.render_mode == "rgb_array":
-            return image
-        self._figure = _show(self._figure, image)
-        return None
-
-    def close(self) -> None:
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._figure[0])
-            self._figure = None
 
     def _observation(self) -> dict[str, npt.NDArray[Any]]:
         last = self.engine.last
