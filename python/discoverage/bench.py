@@ -1504,6 +1504,68 @@ def bench_viewer(grid: int, robots: int, loads: int, frames: int, seed: int = 1)
     return out
 
 
+def _run_fig7(s: Settings) -> dict[str, Any]:
+    _log("paper-fig7: engine and reference, interleaved")
+    return bench_paper_fig7(s.fig7_engine_runs, s.fig7_reference_runs)
+
+
+def _run_batch(s: Settings) -> dict[str, Any]:
+    _log(f"batch: {s.batch_runs} runs")
+    return bench_batch(s.batch_runs, s.batch_repeats, s.seed)
+
+
+#: What each section of SECTIONS runs, from the settings.
+_RUNNERS: dict[str, Callable[[Settings], Any]] = {
+    "fig7": _run_fig7,
+    "scaling": lambda s: bench_scaling(
+        s.scaling_grids,
+        s.scaling_robots,
+        s.explored_fraction,
+        s.scaling_rounds,
+        s.scaling_chunk,
+        s.warmup_iterations,
+        s.seed,
+    ),
+    "fixed-frontier": lambda s: bench_fixed_frontier(
+        s.fixed_grids,
+        s.fixed_robots,
+        s.fixed_blob_cells,
+        s.fixed_rounds,
+        s.fixed_chunk,
+        s.warmup_iterations,
+        s.seed,
+    ),
+    "partition": lambda s: bench_partition(
+        s.partition_counts, s.partition_repeats, s.scipy_repeats, s.scipy_max, s.seed
+    ),
+    "batch": _run_batch,
+    "memory": lambda s: bench_memory(s.memory_grids),
+    "walls": bench_walls,
+    "controller": lambda s: bench_controller(
+        s.controller_grid,
+        s.controller_geodesic_grid,
+        s.controller_robots,
+        s.controller_repeats,
+        s.controller_geodesic_repeats,
+        s.seed,
+    ),
+    "planners": lambda s: bench_planners(
+        s.planners_grid,
+        s.planners_robots,
+        s.explored_fraction,
+        s.planners_iterations,
+        s.warmup_iterations,
+        s.seed,
+    ),
+    "sweep": lambda s: bench_sweep(s.sweep_runs, s.sweep_workers, s.sweep_repeats, s.seed),
+    "env": bench_env,
+    "viewer": lambda s: bench_viewer(
+        s.viewer_grid, s.viewer_robots, s.viewer_loads, s.viewer_frames, s.seed
+    ),
+}
+assert set(_RUNNERS) == set(SECTIONS), "every section has its runner"
+
+
 def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> dict[str, Any]:
     """Runs the chosen sections with ``settings``; returns every raw number, by section."""
     results: dict[str, Any] = {}
@@ -1514,80 +1576,7 @@ def run_benchmarks(settings: Settings, sections: Sequence[str] = SECTIONS) -> di
             continue
         t0 = time.perf_counter()
         cpu0 = _cpu_seconds()
-        if section == "fig7":
-            _log("paper-fig7: engine and reference, interleaved")
-            results[section] = bench_paper_fig7(
-                settings.fig7_engine_runs, settings.fig7_reference_runs
-            )
-        elif section == "scaling":
-            results[section] = bench_scaling(
-                settings.scaling_grids,
-                settings.scaling_robots,
-                settings.explored_fraction,
-                settings.scaling_rounds,
-                settings.scaling_chunk,
-                settings.warmup_iterations,
-                settings.seed,
-            )
-        elif section == "fixed-frontier":
-            results[section] = bench_fixed_frontier(
-                settings.fixed_grids,
-                settings.fixed_robots,
-                settings.fixed_blob_cells,
-                settings.fixed_rounds,
-                settings.fixed_chunk,
-                settings.warmup_iterations,
-                settings.seed,
-            )
-        elif section == "partition":
-            results[section] = bench_partition(
-                settings.partition_counts,
-                settings.partition_repeats,
-                settings.scipy_repeats,
-                settings.scipy_max,
-                settings.seed,
-            )
-        elif section == "batch":
-            _log(f"batch: {settings.batch_runs} runs")
-            results[section] = bench_batch(
-                settings.batch_runs, settings.batch_repeats, settings.seed
-            )
-        elif section == "memory":
-            results[section] = bench_memory(settings.memory_grids)
-        elif section == "walls":
-            results[section] = bench_walls(settings)
-        elif section == "controller":
-            results[section] = bench_controller(
-                settings.controller_grid,
-                settings.controller_geodesic_grid,
-                settings.controller_robots,
-                settings.controller_repeats,
-                settings.controller_geodesic_repeats,
-                settings.seed,
-            )
-        elif section == "planners":
-            results[section] = bench_planners(
-                settings.planners_grid,
-                settings.planners_robots,
-                settings.explored_fraction,
-                settings.planners_iterations,
-                settings.warmup_iterations,
-                settings.seed,
-            )
-        elif section == "sweep":
-            results[section] = bench_sweep(
-                settings.sweep_runs, settings.sweep_workers, settings.sweep_repeats, settings.seed
-            )
-        elif section == "env":
-            results[section] = bench_env(settings)
-        elif section == "viewer":
-            results[section] = bench_viewer(
-                settings.viewer_grid,
-                settings.viewer_robots,
-                settings.viewer_loads,
-                settings.viewer_frames,
-                settings.seed,
-            )
+        results[section] = _RUNNERS[section](settings)
         timings[section] = time.perf_counter() - t0
         others[section] = _others_share(cpu0, _cpu_seconds(), timings[section])
     results["section_seconds"] = timings
