@@ -102,12 +102,23 @@ impl ConvexPartition {
                     wx += wq * q.x;
                 }
             };
-            // Inside the run every cell is owned; only the cells around it need `owns`.
-            let (ra, rb) = owned_run(spec, p, y - p.y, &offsets, (a, b));
+            // Inside the run every cell is owned; only the cells around it need `owns`, and
+            // of those only the ones near a bisector (the others are decided by the bounds
+            // of the run, as `owns` would decide them).
+            let run_of_row = owned_run(spec, p, y - p.y, &offsets, (a, b));
+            let (ra, rb) = run_of_row.cells;
             if ra > rb {
                 (a..=b).for_each(|ix| one(ix, false));
             } else {
-                (a..ra).for_each(|ix| one(ix, false));
+                let mut near = |ix: usize| {
+                    let u = spec.centre_of(ix, iy).x - p.x;
+                    if run_of_row.owned.0 <= u && u <= run_of_row.owned.1 {
+                        one(ix, true);
+                    } else if run_of_row.maybe.0 <= u && u <= run_of_row.maybe.1 {
+                        one(ix, false);
+                    }
+                };
+                (a..ra).for_each(&mut near);
                 // The run's cells, less the obstacle cells, in obstacle-free pieces (most
                 // runs have none: `contains` on bytes is a vectorised memchr, the split a
                 // byte at a time).
@@ -124,7 +135,7 @@ impl ConvexPartition {
                         start += piece.len() + 1;
                     }
                 }
-                (rb + 1..=b).for_each(|ix| one(ix, false));
+                (rb + 1..=b).for_each(near);
             }
             let (w, wx) = (w + run.0, wx + run.1);
             sum += Vec2::new(wx, w * y);
@@ -251,40 +262,67 @@ impl Partition for ConvexPartition {
     }
 }
 
+/// What [`owned_run`] knows of one grid row of a robot's cell.
+struct RowRun {
+    /// The columns `ra..=rb` (empty when `ra > rb`) whose cells are summed as one run.
+    cells: (usize, usize),
+    /// Offsets `u = x - p.x` of the centres [`owns`] certainly gives to the robot.
+    owned: (f64, f64),
+    /// Offsets outside which [`owns`] certainly refuses a centre: between `maybe` and
+    /// `owned` it decides.
+    maybe: (f64, f64),
+}
+
 /// The columns `ra..=rb` (within `a..=b`; empty when `ra > rb`) of the grid row at height
 /// `p.y + uy` whose cell centres [`owns`] certainly gives to the robot at `p`, whose
-/// Voronoi neighbours sit at `p + offsets[j]`.
+/// Voronoi neighbours sit at `p + offsets[j]`, and the offsets that bound what `owns`
+/// gives and refuses around them.
 ///
 /// Along a row the margin `|q - p_j|² - |q - p|² = |r_j|² - 2 (q - p)·r_j` (with
 /// `r_j = p_j - p`) is linear in x, so the centres where every margin exceeds the
 /// tolerance of `owns` (at its largest over the row), plus a bound on the rounding of this
-/// computation, form one interval; one column more is left out at each end.
+/// computation, form one interval `owned`; one column more is left out at each end of the
+/// run. Beyond the bisector that bounds it on either side, a centre farther out than four
+/// times that slack has a margin below minus the tolerance there, which `owns` refuses:
+/// the interval `maybe`.
 fn owned_run(
     spec: &GridSpec,
     p: Vec2,
     uy: f64,
     offsets: &[Vec2],
     (a, b): (usize, usize),
-) -> (usize, usize) {
+) -> RowRun {
+    let none = RowRun {
+        cells: (1, 0),
+        owned: (f64::INFINITY, f64::NEG_INFINITY),
+        maybe: (f64::NEG_INFINITY, f64::INFINITY),
+    };
     let (ua, ub) = (spec.centre_of(a, 0).x - p.x, spec.centre_of(b, 0).x - p.x);
     let umax = ua.abs().max(ub.abs());
     let tol = 1e-9 * (1.0 + uy * uy + umax * umax);
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    let (mut lo_slack, mut hi_slack) = (0.0, 0.0);
     for r in offsets {
         let slope = 2.0 * r.x;
         let intercept = r.norm_squared() - 2.0 * uy * r.y;
         let rounding = 1e-12 * (r.norm_squared() + (2.0 * uy * r.y).abs() + slope.abs() * umax);
         let bound = intercept - (tol + rounding); // the margin is intercept - slope · u
         if slope > 0.0 {
-            hi = hi.min(bound / slope);
+            let at = bound / slope;
+            if at < hi {
+                (hi, hi_slack) = (at, (tol + rounding) / slope);
+            }
         } else if slope < 0.0 {
-            lo = lo.max(bound / slope);
+            let at = bound / slope;
+            if at > lo {
+                (lo, lo_slack) = (at, (tol + rounding) / -slope);
+            }
         } else if bound <= 0.0 {
-            return (1, 0);
+            return none;
         }
     }
     if lo >= hi {
-        return (1, 0);
+        return none;
     }
     // Columns strictly inside (lo, hi), less one at each end; in f64 so that infinite
     // bounds clamp instead of overflowing.
@@ -293,9 +331,13 @@ fn owned_run(
     let rb = (column(hi).ceil() - 2.0).min(b as f64);
     // (Neither is NaN: `max` and `min` return the other operand.)
     if ra > rb {
-        return (1, 0);
+        return none;
     }
-    (ra as usize, rb as usize)
+    RowRun {
+        cells: (ra as usize, rb as usize),
+        owned: (lo, hi),
+        maybe: (lo - 4.0 * lo_slack, hi + 4.0 * hi_slack),
+    }
 }
 
 /// Whether robot `i` owns point `q` (nearest robot, ties to the smaller position): decided from
@@ -369,6 +411,70 @@ mod tests {
             }
         }
         (weight > 0.0).then(|| sum / weight)
+    }
+
+    /// `owned_run`'s bounds decide a centre only where `owns` decides it the same way, so
+    /// the centroid skips `owns` there without changing a bit.
+    #[test]
+    fn row_run_bounds_agree_with_owns() {
+        let region = ConvexRegion::new(&PAPER_REGION).unwrap();
+        let grid = GridMap::for_region(&region, 0.4).unwrap();
+        let spec = *grid.spec();
+        let mut rng = SplitMix64::new(11);
+        let (mut decided, mut asked) = (0usize, 0usize);
+        for trial in 0..60 {
+            let n = 2 + trial % 12;
+            let mut positions = Vec::new();
+            while positions.len() < n {
+                // Some robots on cell centres and grid lines: margins of exactly 0.
+                let p = if trial % 3 == 0 {
+                    spec.centre_of(
+                        (rng.next_f64() * 49.0) as usize,
+                        (rng.next_f64() * 37.0) as usize,
+                    )
+                } else {
+                    Vec2::new(rng.next_f64() * 20.0, rng.next_f64() * 15.0)
+                };
+                if region.contains(p) && !positions.contains(&p) {
+                    positions.push(p);
+                }
+            }
+            let mut partition = ConvexPartition::new(region.clone());
+            partition.update(&grid, &positions);
+            let index = partition.index();
+            for (i, cell) in partition.cells().iter().enumerate() {
+                let p = positions[i];
+                let offsets: Vec<Vec2> =
+                    cell.neighbours.iter().map(|&j| positions[j] - p).collect();
+                for iy in 0..spec.ny {
+                    let y = spec.centre_of(0, iy).y;
+                    let (a, b) = (0, spec.nx - 1);
+                    let run = owned_run(&spec, p, y - p.y, &offsets, (a, b));
+                    if run.cells.0 > run.cells.1 {
+                        continue; // (the centroid asks `owns` for every cell of such a row)
+                    }
+                    for ix in a..=b {
+                        let q = spec.centre_of(ix, iy);
+                        let u = q.x - p.x;
+                        let owned = owns(index, &positions, cell, i, q);
+                        if run.owned.0 <= u && u <= run.owned.1 {
+                            assert!(owned, "trial {trial} robot {i} cell ({ix}, {iy})");
+                            decided += 1;
+                        } else if !(run.maybe.0 <= u && u <= run.maybe.1) {
+                            assert!(!owned, "trial {trial} robot {i} cell ({ix}, {iy})");
+                            decided += 1;
+                        } else {
+                            asked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // Almost every centre is decided by the bounds; a few near bisectors are not.
+        assert!(
+            decided > 100 * asked,
+            "{decided} decided, {asked} left to owns"
+        );
     }
 
     #[test]
