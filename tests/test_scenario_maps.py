@@ -231,3 +231,24 @@ def test_the_presets_on_maps_are_listed_and_run() -> None:
     cols = np.floor((sim.positions[:, 0] - m.origin[0]) / m.resolution).astype(int)
     rows = np.floor((sim.positions[:, 1] - m.origin[1]) / m.resolution).astype(int)
     assert (truth[rows, cols] == dc.FREE).all()
+
+
+def test_map_presets_give_robots_a_fifth_of_a_cell_so_the_maze_is_finished() -> None:
+    """Point robots slide along wall faces, from which the wall cells beside them are never
+    seen: their owner shuttles along the wall and the run stalls (docs/algorithm.md section
+    13). The presets on maps give the robots a radius of a fifth of a cell."""
+    for name, _ in dc.presets():
+        if name.startswith("explore-"):
+            s = dc.Scenario.preset(name)
+            assert s.robot_radius == s.resolution / 5, name
+    maze = dc.Scenario.preset("explore-maze-1")
+    assert maze.robot_radius == 0.04
+    done = dc.Simulation(maze).run()
+    assert (done.end_reason, done.iterations, done.summary["iterations_to_98"]) == (
+        "complete",
+        509,
+        486,
+    )
+    points = dc.Simulation(maze.replace(robot_radius=0.0)).run()
+    assert points.end_reason == "stalled" and points.explored_fraction[-1] < 0.98
+    assert points.summary["wall_contacts"] == done.summary["wall_contacts"] == 0

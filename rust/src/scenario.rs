@@ -258,6 +258,15 @@ const MAP_PRESETS: &[MapPreset] = &[
 /// may drive a long corridor before it sees anything new.
 const MAP_STALL_ITERATIONS: u64 = 300;
 
+/// The robots' radius in the presets on maps is a fifth of the map's cell (0.04 m on 0.2 m cells).
+/// Point robots slide along wall faces, and from a face they never see the wall cells
+/// beside them (the segment to such a cell's centre enters the wall cell in between):
+/// those cells stay unknown, frontier cells next to free ones, and the robot that owns
+/// them shuttles along the wall until the run stalls (`explore-office-1` stalled at 97.7 %
+/// with point robots; with this radius every preset on a generated map completes,
+/// `docs/algorithm.md` section 13). Half a cell is too much: robots jam at wall corners.
+const RADII_PER_CELL: f64 = 5.0;
+
 /// A robot's start heading when a document gives none, radians (the paper's runs start at 0).
 pub const DEFAULT_HEADING: f64 = 0.0;
 
@@ -438,11 +447,13 @@ impl Scenario {
         );
         let ground = map.largest_free_component();
         let team = walls::team_near(&map.map, &ground, anchor, p.robots, 3.0)?;
+        let resolution = map.map.spec().resolution;
         let mut s = Scenario::on_map(name, map);
         s.vision_radius = p.vision_radius;
         s.controller.speed = p.speed;
         s.max_iterations = p.max_iterations;
         s.stall_iterations = MAP_STALL_ITERATIONS;
+        s.controller.robot_radius = resolution / RADII_PER_CELL;
         s.robots = team
             .into_iter()
             .map(|position| RobotStart {
