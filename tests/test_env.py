@@ -390,3 +390,19 @@ def test_a_preset_with_its_own_starts_is_the_presets_run() -> None:
         assert np.array_equal(sim.positions, positions), f"step {k}"
     fraction = env.engine.team_infos()["explored_fraction"]
     assert fraction == sim.result().explored_fraction[-1] and fraction > 0.1
+
+
+def test_robots_on_maps_have_the_presets_radius_unless_the_options_set_one() -> None:
+    """As in the presets on maps: a fifth of a cell (point robots stall at wall faces);
+    convex regions keep the paper's point robots, an explicit radius is kept."""
+
+    def radius(**keywords: Any) -> float:
+        env = parallel_env(robots=2, max_cycles=3, **keywords)
+        env.reset(seed=1)
+        return float(env.engine.sim.scenario.robot_radius)
+
+    assert radius(map="maze-1") == 0.04
+    assert radius(map="office", map_params={"width": 16, "height": 12}) == 0.04
+    assert radius(map="hall") == 0.016
+    assert radius(map=None) == 0.0
+    assert radius(map="maze-1", scenario_options={"robot_radius": 0.0}) == 0.0

@@ -183,7 +183,9 @@ class Maps:
             return self.fixed
         assert self.kind is not None
         generated = Map.generate(self.kind, seed, **self.params)
-        return Scenario(map=generated, robots=[_anchor(generated)], **self.options)
+        return _sized(
+            Scenario(map=generated, robots=[_anchor(generated)], **self.options), self.options
+        )
 
 
 def _fixed_scenario(map: Any, options: dict[str, Any]) -> Scenario:
@@ -204,9 +206,9 @@ def _fixed_scenario(map: Any, options: dict[str, Any]) -> Scenario:
             anchor = Scenario.preset(preset).to_dict()["robots"][0]["position"]
         else:
             anchor = _anchor(Map.builtin(map))
-        return Scenario(map=map, robots=[anchor], **options)
+        return _sized(Scenario(map=map, robots=[anchor], **options), options)
     if isinstance(map, Map):
-        return Scenario(map=map, robots=[_anchor(map)], **options)
+        return _sized(Scenario(map=map, robots=[_anchor(map)], **options), options)
     try:
         corners = np.asarray(map, dtype=np.float64)
     except (TypeError, ValueError):
@@ -218,6 +220,16 @@ def _fixed_scenario(map: Any, options: dict[str, Any]) -> Scenario:
             f"corners (k, 2); got {type(map).__name__}",
         )
     return Scenario(region=corners, robots=[corners.mean(axis=0)], **options)
+
+
+def _sized(s: Scenario, options: Mapping[str, Any]) -> Scenario:
+    """A scenario on a map with the robots of the presets on maps: a fifth of a cell in
+    radius where the options leave ``robot_radius`` at its default (point robots slide
+    along wall faces and never see the wall cells beside them; docs/algorithm.md section
+    13)."""
+    if "robot_radius" not in options:
+        return s.replace(robot_radius=s.resolution / 5)
+    return s
 
 
 def _generators() -> list[str]:
