@@ -3,6 +3,7 @@
 //! batch gives identical numbers on any number of threads.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
@@ -14,7 +15,8 @@ use crate::simulation::{RunRecord, Simulation};
 #[derive(Debug, Default)]
 pub struct BatchControl {
     done: AtomicUsize,
-    cancel: AtomicBool,
+    /// Seen inside a step too ([`Simulation::step_or_cancel`]).
+    cancel: Arc<AtomicBool>,
 }
 
 impl BatchControl {
@@ -22,7 +24,8 @@ impl BatchControl {
     pub fn done(&self) -> usize {
         self.done.load(Ordering::Relaxed)
     }
-    /// Asks the batch to stop: runs in progress end at their next iteration.
+    /// Asks the batch to stop: runs in progress end at their next iteration, or inside a
+    /// long one (which is then not recorded).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
     }
@@ -66,7 +69,12 @@ pub fn run_batch(
             .with_max_len(1)
             .map(|s| {
                 let mut sim = Simulation::new(s)?;
-                while !control.cancelled() && sim.step()?.is_none() {}
+                while !control.cancelled() {
+                    match sim.step_or_cancel(&control.cancel)? {
+                        Some(None) => {}
+                        Some(Some(_)) | None => break,
+                    }
+                }
                 control.done.fetch_add(1, Ordering::Relaxed);
                 Ok(sim.into_record())
             })

@@ -21,6 +21,7 @@
 //! ```
 
 pub mod batch;
+pub mod cancel;
 pub mod controller;
 pub mod density;
 pub mod error;

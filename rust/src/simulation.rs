@@ -217,10 +217,38 @@ impl Simulation {
     /// has ended. Returns the end reason once the run is over. An error comes only from a
     /// planner of the caller's that failed or gave invalid actions; nothing moved then.
     pub fn step(&mut self) -> Result<Option<EndReason>> {
+        Ok(self.step_unless_cancelled()?.flatten())
+    }
+
+    /// [`Simulation::step`], given up when `cancel` is set before the iteration's partition
+    /// is done (the long part of a large map's step: its search looks at the flag, see
+    /// [`crate::cancel`]): `Ok(None)` then, and nothing changed, so the next call runs the
+    /// same iteration as if none had been cancelled. Otherwise `Ok(Some(end))` as `step`.
+    pub fn step_or_cancel(
+        &mut self,
+        cancel: &std::sync::Arc<std::sync::atomic::AtomicBool>,
+    ) -> Result<Option<Option<EndReason>>> {
+        crate::cancel::with(cancel, || self.step_unless_cancelled())
+    }
+
+    /// Whether [`Simulation::step_or_cancel`] can give up inside a step: the partition's
+    /// search looks at the cancel (the geodesic cells of a map with walls, whose step is
+    /// the long one). For other partitions a step gives up only before it starts.
+    pub fn cancels_inside_steps(&self) -> bool {
+        !self.partition.is_euclidean()
+    }
+
+    fn step_unless_cancelled(&mut self) -> Result<Option<Option<EndReason>>> {
         if let Some(end) = self.world.end_reason() {
-            return Ok(Some(end));
+            return Ok(Some(Some(end)));
         }
         let mut clock = Clock::start(self.profiling);
+        self.refresh_partition();
+        if crate::cancel::requested() {
+            // The partition may be cut short: computed again by the next call.
+            self.partition_fresh = false;
+            return Ok(None);
+        }
         let (owners, partition_time, ownership_time) = self.cells_and_owners(&mut clock);
         let world = &self.world;
         let view = view_of(world, self.partition.as_ref(), self.speed, &owners);
@@ -244,7 +272,7 @@ impl Simulation {
             decision_seconds,
         );
         self.actions = actions;
-        Ok(end)
+        Ok(Some(end))
     }
 
     /// Runs one iteration with the robots' actions given (one per robot: a heading to drive

@@ -731,7 +731,13 @@ impl GeodesicPartition {
                 }
             }
         }
+        let mut popped = 0u32;
         while let Some((node, length)) = queue.pop() {
+            // A cancelled step drops this partition (`crate::cancel`): stop early.
+            popped = popped.wrapping_add(1);
+            if popped % 4096 == 0 && crate::cancel::requested() {
+                break;
+            }
             if node >= cells {
                 let slot = (node - cells) as usize;
                 if length == self.corners[slot].length {

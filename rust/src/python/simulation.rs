@@ -1,5 +1,7 @@
 //! `Simulation` and `RunResult`.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use numpy::ndarray::{Array2, Array3};
@@ -22,7 +24,7 @@ pub(crate) struct PySimulation {
     pub(crate) inner: Simulation,
 }
 
-/// How long `run()` works without the GIL before it looks for Ctrl-C.
+/// How often `run()` looks for Ctrl-C.
 pub(crate) const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 
 #[pymethods]
@@ -110,24 +112,78 @@ impl PySimulation {
             Some(k) => non_negative(py, &k, "max_steps")?,
             None => u64::MAX,
         };
-        while left > 0 && self.inner.end_reason().is_none() {
-            let sim = &mut self.inner;
-            let done = guarded(py, || {
-                let start = Instant::now();
-                while left > 0 && start.elapsed() < SIGNAL_CHECK {
-                    left -= 1;
-                    if sim.step()?.is_some() {
-                        return Ok(true);
+        if !self.inner.cancels_inside_steps() || rayon::current_thread_index().is_some() {
+            // Steps that cannot be given up midway (convex cells: short ones) run on this
+            // thread, without a hand-over to another; so does a rayon worker (the thread
+            // that forked, in a forked child: `fork.rs`), where a thread of our own would
+            // meet the parent's pool. Ctrl-C between steps.
+            while left > 0 && self.inner.end_reason().is_none() {
+                let sim = &mut self.inner;
+                let done = guarded(py, || {
+                    let start = Instant::now();
+                    while left > 0 && start.elapsed() < SIGNAL_CHECK {
+                        left -= 1;
+                        if sim.step()?.is_some() {
+                            return Ok(true);
+                        }
+                    }
+                    Ok(false)
+                })?
+                .or_raise(py)?;
+                py.check_signals()?;
+                if done {
+                    break;
+                }
+            }
+            return self.result(py);
+        }
+        // The steps run on a thread of their own while this one looks for Ctrl-C every
+        // SIGNAL_CHECK; a Ctrl-C reaches inside a long step too (its partition gives up,
+        // `Simulation::step_or_cancel`), and the simulation keeps every step finished.
+        if left == 0 || self.inner.end_reason().is_some() {
+            return self.result(py);
+        }
+        let cancel = Arc::new(AtomicBool::new(false));
+        let finished = AtomicBool::new(false);
+        let sim = &mut self.inner;
+        let caller = std::thread::current();
+        let (outcome, interrupt) = std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    while left > 0 {
+                        match sim.step_or_cancel(&cancel)? {
+                            Some(None) => left -= 1,
+                            Some(Some(_)) | None => break,
+                        }
+                    }
+                    Ok(())
+                }));
+                finished.store(true, Ordering::Release);
+                caller.unpark();
+                outcome
+            });
+            let mut interrupt = None;
+            while !finished.load(Ordering::Acquire) {
+                py.detach(|| std::thread::park_timeout(SIGNAL_CHECK));
+                if interrupt.is_none() && !finished.load(Ordering::Acquire) {
+                    if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        interrupt = Some(e);
                     }
                 }
-                Ok(false)
-            })?
-            .or_raise(py)?;
-            py.check_signals()?;
-            if done {
-                break;
             }
+            let outcome = worker
+                .join()
+                .unwrap_or_else(|payload| Err(payload))
+                .map_err(|payload| internal_error(py, &payload));
+            (outcome, interrupt)
+        });
+        let stepped: crate::error::Result<()> = outcome?;
+        stepped.or_raise(py)?;
+        if let Some(e) = interrupt {
+            return Err(e);
         }
+        py.check_signals()?;
         self.result(py)
     }
 
@@ -139,8 +195,9 @@ impl PySimulation {
         &mut self,
         py: Python<'_>,
         points: Bound<'_, PyAny>,
-        radius: Option<f64>,
+        radius: Option<Real>,
     ) -> PyResult<usize> {
+        let radius = radius.map(|r| r.get(py, "radius")).transpose()?;
         let pts = self::points(&points, "points")?;
         let sim = &mut self.inner;
         guarded(py, move || sim.reveal(&pts, radius))?.or_raise(py)
