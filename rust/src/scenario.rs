@@ -763,34 +763,12 @@ impl Scenario {
     /// or a device is refused before it is opened, so reading never blocks) of at most
     /// [`MAX_SCENARIO_FILE_BYTES`].
     pub fn from_toml_file(path: &std::path::Path) -> Result<Scenario> {
-        use std::io::Read;
         let io = |reason: String| Error::Io {
             path: path.display().to_string(),
             reason,
         };
-        let regular = |meta: &std::fs::Metadata| -> Result<()> {
-            if !meta.is_file() {
-                return Err(io(format!(
-                    "is {}, not a scenario file (a regular file)",
-                    file_kind(meta)
-                )));
-            }
-            if meta.len() > MAX_SCENARIO_FILE_BYTES {
-                return Err(io(too_large(meta.len())));
-            }
-            Ok(())
-        };
-        regular(&std::fs::metadata(path).map_err(|e| io(e.to_string()))?)?;
-        let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
-        // What was opened, in case the path changed since it was looked at.
-        regular(&file.metadata().map_err(|e| io(e.to_string()))?)?;
-        let mut bytes = Vec::new();
-        file.take(MAX_SCENARIO_FILE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(|e| io(e.to_string()))?;
-        if bytes.len() as u64 > MAX_SCENARIO_FILE_BYTES {
-            return Err(io(too_large(bytes.len() as u64)));
-        }
+        let bytes =
+            read_regular_file(path, MAX_SCENARIO_FILE_BYTES, "a scenario file").map_err(io)?;
         let text = String::from_utf8(bytes).map_err(|e| io(format!("is not UTF-8 text ({e})")))?;
         Scenario::from_toml_str_in(&text, path.parent())
     }
@@ -1091,11 +1069,53 @@ fn file_kind(meta: &std::fs::Metadata) -> &'static str {
     "something other than a regular file"
 }
 
-fn too_large(bytes: u64) -> String {
-    format!(
-        "has {bytes} bytes, more than the {} MiB a scenario file may have",
-        MAX_SCENARIO_FILE_BYTES >> 20
-    )
+/// The bytes of the file at `path`, `what` (e.g. "a scenario file"): a regular file (a
+/// folder, a pipe or a device is refused before it is opened, so reading never blocks nor
+/// runs on without end) of at most `limit` bytes. The error is the reason, for the
+/// caller's [`Error::Io`].
+pub(crate) fn read_regular_file(
+    path: &std::path::Path,
+    limit: u64,
+    what: &str,
+) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let too_large = |bytes: u64| {
+        if limit >= 1 << 30 {
+            format!(
+                "has {bytes} bytes, more than the {} GiB {what} may have",
+                limit >> 30
+            )
+        } else {
+            format!(
+                "has {bytes} bytes, more than the {} MiB {what} may have",
+                limit >> 20
+            )
+        }
+    };
+    let regular = |meta: &std::fs::Metadata| -> std::result::Result<(), String> {
+        if !meta.is_file() {
+            return Err(format!(
+                "is {}, not {what} (a regular file)",
+                file_kind(meta)
+            ));
+        }
+        if meta.len() > limit {
+            return Err(too_large(meta.len()));
+        }
+        Ok(())
+    };
+    regular(&std::fs::metadata(path).map_err(|e| e.to_string())?)?;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    // What was opened, in case the path changed since it was looked at.
+    regular(&file.metadata().map_err(|e| e.to_string())?)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
 /// The robots placed so far by [`Scenario::with_random_starts`], by square bucket of side

@@ -27,6 +27,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::grid::{state, GridSpec, MAX_CELLS};
+use crate::scenario::read_regular_file;
 
 use super::OccupancyMap;
 
@@ -246,6 +247,19 @@ fn bad(key: &str, file: &str, reason: impl std::fmt::Display) -> Error {
         key: key.to_string(),
         reason: format!("{file}: {reason}"),
     }
+}
+
+/// The most bytes a map_server YAML file may have (as a scenario file).
+pub const MAX_MAP_FILE_BYTES: u64 = crate::scenario::MAX_SCENARIO_FILE_BYTES;
+
+/// The most bytes a map image file may have: a 16-bit PGM of [`MAX_CELLS`] pixels, and a
+/// header.
+pub const MAX_IMAGE_FILE_BYTES: u64 = 2 * MAX_CELLS + (1 << 20);
+
+/// The bytes of an image file: a regular file (a pipe or a device such as `/dev/zero` is
+/// refused before it is opened) of at most [`MAX_IMAGE_FILE_BYTES`].
+fn read_image(path: &Path) -> std::result::Result<Vec<u8>, String> {
+    read_regular_file(path, MAX_IMAGE_FILE_BYTES, "a map image")
 }
 
 fn io_error(path: &Path, what: &str, e: impl std::fmt::Display) -> Error {
@@ -795,7 +809,7 @@ impl OccupancyMap {
         origin: Vec2,
         interpretation: &Interpretation,
     ) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| io_error(path, "cannot read the image", e))?;
+        let bytes = read_image(path).map_err(|e| io_error(path, "cannot read the image", e))?;
         OccupancyMap::from_image_bytes(
             &bytes,
             &path.display().to_string(),
@@ -827,12 +841,14 @@ impl OccupancyMap {
     /// folder unless its path is absolute. A missing image is an [`Error::Io`] naming the
     /// image's path.
     pub fn from_ros_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
+        let bytes = read_regular_file(path, MAX_MAP_FILE_BYTES, "a map file")
             .map_err(|e| io_error(path, "cannot read the map file", e))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| io_error(path, "cannot read the map file", format!("not UTF-8 ({e})")))?;
         let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
         OccupancyMap::from_ros_yaml_str(&text, &path.display().to_string(), |image| {
             let image_path: PathBuf = folder.join(image);
-            let bytes = std::fs::read(&image_path).map_err(|e| {
+            let bytes = read_image(&image_path).map_err(|e| {
                 io_error(
                     &image_path,
                     &format!("cannot read the image named by {}", path.display()),
