@@ -146,10 +146,11 @@ impl PyController {
         py: Python<'_>,
         occupancy: Bound<'_, PyAny>,
         origin: Bound<'_, PyAny>,
-        resolution: f64,
+        resolution: Real,
         positions: Bound<'_, PyAny>,
         headings: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PyDecision> {
+        let resolution = resolution.get(py, "resolution")?;
         let occupancy = occupancy_from_py(&occupancy)?;
         let origin = point(&origin, "origin")?;
         let positions = points(&positions, "positions")?;

@@ -16,12 +16,67 @@ use crate::partition::Cell;
 
 use super::errors::*;
 
+/// The one rule for numbers, as for scenario keys (`docs/errors.md`): an int or a float,
+/// Python's or numpy's, alone or in a list, tuple or array of an integer or float dtype;
+/// a bool, a string (`"1"` too), bytes, a complex number or an array of another dtype is
+/// a `ParameterError` naming `name`. Lists and tuples are looked at element by element
+/// (nested up to four deep: deeper is the shape's error); other array-likes by the dtype
+/// numpy gives them.
+pub(crate) fn numbers_only(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
+    numbers_within(obj, name, 4)
+}
+
+fn numbers_within(obj: &Bound<'_, PyAny>, name: &str, depth: usize) -> PyResult<()> {
+    use pyo3::types::PyTuple;
+    let py = obj.py();
+    let refuse = |got: String| param_error(py, name, format!("must hold numbers, got {got}"));
+    let shown = |o: &Bound<'_, PyAny>| -> PyResult<String> {
+        Ok(format!("{} ({})", o.repr()?, o.get_type().name()?))
+    };
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        let kind = char::from(arr.dtype().kind());
+        return match kind {
+            'i' | 'u' | 'f' => Ok(()),
+            _ => Err(refuse(format!("an array of dtype {}", arr.dtype()))),
+        };
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        if depth == 0 {
+            return Ok(());
+        }
+        for item in obj.try_iter()? {
+            numbers_within(&item?, name, depth - 1)?;
+        }
+        return Ok(());
+    }
+    let is_bool = obj.is_instance_of::<pyo3::types::PyBool>() || obj.get_type().name()? == "bool_";
+    if is_bool || obj.hasattr("encode")? || obj.hasattr("decode")? {
+        return Err(refuse(shown(obj)?));
+    }
+    if obj.hasattr("__float__")? || obj.hasattr("__index__")? {
+        return Ok(()); // a number; complex numbers have no __float__
+    }
+    if obj.hasattr("__array__")? || obj.hasattr("__array_interface__")? {
+        // Another array-like: judged by the dtype numpy gives it (an interrupt raised in
+        // its conversion reaches Python as it is).
+        let np = py.import("numpy")?;
+        let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+            unless_interrupt(py, e, |e| {
+                param_error(py, name, format!("must be an array of numbers: {e}"))
+            })
+        })?;
+        return numbers_within(&arr, name, depth);
+    }
+    Err(refuse(shown(obj)?))
+}
+
 /// An `(n, 2)` array-like of finite-or-not floats (finiteness is the core's to judge).
 pub(crate) fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec2>> {
     let py = obj.py();
     if obj.len().is_ok_and(|n| n == 0) {
         return Ok(Vec::new()); // an empty list or (0,)-shaped array: no points
     }
+    numbers_only(obj, name)?;
     let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
         unless_interrupt(py, e, |_| {
             param_error(
@@ -91,6 +146,7 @@ pub(crate) fn region_from_py(obj: &Bound<'_, PyAny>) -> PyResult<ConvexRegion> {
 
 pub(crate) fn values1(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let py = obj.py();
+    numbers_only(obj, name)?;
     if let Ok(x) = obj.extract::<f64>() {
         return Ok(vec![x]);
     }

@@ -36,16 +36,18 @@ pub(crate) fn objective_inputs(
 /// H(delta) of eq. 4-5 for a robot at `position`, at each of `headings`, over frontier
 /// `points` (f, 2) with `weights` (f,) (phi times cell area).
 #[pyfunction]
-#[pyo3(signature = (position, headings, points, weights, theta=0.5, sigma=2.0))]
+#[pyo3(signature = (position, headings, points, weights, theta=Real::from(0.5), sigma=Real::from(2.0)),
+    text_signature = "(position, headings, points, weights, theta=0.5, sigma=2.0)")]
 pub(crate) fn objective<'py>(
     py: Python<'py>,
     position: Bound<'py, PyAny>,
     headings: Bound<'py, PyAny>,
     points: Bound<'py, PyAny>,
     weights: Bound<'py, PyAny>,
-    theta: f64,
-    sigma: f64,
+    theta: Real,
+    sigma: Real,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (theta, sigma) = (theta.get(py, "theta")?, sigma.get(py, "sigma")?);
     let (p, h, pts, w) = objective_inputs(&position, &headings, &points, &weights)?;
     let out = guarded(py, move || {
         core_objective::objective(p, &h, &pts, &w, theta, sigma)
@@ -55,16 +57,18 @@ pub(crate) fn objective<'py>(
 
 /// dH/d delta of eq. 7 (same arguments as `objective`).
 #[pyfunction]
-#[pyo3(signature = (position, headings, points, weights, theta=0.5, sigma=2.0))]
+#[pyo3(signature = (position, headings, points, weights, theta=Real::from(0.5), sigma=Real::from(2.0)),
+    text_signature = "(position, headings, points, weights, theta=0.5, sigma=2.0)")]
 pub(crate) fn objective_derivative<'py>(
     py: Python<'py>,
     position: Bound<'py, PyAny>,
     headings: Bound<'py, PyAny>,
     points: Bound<'py, PyAny>,
     weights: Bound<'py, PyAny>,
-    theta: f64,
-    sigma: f64,
+    theta: Real,
+    sigma: Real,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (theta, sigma) = (theta.get(py, "theta")?, sigma.get(py, "sigma")?);
     let (p, h, pts, w) = objective_inputs(&position, &headings, &points, &weights)?;
     let out = guarded(py, move || {
         core_objective::objective_derivative(p, &h, &pts, &w, theta, sigma)
@@ -75,18 +79,25 @@ pub(crate) fn objective_derivative<'py>(
 /// The heading search of the engine on given frontier points: the maximiser of H from
 /// `previous` ("local") or the global maximiser ("global").
 #[pyfunction]
-#[pyo3(signature = (position, points, weights, previous=0.0, theta=0.5, sigma=2.0, mode="local"))]
+#[pyo3(signature = (position, points, weights, previous=Real::from(0.0), theta=Real::from(0.5),
+    sigma=Real::from(2.0), mode="local"),
+    text_signature = "(position, points, weights, previous=0.0, theta=0.5, sigma=2.0, mode=\"local\")")]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn best_heading(
     py: Python<'_>,
     position: Bound<'_, PyAny>,
     points: Bound<'_, PyAny>,
     weights: Bound<'_, PyAny>,
-    previous: f64,
-    theta: f64,
-    sigma: f64,
+    previous: Real,
+    theta: Real,
+    sigma: Real,
     mode: &str,
 ) -> PyResult<f64> {
+    let (previous, theta, sigma) = (
+        previous.get(py, "previous")?,
+        theta.get(py, "theta")?,
+        sigma.get(py, "sigma")?,
+    );
     let (p, pts, w) = (
         point(&position, "position")?,
         self::points(&points, "points")?,

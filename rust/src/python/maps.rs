@@ -104,18 +104,23 @@ impl PyMap {
     /// here, read with `mode`, `negate` and the thresholds as map_server would.
     #[staticmethod]
     #[pyo3(signature = (path, *, resolution=None, origin=None, negate=false,
-        occupied_thresh=0.65, free_thresh=0.196, mode="trinary"))]
+        occupied_thresh=Real::from(0.65), free_thresh=Real::from(0.196), mode="trinary"),
+        text_signature = "(path, *, resolution=None, origin=None, negate=False, \
+            occupied_thresh=0.65, free_thresh=0.196, mode=\"trinary\")")]
     #[allow(clippy::too_many_arguments)]
     fn from_file(
         py: Python<'_>,
         path: PathBuf,
-        resolution: Option<f64>,
+        resolution: Option<Real>,
         origin: Option<Bound<'_, PyAny>>,
         negate: bool,
-        occupied_thresh: f64,
-        free_thresh: f64,
+        occupied_thresh: Real,
+        free_thresh: Real,
         mode: &str,
     ) -> PyResult<Self> {
+        let resolution = resolution.map(|r| r.get(py, "resolution")).transpose()?;
+        let occupied_thresh = occupied_thresh.get(py, "occupied_thresh")?;
+        let free_thresh = free_thresh.get(py, "free_thresh")?;
         if is_yaml(&path) {
             for (given, name) in [
                 (resolution.is_some(), "resolution"),
@@ -190,16 +195,21 @@ impl PyMap {
     /// 2 obstacle), or any other integer type as ROS occupancy (-1 unknown, 0..=100: at most
     /// `free_threshold` free, at least `occupied_threshold` obstacle, between unknown).
     #[staticmethod]
-    #[pyo3(signature = (array, resolution, origin=None, *, free_threshold=25,
-        occupied_threshold=65))]
+    #[pyo3(signature = (array, resolution, origin=None, *, free_threshold=Whole::from(25),
+        occupied_threshold=Whole::from(65)),
+        text_signature = "(array, resolution, origin=None, *, free_threshold=25, \
+            occupied_threshold=65)")]
     fn from_array(
         py: Python<'_>,
         array: Bound<'_, PyAny>,
-        resolution: f64,
+        resolution: Real,
         origin: Option<Bound<'_, PyAny>>,
-        free_threshold: i64,
-        occupied_threshold: i64,
+        free_threshold: Whole,
+        occupied_threshold: Whole,
     ) -> PyResult<Self> {
+        let resolution = resolution.get(py, "resolution")?;
+        let free_threshold = free_threshold.i64(py, "free_threshold")?;
+        let occupied_threshold = occupied_threshold.i64(py, "occupied_threshold")?;
         let origin = match origin {
             Some(o) => point(&o, "origin")?,
             None => Vec2::zeros(),
@@ -298,9 +308,10 @@ impl PyMap {
     fn from_polygon(
         py: Python<'_>,
         region: Bound<'_, PyAny>,
-        resolution: f64,
+        resolution: Real,
         obstacles: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let resolution = resolution.get(py, "resolution")?;
         let corners: Vec<[f64; 2]> = points(&region, "region")?
             .iter()
             .map(|p| [p.x, p.y])

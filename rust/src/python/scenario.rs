@@ -120,8 +120,11 @@ impl PyScenario {
         py: Python<'_>,
         count: Whole,
         seed: Bound<'_, PyAny>,
-        min_separation: Option<f64>,
+        min_separation: Option<Real>,
     ) -> PyResult<Self> {
+        let min_separation = min_separation
+            .map(|m| m.get(py, "min_separation"))
+            .transpose()?;
         // Beyond usize (a 32-bit machine) is beyond the core's limit too, which says so.
         let count = usize::try_from(non_negative(py, &count, "count")?).unwrap_or(usize::MAX);
         let seed: u64 = seed.extract().map_err(|e| {
