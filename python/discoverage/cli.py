@@ -90,7 +90,7 @@ def result_files(result: _core.RunResult) -> dict[str, str]:
                 ]
             )
     return {
-        "summary.json": json.dumps(summary, indent=2) + "\n",
+        "summary.json": json.dumps(summary, indent=2, allow_nan=False) + "\n",
         "iterations.csv": iterations.getvalue(),
         "trajectories.csv": trajectories.getvalue(),
         "scenario.toml": result.scenario.to_toml(),
@@ -294,6 +294,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     command = "discoverage compare " + " ".join(
         shlex.quote(a) for a in (args.argv if args.argv is not None else sys.argv[2:])
     )
+    # Refused before the runs; the CLI writes the tables itself so that a Ctrl-C after
+    # they were written says so (args.written).
+    refuse_overwrite(Path(args.out), list(comparison.OUTPUT_FILES), args.force)
     with _sweep_executor(args) as executor:
         table = comparison.compare(
             maps=names(args.maps, "--maps"),
@@ -304,14 +307,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
             time_step=args.time_step,
             threads=args.threads,
             progress=_progress(args),
-            out=args.out,
-            force=args.force,
-            figures=not args.no_figures,
-            command=command,
             executor=executor,
             chunk_size=args.chunk_size,
             viewers=args.html,
         )
+    args.written = comparison.write(
+        table, args.out, force=args.force, figures=not args.no_figures, command=command
+    )
     complete = sum(r["end_reason"] == "complete" for r in table.runs)
     print(
         f"{len(table.runs)} runs in {table.seconds:.1f} s ({complete} complete); "

@@ -53,6 +53,10 @@ __all__ = [
 #: The explored fractions whose first iteration the table gives (Explore-Bench's T90, T99).
 LEVELS = (90, 95, 98, 99, 100)
 
+#: The files every comparison writes (with figures, ``runs.parquet`` and viewer pages
+#: beside them); refused before the runs when they exist, unless forced.
+OUTPUT_FILES = ("runs.csv", "robots.csv", "summary.csv", "report.md")
+
 #: The columns of ``runs.csv``, in order.
 RUN_COLUMNS = (
     "map",
@@ -317,7 +321,7 @@ def compare(
         min_separation=min_separation,
     )
     if out is not None:
-        refuse_overwrite(Path(out), ["runs.csv", "robots.csv", "summary.csv", "report.md"], force)
+        refuse_overwrite(Path(out), list(OUTPUT_FILES), force)
     total = len(jobs)
     bar = ProgressBar("compare") if progress is True else None
     report = bar if bar is not None else (progress if callable(progress) else None)
@@ -482,8 +486,8 @@ def record(result: _core.RunResult) -> dict[str, Any]:
         del row[f"t{level}_s"]
     return {
         **row,
-        "robots_json": json.dumps(robots),
-        "curve_json": json.dumps(curve.tolist()),
+        "robots_json": json.dumps(robots, allow_nan=False),
+        "curve_json": json.dumps(curve.tolist(), allow_nan=False),
     }
 
 

@@ -721,6 +721,7 @@ def _prepare_folder(
             "definition": spec,
         },
         indent=2,
+        allow_nan=False,
     )
     write_outputs(folder, {DEFINITION: text + "\n"}, force=True)
     return chunk_size

@@ -174,7 +174,7 @@ def html(source: Source, *, title: str | None = None) -> str:
     data = viewer_data(source, title=title)
     page = resources.files("discoverage").joinpath("viewer.html").read_text(encoding="utf-8")
     # no "<" at all inside the script element: neither "</script>" nor "<!--" can end it
-    text = json.dumps(data, separators=(",", ":")).replace("<", "\\u003c")
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
     name = str(data["title"]).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
     return page.replace("__TITLE__", name, 1).replace("__DATA__", text, 1)
 
