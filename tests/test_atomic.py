@@ -447,3 +447,75 @@ def test_a_rollback_that_cannot_finish_says_where_the_earlier_file_waits(
     assert (staging / "old" / "a.txt").read_text() == "old a"
     assert len(atomic.recover(tmp_path)) == 1
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {"a.txt": "old a"}
+
+
+# --------------------------------------------------------------------------------------------
+# The same guarantee for the commands that came after issue 16: compare, map
+# --------------------------------------------------------------------------------------------
+
+COMPARE = [
+    "compare",
+    "--maps",
+    "paper-fig7",
+    "--planners",
+    "discoverage",
+    "--robots",
+    "2",
+    "--seeds",
+    "1",
+    "--no-figures",
+    "--no-progress",
+]
+COMPARE_FILES = {"runs.csv", "robots.csv", "summary.csv", "report.md"}
+
+
+@pytest.mark.parametrize("how", ["raise-before", "sigint-after"])
+@pytest.mark.parametrize("k", [1, 4, 9])
+def test_ctrl_c_during_compare_force_writes_loses_nothing_and_says_what_was_written(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    k: int,
+    how: str,
+) -> None:
+    """`compare --force` over an earlier comparison: a Ctrl-C in its renames either undoes
+    them (the earlier files whole, "nothing was written") or is held back until they are
+    done (every new file written whole, and the message lists them)."""
+    assert cli.main([*COMPARE, "--out", str(tmp_path)]) == 0
+    earlier = _contents(tmp_path)
+    assert COMPARE_FILES <= set(earlier)
+    capsys.readouterr()
+    monkeypatch.setattr(atomic.os, "replace", _replace_interrupted_at(k, how))
+    assert cli.main([*COMPARE, "--out", str(tmp_path), "--force"]) == 130
+    monkeypatch.undo()
+    err = capsys.readouterr().err
+    after = _contents(tmp_path)
+    assert set(after) == set(earlier)  # no staging folder, no file missing
+    if how.startswith("sigint"):
+        assert "interrupted after the results were written whole" in err
+        assert all(name in err for name in COMPARE_FILES)
+        assert after["runs.csv"].startswith(b"map,") and after != earlier  # the new run
+    else:
+        assert after == earlier
+        assert "interrupted; nothing was written" in err
+
+
+def test_compare_refuses_an_earlier_comparison_before_its_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "summary.csv").write_text("mine\n")
+    ran = []
+    monkeypatch.setattr("discoverage.comparison.plan_runs", lambda *a, **k: ran.append(1) or [])
+    assert cli.main([*COMPARE, "--out", str(tmp_path)]) == 2
+    assert "summary.csv" in capsys.readouterr().err and not ran
+    assert (tmp_path / "summary.csv").read_text() == "mine\n"
+
+
+def test_map_outputs_replace_only_regular_files(tmp_path: Path) -> None:
+    (tmp_path / "m.png").mkdir()
+    for args in (
+        ["map", "show", "office-1", "--out", str(tmp_path / "m.png"), "--force"],
+        ["map", "generate", "office", "--out", str(tmp_path / "m.png"), "--force"],
+    ):
+        assert cli.main(args) == 2
+    assert (tmp_path / "m.png").is_dir()

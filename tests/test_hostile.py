@@ -3,11 +3,15 @@ built from its reproduction and stays in the suite."""
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import pickle
 import signal
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -365,3 +369,252 @@ def test_robots_closer_than_the_least_separation_are_refused(gap: float) -> None
     # Just beyond the least separation is fine, and runs.
     ok = dc.Scenario(region=square, robots=[[5, 5], [5 + 2e-5, 5]], max_iterations=3)
     assert dc.Simulation(ok).run().iterations == 3
+
+
+# --- the audit of issue 16 after the new entry points (compare, sweeps, maps, viewer) ------
+
+
+@pytest.mark.parametrize(
+    ("call", "parameter"),
+    [
+        (lambda: dc.partition(SQUARE, [["5", "5"]]), "positions"),
+        (lambda: dc.partition(SQUARE, [[True, 5.0]]), "positions"),
+        (lambda: dc.objective([0, 0], ["0"], [[1, 1]], [1.0]), "headings"),
+        (lambda: dc.objective([0, 0], [0.0], [[1, 1]], [1.0], theta="0.5"), "theta"),
+        (lambda: dc.best_heading([0, 0], [[1, 1]], [True]), "weights"),
+        (lambda: dc.best_heading([0, 0], [[1, 1]], [1.0], previous="1"), "previous"),
+        (lambda: dc.best_heading([0, 0], [[1, 1]], [1.0], previous=True), "previous"),
+        (
+            lambda: dc.Controller(SQUARE).decide(
+                np.zeros((25, 25), np.int8), (0, 0), 0.4, [["5", "5"]]
+            ),
+            "positions",
+        ),
+        (
+            lambda: dc.Controller(SQUARE).decide(
+                np.zeros((25, 25), np.int8), ("0", "0"), 0.4, [[5, 5]]
+            ),
+            "origin",
+        ),
+        (
+            lambda: dc.Controller(SQUARE).decide(
+                np.zeros((25, 25), np.int8), (0, 0), True, [[5, 5]]
+            ),
+            "resolution",
+        ),
+        (lambda: dc.Simulation(dc.Scenario(SQUARE, [[5, 5]])).reveal([[1, 1]], "1"), "radius"),
+        (
+            lambda: dc.Simulation(dc.Scenario(SQUARE, [[5, 5]])).reveal(np.array([["1", "1"]])),
+            "points",
+        ),
+        (
+            lambda: dc.Scenario(SQUARE, [[5, 5]]).random_starts(2, 0, min_separation="1"),
+            "min_separation",
+        ),
+        (lambda: dc.Map.from_array(np.zeros((4, 4), bool), "0.5"), "resolution"),
+        (lambda: dc.Map.from_polygon(SQUARE, 0.5, [[["1", "1"], [2, 1], [2, 2]]]), "obstacles[0]"),
+        # The scenario's keys and arrays, for the same mistakes (the rule's first home).
+        (lambda: dc.Scenario(SQUARE, [[5, 5]], theta="1"), "theta"),
+        (lambda: dc.Scenario(SQUARE, [["5", "5"]]), "robots"),
+        (lambda: dc.Scenario(SQUARE, [[True, 5]]), "robots"),
+    ],
+)
+def test_a_number_is_an_int_or_a_float_in_every_argument_and_array(
+    call: Any, parameter: str
+) -> None:
+    """Issue 16: numeric strings and bools were numbers in some arrays (`partition`,
+    `objective`, `Controller.decide`) but `theta='1'` was refused. One rule now
+    (docs/errors.md): an int or a float, Python's or numpy's, alone or in a list, tuple or
+    array of an integer or float dtype; anything else is a ParameterError naming it."""
+    with pytest.raises(dc.ParameterError) as err:
+        call()
+    assert err.value.parameter == parameter
+
+
+def test_numbers_of_any_int_and_float_type_are_still_numbers() -> None:
+    cells = dc.partition(SQUARE, [[np.int64(2), np.float32(5)], (8, 5.0)])
+    assert len(cells) == 2
+    h = dc.objective(np.array([0, 0], np.int16), [0, np.float64(1)], [[1, 1]], [1])
+    assert h.shape == (2,)
+    assert dc.best_heading([0, 0], [[1, 1]], [1.0], previous=np.int32(1)) == pytest.approx(
+        math.pi / 4, abs=0.01
+    )
+
+
+def test_max_iterations_beyond_2_63_is_refused_from_a_file_as_from_a_dict(tmp_path: Path) -> None:
+    """Issue 16: `max_iterations` >= 2**63 loaded from TOML and failed everywhere else."""
+    text = "region = [[0, 0], [10, 0], [10, 10], [0, 10]]\nrobots = [[5, 5]]\n"
+    big, top = tmp_path / "big.toml", tmp_path / "top.toml"
+    big.write_text(text + f"max_iterations = {2**63}\n")
+    top.write_text(text + f"max_iterations = {2**63 - 1}\n")
+    for make in (
+        lambda: dc.Scenario.from_toml(big),
+        lambda: dc.Scenario.from_dict(
+            {"region": SQUARE, "robots": [[5, 5]], "max_iterations": 2**63}
+        ),
+        lambda: dc.Scenario(SQUARE, [[5, 5]], max_iterations=2**63),
+    ):
+        with pytest.raises(dc.ParameterError, match=r"at most 2\*\*63 - 1") as err:
+            make()
+        assert err.value.parameter == "max_iterations"
+    s = dc.Scenario.from_toml(top)
+    assert s.max_iterations == 2**63 - 1
+    assert dc.Scenario.from_dict(s.to_dict()) == s == dc.Scenario.from_toml_str(s.to_toml())
+
+
+def test_map_thresholds_beyond_64_bits_are_parameter_errors() -> None:
+    with pytest.raises(dc.ParameterError) as err:
+        dc.Map.from_array(np.zeros((4, 4), np.int8), 0.5, free_threshold=2**64)
+    assert err.value.parameter == "free_threshold"
+
+
+def _map_yaml(folder: Path, image: str) -> Path:
+    path = folder / "map.yaml"
+    path.write_text(
+        f"image: {image}\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    return path
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+def test_map_files_and_their_images_must_be_regular_files(tmp_path: Path) -> None:
+    """A map whose image is /dev/zero read until memory ran out (`discoverage map show`
+    hung); a named pipe blocked. Both are refused before they are opened, as scenario
+    files are."""
+    with pytest.raises(dc.DiscoverageIOError, match="is a device, not a map image"):
+        dc.Map.from_file(_map_yaml(tmp_path, "/dev/zero"))
+    pipe = tmp_path / "pipe.pgm"
+    os.mkfifo(pipe)
+    with pytest.raises(dc.DiscoverageIOError, match="is a named pipe, not a map image"):
+        dc.Map.from_file(_map_yaml(tmp_path, str(pipe)))
+    with pytest.raises(dc.DiscoverageIOError, match="is a named pipe, not a map image"):
+        dc.Map.from_file(pipe, resolution=0.1)
+    yaml_pipe = tmp_path / "pipe.yaml"
+    os.mkfifo(yaml_pipe)
+    with pytest.raises(dc.DiscoverageIOError, match="is a named pipe, not a map file"):
+        dc.Map.from_file(yaml_pipe)
+    # A scenario naming such a map, and the CLI: the same error, exit status 2.
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'map = "{_map_yaml(tmp_path, "/dev/zero")}"\nrobots = [[1, 1]]\n')
+    with pytest.raises(dc.DiscoverageIOError, match="is a device"):
+        dc.Scenario.from_toml(scenario)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "discoverage.cli",
+            "map",
+            "show",
+            str(tmp_path / "map.yaml"),
+            "--out",
+            str(tmp_path / "m.png"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 2, done.stderr
+    assert "is a device, not a map image" in done.stderr
+    assert not (tmp_path / "m.png").exists()
+
+
+def test_a_map_file_beyond_its_cap_is_refused_before_it_is_read(tmp_path: Path) -> None:
+    big = tmp_path / "big.yaml"
+    with big.open("wb") as f:
+        f.truncate((64 << 20) + 1)  # sparse: no disk space
+    with pytest.raises(dc.DiscoverageIOError, match="more than the 64 MiB a map file may have"):
+        dc.Map.from_file(big)
+
+
+def _strict_json(text: str) -> Any:
+    def refuse(constant: str) -> None:
+        raise AssertionError(f"not strict JSON: {constant}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_json_outputs_are_strict_json_where_a_metric_is_infinite(tmp_path: Path) -> None:
+    """One robot has no nearest robot: its smallest distance is infinite. summary.json,
+    the viewer's data and the report's JSON say null, never Infinity or NaN (which
+    strict readers refuse)."""
+    from discoverage import cli, viewer
+
+    one = tmp_path / "one.toml"
+    one.write_text("region = [[0, 0], [10, 0], [10, 10], [0, 10]]\nrobots = [[5, 5]]\n")
+    assert cli.main(["run", str(one), "--out", str(tmp_path / "run"), "--max-iterations", "3"]) == 0
+    summary = _strict_json((tmp_path / "run" / "summary.json").read_text())
+    assert summary["min_distance"] is None and summary["iterations"] == 3
+    result = dc.Simulation(dc.Scenario.from_toml(one)).run(max_steps=3)
+    assert math.isinf(result.min_distance[0])
+    page = viewer.html(result)  # allow_nan=False inside: raises on a NaN
+    assert "Infinity" not in page and "NaN" not in page
+    assert (
+        cli.main(
+            ["sweep", str(one), "--param", "theta=0.4,0.5", "--out-dir", str(tmp_path / "sweep")]
+        )
+        == 0
+    )
+    definition = _strict_json((tmp_path / "sweep" / "sweep.json").read_text())
+    assert definition["runs"] == 2
+
+
+def test_decide_checks_the_grid_size_before_reading_a_huge_view() -> None:
+    """Issue 16: `Controller.decide` copied a grid to int64 before its size check (numpy's
+    MemoryError on a broadcast view). It now borrows the grid in its own dtype and checks
+    the grid's size first: a ParameterError naming the resolution, nothing allocated."""
+    huge = np.broadcast_to(np.int8(0), (100_000, 100_000))  # 1e10 cells, no memory
+    with pytest.raises(dc.ParameterError, match="2147483648") as err:
+        dc.Controller(SQUARE).decide(huge, (0, 0), 0.0001, [[5, 5]])
+    assert err.value.parameter == "resolution"
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_ctrl_c_inside_one_long_step_stops_it_and_changes_nothing() -> None:
+    """Issue 16: run() looked for Ctrl-C only between steps, so one long step (a large
+    map's geodesic partition: about 5 s a step on campus-full here) held it that long
+    (2.8 s measured from the SIGINT). The partition now sees the cancel (the core's
+    `cancel` module) and the step gives up: KeyboardInterrupt, nothing changed, and the
+    next step is the one an uninterrupted run takes."""
+    scenario = dc.Scenario.preset("explore-campus").replace(map="campus-full")
+    sim = dc.Simulation(scenario)
+    start_states, start_positions = sim.states, sim.positions
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(max_steps=1)
+    timer.join()
+    assert sim.iteration == 0  # the step under way was dropped, not finished
+    assert np.array_equal(sim.states, start_states)
+    assert np.array_equal(sim.positions, start_positions)
+    sim.step()
+    again = dc.Simulation(scenario)
+    again.step()
+    assert sim.iteration == again.iteration == 1
+    assert np.array_equal(sim.positions, again.positions)
+    assert np.array_equal(sim.headings, again.headings)
+    assert np.array_equal(sim.states, again.states)
+
+
+@pytest.mark.latency
+def test_decide_reads_the_occupancy_grid_without_the_gil() -> None:
+    """Issue 16: the occupancy conversion held the GIL (1.2 s on 12 000^2). The grid is
+    now borrowed in its own dtype and read without the GIL: another thread runs meanwhile."""
+    grid = np.zeros((6000, 6000), np.int8)
+    controller = dc.Controller([[0, 0], [600, 0], [600, 600], [0, 600]])
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    for _ in range(3):
+        controller.decide(grid, (0, 0), 0.1, [[300, 300], [100, 100]])
+    stop.set()
+    t.join()
+    assert ticks > 20
