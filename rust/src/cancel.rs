@@ -49,6 +49,6 @@ mod tests {
         assert!(with(&flag, requested));
         assert!(!requested());
         let off = Arc::new(AtomicBool::new(false));
-        assert!(with(&flag, || with(&off, requested) == false && requested()));
+        assert!(with(&flag, || !with(&off, requested) && requested()));
     }
 }

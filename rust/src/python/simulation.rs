@@ -174,7 +174,7 @@ impl PySimulation {
             }
             let outcome = worker
                 .join()
-                .unwrap_or_else(|payload| Err(payload))
+                .unwrap_or_else(Err)
                 .map_err(|payload| internal_error(py, &payload));
             (outcome, interrupt)
         });
