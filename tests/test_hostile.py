@@ -564,7 +564,7 @@ def test_decide_checks_the_grid_size_before_reading_a_huge_view() -> None:
     MemoryError on a broadcast view). It now borrows the grid in its own dtype and checks
     the grid's size first: a ParameterError naming the resolution, nothing allocated."""
     huge = np.broadcast_to(np.int8(0), (100_000, 100_000))  # 1e10 cells, no memory
-    with pytest.raises(dc.ParameterError, match="2147483648") as err:
+    with pytest.raises(dc.ParameterError, match="1073741824") as err:
         dc.Controller(SQUARE).decide(huge, (0, 0), 0.0001, [[5, 5]])
     assert err.value.parameter == "resolution"
 

@@ -20,8 +20,11 @@ pub mod state {
     pub const FRONTIER: u8 = 3;
 }
 
-/// The most cells a grid may have (2^31: two GiB of states). Checked before allocating.
-pub const MAX_CELLS: u64 = 1 << 31;
+/// The most cells a grid may have (2^30: one GiB of states). Checked before allocating.
+/// A run takes up to 5 bytes per cell (`docs/errors.md`, Limits: the states and, for a
+/// vision radius that covers the map, the cells one iteration reveals), so the largest
+/// grid fits about 5.4 GB.
+pub const MAX_CELLS: u64 = 1 << 30;
 
 /// Which cells count as neighbours for the frontier rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
