@@ -138,8 +138,8 @@ MAPS = {
 def check_safe(world: Robots, positions: FloatArray, d: dc.ControlDecision, radius: float) -> int:
     """Asserts that no next position, no target and no step of `d` touches a wall or an
     unknown cell (with a radius: no disc overlaps one); returns how many robots moved."""
-    assert d.cell_model == "geodesic"
-    assert d.cells == []
+    assert d.partition == "geodesic"
+    assert d.voronoi_cells == []
     moved = 0
     for i, (p, q, t) in enumerate(zip(positions, d.next_positions, d.targets)):
         assert world.known_free(q[None])[0], f"robot {i}: next position {q} not known free"
@@ -183,28 +183,26 @@ def test_auto_cells_are_geodesic_with_a_wall_in_the_region_and_convex_without() 
     occ = world.occupancy()
     positions = world.free_points(np.random.default_rng(1), 3)
     ctrl = dc.Controller(world.region)
-    assert ctrl.decide(occ, world.map.origin, world.res, positions).cell_model == "geodesic"
+    assert ctrl.decide(occ, world.map.origin, world.res, positions).partition == "geodesic"
     open_grid = np.where(occ == 100, 0, occ).astype(np.int8)
-    assert ctrl.decide(open_grid, world.map.origin, world.res, positions).cell_model == "convex"
+    assert ctrl.decide(open_grid, world.map.origin, world.res, positions).partition == "convex"
     # An occupied cell outside the region is no wall of it.
     region = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
     grid = np.zeros((60, 60), dtype=np.int8)
     grid[55, 55] = 100
     d = dc.Controller(region).decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]])
-    assert d.cell_model == "convex"
+    assert d.partition == "convex"
     grid[10, 10] = 100
     d = dc.Controller(region).decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]])
-    assert d.cell_model == "geodesic"
+    assert d.partition == "geodesic"
     # With paths through known free cells only, an unknown cell blocks paths too.
     grid[10, 10] = -1
-    assert dc.Controller(region).decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]]).cell_model == (
-        "convex"
-    )
+    assert dc.Controller(region).decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]]).partition == ("convex")
     known = dc.Controller(region, paths="known-free")
-    assert known.decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]]).cell_model == "geodesic"
-    forced = dc.Controller(region, cells="convex")
+    assert known.decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]]).partition == "geodesic"
+    forced = dc.Controller(region, partition="convex")
     grid[10, 10] = 100
-    assert forced.decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]]).cell_model == "convex"
+    assert forced.decide(grid, (0.0, 0.0), 0.2, [[5.0, 5.0]]).partition == "convex"
 
 
 def to_occupancy(states: npt.NDArray[np.uint8]) -> npt.NDArray[np.int8]:
@@ -225,16 +223,16 @@ def test_without_walls_auto_decides_as_the_simulation_bit_for_bit(
     occ = to_occupancy(sim.states)
     args = (occ, sim.origin, sim.resolution, sim.positions, sim.headings)
     auto = dc.Controller(fig7.region, density=fig7.density).decide(*args)
-    convex = dc.Controller(fig7.region, density=fig7.density, cells="convex").decide(*args)
-    assert auto.cell_model == convex.cell_model == "convex"
-    cells = sim.cells
+    convex = dc.Controller(fig7.region, density=fig7.density, partition="convex").decide(*args)
+    assert auto.partition == convex.partition == "convex"
+    cells = sim.voronoi_cells
     sim.step()
     for d in (auto, convex):
         assert d.headings.tobytes() == sim.headings.tobytes()
         assert d.next_positions.tobytes() == sim.positions.tobytes()
         np.testing.assert_array_equal(d.fallback, sim.fallback)
-        assert len(d.cells) == len(cells)
-        for a, b in zip(d.cells, cells):
+        assert len(d.voronoi_cells) == len(cells)
+        for a, b in zip(d.voronoi_cells, cells):
             assert a.tobytes() == b.tobytes()
     assert auto.targets.tobytes() == convex.targets.tobytes()
     assert auto.frontier_owners.tobytes() == convex.frontier_owners.tobytes()
@@ -250,8 +248,8 @@ def test_geodesic_cells_on_an_open_map_move_the_robots_as_the_convex_ones(
         sim.step()
     args = (to_occupancy(sim.states), sim.origin, sim.resolution, sim.positions, sim.headings)
     convex = dc.Controller(fig7.region, density=fig7.density).decide(*args)
-    geodesic = dc.Controller(fig7.region, density=fig7.density, cells="geodesic").decide(*args)
-    assert geodesic.cell_model == "geodesic" and geodesic.cells == []
+    geodesic = dc.Controller(fig7.region, density=fig7.density, partition="geodesic").decide(*args)
+    assert geodesic.partition == "geodesic" and geodesic.voronoi_cells == []
     assert geodesic.headings.tobytes() == convex.headings.tobytes()
     assert geodesic.next_positions.tobytes() == convex.next_positions.tobytes()
     assert geodesic.frontier_owners.tobytes() == convex.frontier_owners.tobytes()
@@ -279,13 +277,17 @@ def test_a_robot_in_an_occupied_or_unknown_cell_is_an_error_naming_it() -> None:
         ctrl.decide(small, (0.0, 0.0), 0.2, [[3.5, 1.0]])
     assert e.value.parameter == "positions"
     # Convex cells (the paper's model) take any position in the region, as before.
-    d = dc.Controller(region, cells="convex").decide(grid, (0.0, 0.0), 0.2, [[2.1, 1.0]])
-    assert d.cell_model == "convex"
+    d = dc.Controller(region, partition="convex").decide(grid, (0.0, 0.0), 0.2, [[2.1, 1.0]])
+    assert d.partition == "convex"
 
 
 @pytest.mark.parametrize(
     ("kwargs", "parameter"),
-    [({"cells": "voronoi"}, "cells"), ({"paths": "known_free"}, "paths"), ({"cells": ""}, "cells")],
+    [
+        ({"partition": "voronoi"}, "partition"),
+        ({"paths": "known_free"}, "paths"),
+        ({"partition": ""}, "partition"),
+    ],
 )
 def test_unknown_model_names_are_rejected_naming_the_keyword(
     kwargs: dict[str, str], parameter: str
@@ -303,9 +305,9 @@ def test_a_walled_in_robot_is_sent_around_the_wall_not_through_it() -> None:
     grid[:, :14] = 0
     grid[:17, 10] = 100
     positions = [[1.0, 1.0]]
-    convex = dc.Controller(region, cells="convex").decide(grid, (0.0, 0.0), 0.2, positions)
+    convex = dc.Controller(region, partition="convex").decide(grid, (0.0, 0.0), 0.2, positions)
     geodesic = dc.Controller(region).decide(grid, (0.0, 0.0), 0.2, positions)
-    assert geodesic.cell_model == "geodesic"
+    assert geodesic.partition == "geodesic"
     # The convex decision drives straight right, into the wall; the geodesic one heads up
     # the room toward the door, and stops short of any wall.
     assert abs(convex.headings[0]) < 0.5
@@ -380,7 +382,7 @@ def test_frontier_of_a_large_grid_is_every_unknown_cell_next_to_a_free_one() -> 
     )
     region = [[0.0, 0.0], [65.0, 0.0], [65.0, 70.0], [0.0, 70.0]]
     for neighbourhood in (4, 8):
-        ctrl = dc.Controller(region, neighbourhood=neighbourhood, cells="convex")
+        ctrl = dc.Controller(region, neighbourhood=neighbourhood, partition="convex")
         d = ctrl.decide(grid, (0.0, 0.0), 0.1, [[10.0, 10.0]])
         free = np.pad(grid == 0, 1)
         near = np.zeros_like(free)
@@ -403,7 +405,7 @@ def test_frontier_of_a_large_grid_is_every_unknown_cell_next_to_a_free_one() -> 
         ({"robot_radius": True}, "robot_radius", "True"),
         ({"heading_mode": 3}, "heading_mode", "3 (int)"),
         ({"stay_in_cell": "yes"}, "stay_in_cell", "'yes' (str)"),
-        ({"cells": 1.0}, "cells", "1.0 (float)"),
+        ({"partition": 1.0}, "partition", "1.0 (float)"),
     ],
 )
 def test_controller_arguments_of_the_wrong_type_name_the_argument_and_what_it_got(
@@ -415,8 +417,8 @@ def test_controller_arguments_of_the_wrong_type_name_the_argument_and_what_it_go
 
 
 def test_controller_arguments_left_as_none_take_their_defaults() -> None:
-    c = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], heading_mode=None, cells=None)
-    assert (c.heading_mode, c.cells, c.paths, c.stay_in_cell) == (
+    c = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], heading_mode=None, partition=None)
+    assert (c.heading_mode, c.partition, c.paths, c.stay_in_cell) == (
         "local",
         "auto",
         "freespace",

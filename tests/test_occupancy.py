@@ -24,7 +24,7 @@ def occupancy(unknown: int = -1) -> np.ndarray:
 def decide(grid: np.ndarray) -> dc.ControlDecision:
     # Convex cells: robot 1 stands in an unknown cell, which geodesic cells (the default on
     # this grid with its wall) refuse; reading the grid is the same for both.
-    ctrl = dc.Controller(REGION, cells="convex")
+    ctrl = dc.Controller(REGION, partition="convex")
     return ctrl.decide(grid, (0.0, 0.0), 0.4, POSITIONS, [0.0, 0.5])
 
 

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 
@@ -66,7 +67,8 @@ def test_run_result_round_trips_through_pickle_and_copy_equal() -> None:
     assert back.positions.tobytes() == result.positions.tobytes()
     assert back.positions.dtype == result.positions.dtype
     assert back.newly_explored.dtype == np.uint64
-    assert (back.iterations, back.end_reason, back.summary) == (53, "complete", result.summary)
+    expected = (GOLDEN["paper-fig7"]["iterations"], "complete", result.summary)
+    assert (back.iterations, back.end_reason, back.summary) == expected
     assert back.scenario == result.scenario
     deep = copy.deepcopy(result)
     assert deep == result and deep.positions is not result.positions
@@ -124,13 +126,13 @@ def test_controller_round_trips_through_pickle_and_copy_and_decides_the_same() -
 
 
 @pytest.mark.parametrize(
-    ("cells", "paths"),
+    ("partition", "paths"),
     [("geodesic", "known-free"), ("convex", "freespace"), ("auto", "known-free")],
 )
-def test_controller_models_round_trip_through_pickle(cells: str, paths: str) -> None:
-    controller = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], cells=cells, paths=paths)
+def test_controller_models_round_trip_through_pickle(partition: str, paths: str) -> None:
+    controller = dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], partition=partition, paths=paths)
     back = pickle.loads(pickle.dumps(controller))
-    assert (back.cells, back.paths) == (cells, paths)
+    assert (back.partition, back.paths) == (partition, paths)
     assert back == controller and copy.deepcopy(controller) == controller
     assert back != dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]])
     # A wall in the region: the geodesic decision survives the round trip too.
@@ -140,7 +142,7 @@ def test_controller_models_round_trip_through_pickle(cells: str, paths: str) -> 
     args = dict(origin=(0.0, 0.0), resolution=0.2, positions=[[2.0, 4.0], [2.6, 4.2]])
     expected = controller.decide(occupancy, **args)
     d = back.decide(occupancy, **args)
-    assert d.cell_model == expected.cell_model == ("convex" if cells == "convex" else "geodesic")
+    assert d.partition == expected.partition == ("convex" if partition == "convex" else "geodesic")
     assert d.next_positions.tobytes() == expected.next_positions.tobytes()
     assert d.targets.tobytes() == expected.targets.tobytes()
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from conftest import GOLDEN
+
 import discoverage as dc
 
 
@@ -11,7 +13,8 @@ def test_run_result_and_simulation_reprs_read_as_python() -> None:
         "Simulation(scenario='paper-fig7', iteration=0, explored=0.1635, end_reason=None)"
     )
     result = sim.run()
-    assert repr(result) == "RunResult(iterations=53, end_reason='complete')"
+    iterations = GOLDEN["paper-fig7"]["iterations"]
+    assert repr(result) == f"RunResult(iterations={iterations}, end_reason='complete')"
     assert "Some(" not in repr(sim)
 
 
@@ -33,6 +36,6 @@ def test_controller_exposes_and_shows_its_settings() -> None:
     assert repr(c) == (
         "Controller(region corners=4, density='uniform', theta=0.6, sigma=2, speed=0.4, "
         "heading_mode='local', neighbourhood=4, stay_in_cell=True, robot_radius=0.1, "
-        "free_threshold=25, occupied_threshold=65, cells='auto', paths='freespace')"
+        "free_threshold=25, occupied_threshold=65, partition='auto', paths='freespace')"
     )
-    assert (c.cells, c.paths) == ("auto", "freespace")
+    assert (c.partition, c.paths) == ("auto", "freespace")

@@ -65,7 +65,7 @@ def check_run(sim: dc.Simulation, steps: int) -> None:
         region = region[::-1]
     before = np.count_nonzero(sim.states == dc.FREE)
     for _ in range(steps):
-        cells = sim.cells
+        cells = sim.voronoi_cells
         end = sim.step()
         for i, p in enumerate(sim.positions):
             assert np.all(np.isfinite(p))
@@ -489,7 +489,7 @@ def test_huge_counts_are_rejected_before_allocating(fig7: dc.Scenario) -> None:
         fig7.random_starts(10**12, 1)
     assert e.value.parameter == "count"
     with pytest.raises(dc.ParameterError) as e:
-        dc.time_partition(SQUARE, [[1, 1], [2, 2]], repeats=10**15)
+        dc._core.time_partition(SQUARE, [[1, 1], [2, 2]], repeats=10**15)
     assert e.value.parameter == "repeats"
     sim = dc.Simulation(fig7.replace(max_iterations=3))
     assert len(sim.profile(10**15)["total"]) == 3  # stops at the end, allocates as it goes
@@ -578,7 +578,7 @@ def test_sweep_csv_writes_numpy_parameter_values_as_plain_numbers(fig7: dc.Scena
         (lambda s: dc.Simulation(s).run(max_steps=-1), "max_steps"),
         (lambda s: dc.Simulation(s).profile(-2), "steps"),
         (lambda s: dc.run_batch([s], threads=-1), "threads"),
-        (lambda s: dc.time_partition(SQUARE, [[1, 1]], repeats=-1), "repeats"),
+        (lambda s: dc._core.time_partition(SQUARE, [[1, 1]], repeats=-1), "repeats"),
     ],
 )
 def test_negative_counts_raise_parameter_errors(

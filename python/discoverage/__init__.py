@@ -29,8 +29,8 @@ from discoverage._core import (
     partition,
     presets,
     run_batch,
-    time_partition,
 )
+from discoverage._core import time_partition as time_partition  # for the bench, not the API
 from discoverage.comparison import CompareResult, compare
 from discoverage.errors import (
     DiscoverageError,
@@ -44,15 +44,23 @@ from discoverage.errors import (
     UnknownPresetError,
 )
 from discoverage.planning import Planner, View, run_planner
+from discoverage.states import CellState
 
-#: Cell state values in ``Simulation.states``.
-UNKNOWN, FREE, OBSTACLE, FRONTIER = 0, 1, 2, 3
+#: The cell states of ``Simulation.states`` one by one (members of :class:`CellState`, equal
+#: to the integers 0, 1, 2, 3 of the state arrays).
+UNKNOWN, FREE, OBSTACLE, FRONTIER = (
+    CellState.UNKNOWN,
+    CellState.FREE,
+    CellState.OBSTACLE,
+    CellState.FRONTIER,
+)
 
 __all__ = [
     "FREE",
     "FRONTIER",
     "OBSTACLE",
     "UNKNOWN",
+    "CellState",
     "CompareResult",
     "ControlDecision",
     "Controller",
@@ -82,5 +90,4 @@ __all__ = [
     "presets",
     "run_batch",
     "run_planner",
-    "time_partition",
 ]

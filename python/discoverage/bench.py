@@ -1089,9 +1089,9 @@ def _decide_case(
     return {
         "case": name,
         "grid": [int(occupancy.shape[1]), int(occupancy.shape[0])],
-        "cells": controller.cells,
+        "cells": controller.partition,
         "paths": controller.paths,
-        "cell_model": first.cell_model,
+        "cell_model": first.partition,
         "robots": len(positions),
         "known_fraction": float((occupancy >= 0).mean()),
         "frontier_cells": len(first.frontier),
@@ -1113,7 +1113,7 @@ def bench_controller(
 ) -> dict[str, Any]:
     """:meth:`Controller.decide` on int8 occupancy grids (ROS values), the left half known,
     the right half unknown (-1), ``robots`` robots at random known free cells of the left
-    half (``cells="auto"`` throughout):
+    half (``partition="auto"`` throughout):
 
     - ``convex``: a square of ``grid`` x ``grid`` cells of 0.05 m, the known half free (no
       wall: convex cells);

@@ -198,7 +198,7 @@ class Snapshot:
             resolution=sim.resolution,
             positions=sim.positions,
             headings=sim.headings,
-            cells=sim.cells,
+            cells=sim.voronoi_cells,
             frontier=sim.frontier,
             frontier_indices=sim.frontier_indices,
             frontier_owners=sim.frontier_owners,
@@ -235,7 +235,7 @@ def snapshot(
     if isinstance(source, _core.ControlDecision):
         raise InputError(
             "source: a ControlDecision holds no map (the occupancy grid is the robot "
-            "stack's); draw its cells, frontier and targets from decision.cells, "
+            "stack's); draw its cells, frontier and targets from decision.voronoi_cells, "
             "decision.frontier and decision.targets, or give a Simulation, a RunResult or "
             "a Scenario"
         )

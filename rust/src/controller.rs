@@ -109,7 +109,7 @@ pub(crate) fn positive(name: &str, value: f64) -> Result<()> {
 
 /// What the controller decided for every robot.
 #[derive(Clone, Debug, Default)]
-pub struct Decision {
+pub struct ControlDecision {
     /// New heading of each robot, radians in (-π, π].
     pub headings: Vec<f64>,
     /// Whether each robot was sent toward a target point (for DisCoverage: it fell back to
@@ -131,6 +131,11 @@ pub struct Decision {
     pub times: DecisionTimes,
 }
 
+/// The old name of [`ControlDecision`], the name the Python API has always used; kept for
+/// one release.
+#[deprecated(note = "renamed `ControlDecision` (the Python class's name)")]
+pub type Decision = ControlDecision;
+
 /// Wall-clock seconds of each phase of a [`Controller::decide`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DecisionTimes {
@@ -146,7 +151,7 @@ pub struct DecisionTimes {
     pub motion: f64,
 }
 
-impl Decision {
+impl ControlDecision {
     /// The decision made of `moves`, the positions they lead to, the cells and the owners.
     pub fn new(
         moves: &[Move],
@@ -154,7 +159,7 @@ impl Decision {
         cells: Vec<Cell>,
         owners: Vec<u32>,
     ) -> Self {
-        Decision {
+        ControlDecision {
             headings: moves.iter().map(|m| m.heading).collect(),
             fallback: moves.iter().map(|m| m.to_target).collect(),
             targets: moves.iter().map(|m| m.target).collect(),
@@ -263,7 +268,7 @@ impl CellModel {
             "convex" => Ok(CellModel::Convex),
             "geodesic" => Ok(CellModel::Geodesic),
             other => Err(Error::param(
-                "cells",
+                "partition",
                 format!("must be 'auto', 'convex' or 'geodesic', got {other:?}"),
             )),
         }
@@ -435,7 +440,7 @@ impl Controller {
         frontier: &[u32],
         positions: &[Vec2],
         headings: &[f64],
-    ) -> Result<Decision> {
+    ) -> Result<ControlDecision> {
         let mut clock = Clock::start();
         validate_robots(&self.region, positions, headings)?;
         self.density.validate_for(grid.spec())?;
@@ -501,7 +506,7 @@ impl Controller {
         positions: &[Vec2],
         headings: &[f64],
         clock: &mut Clock,
-    ) -> Result<Decision> {
+    ) -> Result<ControlDecision> {
         partition.update(grid, positions);
         let partition_time = clock.lap();
         let owners = partition.assign(grid.spec(), frontier, None);
@@ -523,7 +528,7 @@ impl Controller {
         let heading = clock.lap();
         let moves = motion::moves_in(&actions, &*partition, headings, params.speed);
         let next = motion::next_positions(&moves, &*partition, &params.motion_limits());
-        let mut d = Decision::new(&moves, next, Vec::new(), owners);
+        let mut d = ControlDecision::new(&moves, next, Vec::new(), owners);
         d.times = DecisionTimes {
             check: 0.0,
             partition: partition_time,

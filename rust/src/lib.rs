@@ -47,7 +47,9 @@ pub mod world;
 mod python;
 
 pub use batch::{run_batch, BatchControl};
-pub use controller::{Controller, ControllerParams, Decision, DisCoverage};
+#[allow(deprecated)]
+pub use controller::Decision;
+pub use controller::{ControlDecision, Controller, ControllerParams, DisCoverage};
 pub use density::Density;
 pub use error::{Error, Result};
 pub use geometry::{ConvexPolygon, ConvexRegion, Vec2};

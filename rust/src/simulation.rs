@@ -13,7 +13,7 @@
 //! [`Simulation::apply`] runs the same iteration with actions given from outside (a Python
 //! policy, a learning agent) instead of the planner's.
 
-use crate::controller::Decision;
+use crate::controller::ControlDecision;
 use crate::error::{Error, Result};
 use crate::geometry::{ConvexRegion, Vec2};
 use crate::grid::{GridMap, GridSpec, Neighbourhood};
@@ -41,7 +41,7 @@ pub struct RunRecord {
     /// The summary figures.
     pub summary: Summary,
     /// Cells of the ground to explore (the region's cells).
-    pub region_cells: usize,
+    pub cells_in_region: usize,
 }
 
 /// Seconds spent in each phase of one iteration, when profiling (see
@@ -97,7 +97,7 @@ pub struct Simulation {
     /// Whether `partition` holds the cells of the current positions.
     partition_fresh: bool,
     actions: Vec<Action>,
-    last_decision: Option<Decision>,
+    last_decision: Option<ControlDecision>,
     profiling: bool,
     last_times: Option<PhaseTimes>,
 }
@@ -356,7 +356,7 @@ impl Simulation {
         let next = motion::next_positions(&moves, self.partition.as_ref(), &self.limits);
         let motion_time = clock.lap();
         // The cells stay with the partition ([`Simulation::cells`]): no copy per iteration.
-        let decision = Decision::new(&moves, next, Vec::new(), owners);
+        let decision = ControlDecision::new(&moves, next, Vec::new(), owners);
         let step = StepRecord {
             fallback: decision.fallback.iter().filter(|&&f| f).count(),
             unemployed: unemployed(&decision.owners, decision.next_positions.len()),
@@ -467,12 +467,18 @@ impl Simulation {
         self.world.end_reason()
     }
     /// Cells of the region (the ground to explore).
-    pub fn region_cells(&self) -> usize {
+    pub fn cells_in_region(&self) -> usize {
         self.world.ground_cells()
+    }
+    /// The old name of [`Simulation::cells_in_region`] (the Python API's name); kept for one
+    /// release.
+    #[deprecated(note = "renamed `cells_in_region` (the Python API's name)")]
+    pub fn region_cells(&self) -> usize {
+        self.cells_in_region()
     }
     /// The decision of the last iteration (headings, targets, owners, fallback), if any ran;
     /// its `cells` are left empty ([`Simulation::cells`] has them).
-    pub fn last_decision(&self) -> Option<&Decision> {
+    pub fn last_decision(&self) -> Option<&ControlDecision> {
         self.last_decision.as_ref()
     }
     /// The record so far.
@@ -569,7 +575,7 @@ impl Simulation {
         let summary = self.summary();
         RunRecord {
             summary,
-            region_cells: self.world.ground_cells(),
+            cells_in_region: self.world.ground_cells(),
             history: self.world.into_history(),
             scenario: self.scenario,
         }

@@ -48,7 +48,7 @@ fn a_run_with_a_wall_never_enters_it_and_explores_every_cell() {
         panic!("a scenario with walls has a map as its truth")
     };
     let spec = *truth.spec();
-    assert_eq!(sim.region_cells(), 40 * 20 - 16);
+    assert_eq!(sim.cells_in_region(), 40 * 20 - 16);
     for (k, positions) in sim.history().positions.iter().enumerate() {
         for (i, p) in positions.iter().enumerate() {
             let (ix, iy) = spec.clamped_cell_of(*p);
@@ -141,7 +141,7 @@ robots = [[1.75, 2.75]]
     assert_eq!(s.resolution, 0.5);
     assert_eq!(Scenario::from_toml_str(&s.to_toml_string()).unwrap(), s);
     let mut sim = Simulation::new(&s).unwrap();
-    assert_eq!(sim.region_cells(), 8);
+    assert_eq!(sim.cells_in_region(), 8);
     assert_eq!(sim.run().unwrap().name(), "complete");
 }
 
@@ -258,4 +258,16 @@ fn random_starts_on_a_map_stand_on_its_ground_clear_of_walls() {
         }
     }
     Simulation::new(&r).unwrap();
+}
+
+/// The Rust names are the Python ones (`cells_in_region`, `ControlDecision`); the old names
+/// stay for one release as deprecated aliases of the same things.
+#[test]
+#[allow(deprecated)]
+fn old_names_are_aliases_of_the_python_names() {
+    let s = Scenario::preset("paper-fig7").unwrap();
+    let sim = Simulation::new(&s).unwrap();
+    assert_eq!(sim.region_cells(), sim.cells_in_region());
+    let d: discoverage::Decision = discoverage::ControlDecision::default();
+    assert!(d.headings.is_empty() && !d.geodesic);
 }

@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::controller::{CellModel, Controller, ControllerParams, Decision, PathModel};
+use crate::controller::{CellModel, ControlDecision, Controller, ControllerParams, PathModel};
 use crate::geometry::Vec2;
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::objective::HeadingMode;
@@ -39,15 +39,15 @@ pub(crate) struct PyDecision {
     next_positions: Py<PyArray2<f64>>,
     /// Voronoi cells, a list of (k, 2) arrays.
     #[pyo3(get)]
-    cells: Py<PyList>,
+    voronoi_cells: Py<PyList>,
     /// Frontier cell centres found in the grid, (f, 2), and their owners (f,).
     #[pyo3(get)]
     frontier: Py<PyArray2<f64>>,
     #[pyo3(get)]
     frontier_owners: Py<PyArray1<u32>>,
-    /// The cells decided on: "convex" or "geodesic" (the choice of `cells="auto"`).
+    /// The partition decided on: "convex" or "geodesic" (the choice of `partition="auto"`).
     #[pyo3(get)]
-    cell_model: &'static str,
+    partition: &'static str,
     /// Wall-clock seconds of each phase: read (the grid and its frontier), check,
     /// partition, ownership, heading, motion.
     #[pyo3(get)]
@@ -67,11 +67,11 @@ impl PyController {
         stay_in_cell=None,
         robot_radius=Real::from(ControllerParams::default().robot_radius),
         free_threshold=Whole::from(25), occupied_threshold=Whole::from(65),
-        cells=None, paths=None),
+        partition=None, paths=None, cells=None),
         // The thresholds' defaults, shown (a default of a Rust type shows as `...`).
         text_signature = "(region, *, density=None, theta=..., sigma=..., speed=..., \
             heading_mode=None, neighbourhood=..., stay_in_cell=None, robot_radius=..., \
-            free_threshold=25, occupied_threshold=65, cells=None, paths=None)")]
+            free_threshold=25, occupied_threshold=65, partition=None, paths=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -86,9 +86,25 @@ impl PyController {
         robot_radius: Real,
         free_threshold: Whole,
         occupied_threshold: Whole,
-        cells: Option<Bound<'_, PyAny>>,
+        partition: Option<Bound<'_, PyAny>>,
         paths: Option<Bound<'_, PyAny>>,
+        cells: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        // `cells` is the old name of `partition` (one release).
+        let (partition, partition_name) = match (partition, cells) {
+            (Some(_), Some(_)) => {
+                return Err(param_error(
+                    py,
+                    "partition",
+                    "given twice: as `partition` and as its old name `cells`",
+                ))
+            }
+            (None, Some(c)) => {
+                deprecated(py, "Controller(cells=...)", "Controller(partition=...)")?;
+                (Some(c), "cells")
+            }
+            (p, None) => (p, "partition"),
+        };
         // Wrong types are ParameterErrors naming the argument, as for scenario keys.
         let (theta, sigma, speed) = (
             theta.get(py, "theta")?,
@@ -104,7 +120,7 @@ impl PyController {
         let heading_mode = text(heading_mode, "heading_mode", defaults.heading_mode.name())?;
         let stay_in_cell =
             stay_in_cell.map_or(Ok(defaults.stay_in_cell), |o| flag_arg(&o, "stay_in_cell"))?;
-        let cells = text(cells, "cells", CellModel::default().name())?;
+        let partition = text(partition, partition_name, CellModel::default().name())?;
         let paths = text(paths, "paths", PathModel::default().name())?;
         let region = region_from_py(&region)?;
         let thresholds = OccupancyThresholds::new(
@@ -121,7 +137,14 @@ impl PyController {
             robot_radius,
         };
         let density = density_from_py(density.as_ref())?;
-        let cells = CellModel::from_name(&cells).or_raise(py)?;
+        let cells = CellModel::from_name(&partition)
+            .map_err(|e| match e {
+                crate::error::Error::InvalidParameter { reason, .. } => {
+                    crate::error::Error::param(partition_name, reason)
+                }
+                other => other,
+            })
+            .or_raise(py)?;
         let paths = PathModel::from_name(&paths).or_raise(py)?;
         Ok(PyController {
             inner: Controller::new(region, density, params)
@@ -138,7 +161,7 @@ impl PyController {
     /// convention: shape (height, width), row 0 at `origin` (the lower-left corner), values
     /// -1 unknown, 0..=100 occupancy probability (<= free_threshold free, >=
     /// occupied_threshold occupied, between: unknown). Cells outside the region are ignored.
-    /// With geodesic cells (`cells`; by default where the region holds an occupied cell)
+    /// With geodesic cells (`partition`; by default where the region holds an occupied cell)
     /// robots are sent around the walls and never into an occupied or unknown cell.
     #[pyo3(signature = (occupancy, origin, resolution, positions, headings=None))]
     fn decide(
@@ -164,7 +187,7 @@ impl PyController {
             (&self.inner, self.thresholds, self.neighbourhood);
         let decided = guarded(
             py,
-            move || -> crate::error::Result<(Decision, Vec<Vec2>, f64)> {
+            move || -> crate::error::Result<(ControlDecision, Vec<Vec2>, f64)> {
                 let start = std::time::Instant::now();
                 let (map, frontier) =
                     view.read_with_frontier(spec, controller.region(), thresholds, neighbourhood)?;
@@ -191,10 +214,10 @@ impl PyController {
             fallback: PyArray1::from_vec(py, d.fallback).unbind(),
             targets: points_to_py(py, &d.targets).unbind(),
             next_positions: points_to_py(py, &d.next_positions).unbind(),
-            cells: cells_to_py(py, &d.cells)?.unbind(),
+            voronoi_cells: cells_to_py(py, &d.cells)?.unbind(),
             frontier: points_to_py(py, &centres).unbind(),
             frontier_owners: PyArray1::from_vec(py, d.owners).unbind(),
-            cell_model: if d.geodesic { "geodesic" } else { "convex" },
+            partition: if d.geodesic { "geodesic" } else { "convex" },
             times: times.unbind(),
         })
     }
@@ -236,10 +259,16 @@ impl PyController {
     fn occupied_threshold(&self) -> u8 {
         self.thresholds.occupied()
     }
-    /// "auto", "convex" or "geodesic": the cells decided on.
+    /// "auto", "convex" or "geodesic": the partition decided on.
     #[getter]
-    fn cells(&self) -> &'static str {
+    fn partition(&self) -> &'static str {
         self.inner.cells().name()
+    }
+    /// The old name of `partition` (one release).
+    #[getter]
+    fn cells(&self, py: Python<'_>) -> PyResult<&'static str> {
+        deprecated(py, "Controller.cells", "Controller.partition")?;
+        Ok(self.partition())
     }
     /// "freespace" or "known-free": where the geodesic paths run.
     #[getter]
@@ -257,7 +286,7 @@ impl PyController {
         format!(
             "Controller(region corners={}, density={}, theta={}, sigma={}, speed={}, \
              heading_mode={}, neighbourhood={}, stay_in_cell={}, robot_radius={}, \
-             free_threshold={}, occupied_threshold={}, cells={}, paths={})",
+             free_threshold={}, occupied_threshold={}, partition={}, paths={})",
             self.inner.region().corners().len(),
             py_quoted(self.inner.density().kind()),
             p.theta,
@@ -295,7 +324,7 @@ impl PyController {
         settings.set_item("robot_radius", p.robot_radius)?;
         settings.set_item("free_threshold", self.thresholds.free())?;
         settings.set_item("occupied_threshold", self.thresholds.occupied())?;
-        settings.set_item("cells", self.inner.cells().name())?;
+        settings.set_item("partition", self.inner.cells().name())?;
         settings.set_item("paths", self.inner.paths().name())?;
         let region = points_to_py(py, self.inner.region().corners());
         Ok(((region,), settings))
@@ -320,9 +349,25 @@ impl PyController {
 impl PyDecision {
     fn __repr__(&self, py: Python<'_>) -> String {
         format!(
-            "ControlDecision(robots={}, cell_model={})",
+            "ControlDecision(robots={}, partition={})",
             self.headings.bind(py).len(),
-            py_quoted(self.cell_model)
+            py_quoted(self.partition)
         )
+    }
+    /// The old name of `voronoi_cells` (one release).
+    #[getter]
+    fn cells(&self, py: Python<'_>) -> PyResult<Py<PyList>> {
+        deprecated(py, "ControlDecision.cells", "ControlDecision.voronoi_cells")?;
+        Ok(self.voronoi_cells.clone_ref(py))
+    }
+    /// The old name of `partition` (one release).
+    #[getter]
+    fn cell_model(&self, py: Python<'_>) -> PyResult<&'static str> {
+        deprecated(
+            py,
+            "ControlDecision.cell_model",
+            "ControlDecision.partition",
+        )?;
+        Ok(self.partition)
     }
 }

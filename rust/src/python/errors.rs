@@ -272,3 +272,15 @@ pub(crate) fn must_propagate(py: Python<'_>, e: &PyErr) -> bool {
     !e.is_instance_of::<pyo3::exceptions::PyException>(py)
         || e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py)
 }
+
+/// Warns (DeprecationWarning, at the caller's line) that `old` is an old name of `new`, kept
+/// for one release.
+pub(crate) fn deprecated(py: Python<'_>, old: &str, new: &str) -> PyResult<()> {
+    let message = format!(
+        "`{old}` is deprecated and will be removed in the next release: use `{new}` (the same \
+         thing under its new name)"
+    );
+    let message = std::ffi::CString::new(message).map_err(internal)?;
+    let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+    PyErr::warn(py, category.as_any(), &message, 1)
+}

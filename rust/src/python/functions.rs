@@ -73,9 +73,11 @@ pub(crate) fn objective_derivative<'py>(
 }
 
 /// The heading search of the engine on given frontier points: the maximiser of H from
-/// `previous` ("local") or the global maximiser ("global").
+/// `previous` ("local") or the global maximiser ("global"), as a scenario's `heading_mode`
+/// (`mode` is its old name, kept for one release).
 #[pyfunction]
-#[pyo3(signature = (position, points, weights, previous=0.0, theta=0.5, sigma=2.0, mode="local"))]
+#[pyo3(signature = (position, points, weights, previous=0.0, theta=0.5, sigma=2.0,
+    heading_mode=None, *, mode=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn best_heading(
     py: Python<'_>,
@@ -85,19 +87,41 @@ pub(crate) fn best_heading(
     previous: f64,
     theta: f64,
     sigma: f64,
-    mode: &str,
+    heading_mode: Option<Bound<'_, PyAny>>,
+    mode: Option<Bound<'_, PyAny>>,
 ) -> PyResult<f64> {
+    let (heading_mode, mode_name) = match (heading_mode, mode) {
+        (Some(_), Some(_)) => {
+            return Err(param_error(
+                py,
+                "heading_mode",
+                "given twice: as `heading_mode` and as its old name `mode`",
+            ))
+        }
+        (None, Some(m)) => {
+            deprecated(
+                py,
+                "best_heading(mode=...)",
+                "best_heading(heading_mode=...)",
+            )?;
+            (text_arg(&m, "mode")?, "mode")
+        }
+        (h, None) => (
+            h.map_or_else(|| Ok("local".to_string()), |h| text_arg(&h, "heading_mode"))?,
+            "heading_mode",
+        ),
+    };
     let (p, pts, w) = (
         point(&position, "position")?,
         self::points(&points, "points")?,
         values1(&weights, "weights")?,
     );
     // The core names its parameters as a scenario does (`heading_mode`, `headings`): say
-    // them as this function does.
+    // them as the caller did.
     let named = |e: crate::error::Error| match e {
         crate::error::Error::InvalidParameter { name, reason } => {
             let name = match name.as_str() {
-                "heading_mode" => "mode".to_string(),
+                "heading_mode" => mode_name.to_string(),
                 "headings" | "heading" => "previous".to_string(),
                 _ => name,
             };
@@ -105,7 +129,9 @@ pub(crate) fn best_heading(
         }
         other => other,
     };
-    let mode = HeadingMode::from_name(mode).map_err(named).or_raise(py)?;
+    let mode = HeadingMode::from_name(&heading_mode)
+        .map_err(named)
+        .or_raise(py)?;
     guarded(py, move || {
         core_objective::best_heading(p, &pts, &w, previous, theta, sigma, mode)
     })?
@@ -139,6 +165,8 @@ pub(crate) fn run_batch(
             .map_err(|e| os_error("cannot start the batch", e))?
     };
     let mut interrupted = None;
+    // Each count is reported once: the last one, `total`, after the batch's end.
+    let mut reported = None;
     while !worker.is_finished() {
         py.detach(|| {
             let start = Instant::now();
@@ -151,8 +179,10 @@ pub(crate) fn run_batch(
             interrupted = Some(e);
             break;
         }
-        if let Some(cb) = &progress {
-            if let Err(e) = cb.call1(py, (control.done(), total)) {
+        let done = control.done();
+        if let (Some(cb), true) = (&progress, done < total && reported != Some(done)) {
+            reported = Some(done);
+            if let Err(e) = cb.call1(py, (done, total)) {
                 control.cancel();
                 interrupted = Some(e);
                 break;
@@ -171,7 +201,9 @@ pub(crate) fn run_batch(
     records
         .or_raise(py)?
         .iter()
-        .map(|r| PyRunResult::from_parts(py, &r.scenario, &r.history, &r.summary, r.region_cells))
+        .map(|r| {
+            PyRunResult::from_parts(py, &r.scenario, &r.history, &r.summary, r.cells_in_region)
+        })
         .collect()
 }
 

@@ -319,8 +319,14 @@ impl PySimulation {
     }
     /// Voronoi cells of the robots at their current positions: a list of (k, 2) arrays.
     #[getter]
-    fn cells<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    fn voronoi_cells<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         cells_to_py(py, &self.inner.cells())
+    }
+    /// The old name of `voronoi_cells` (one release).
+    #[getter]
+    fn cells<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        deprecated(py, "Simulation.cells", "Simulation.voronoi_cells")?;
+        self.voronoi_cells(py)
     }
     /// Linear indices (row-major) of the frontier cells, increasing.
     #[getter]
@@ -363,7 +369,7 @@ impl PySimulation {
     }
     #[getter]
     fn cells_in_region(&self) -> usize {
-        self.inner.region_cells()
+        self.inner.cells_in_region()
     }
     fn __repr__(&self) -> String {
         format!(
@@ -437,7 +443,7 @@ impl PyRunResult {
             sim.scenario(),
             sim.history(),
             &summary,
-            sim.region_cells(),
+            sim.cells_in_region(),
         )
     }
 
@@ -446,7 +452,7 @@ impl PyRunResult {
         scenario: &Scenario,
         h: &History,
         s: &Summary,
-        region_cells: usize,
+        cells_in_region: usize,
     ) -> PyResult<Self> {
         let m = &h.metrics;
         let col_f = |f: fn(&crate::simulation::IterationMetrics) -> f64| {
@@ -485,7 +491,7 @@ impl PyRunResult {
         summary.set_item("iterations", s.iterations)?;
         summary.set_item("end_reason", s.end_reason.map(EndReason::name))?;
         summary.set_item("explored_fraction", s.explored_fraction)?;
-        summary.set_item("cells_in_region", region_cells)?;
+        summary.set_item("cells_in_region", cells_in_region)?;
         for (level, at) in s.iterations_to {
             summary.set_item(format!("iterations_to_{level}"), at)?;
         }
@@ -522,7 +528,7 @@ impl PyRunResult {
                 .unbind(),
             iterations: s.iterations,
             end_reason: s.end_reason.map(EndReason::name),
-            cells_in_region: region_cells,
+            cells_in_region,
             scenario: Py::new(
                 py,
                 PyScenario {
