@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -137,7 +138,7 @@ def test_voronoi_cells_partition_the_region(fig7: dc.Scenario) -> None:
     sim = dc.Simulation(fig7)
     for _ in range(10):
         sim.step()
-    cells = sim.cells
+    cells = sim.voronoi_cells
     assert len(cells) == 5
     assert sum(shoelace(c) for c in cells) == pytest.approx(
         shoelace(np.array(PAPER_REGION[::-1], float)), rel=1e-9
@@ -215,11 +216,11 @@ def test_fig3_objective_has_maxima_at_3pi4_and_minus_pi4() -> None:
     # two equal maxima (the scene is symmetric), at -pi/4 and 3pi/4
     peaks = h[1:-1][(H[1:-1] > H[:-2]) & (H[1:-1] >= H[2:])]
     np.testing.assert_allclose(sorted(peaks), [-np.pi / 4, 3 * np.pi / 4], atol=2e-3)
-    a = dc.best_heading(p, pts, w, previous=-1.0, theta=0.5, mode="local")
-    b = dc.best_heading(p, pts, w, previous=2.0, theta=0.5, mode="local")
+    a = dc.best_heading(p, pts, w, previous=-1.0, theta=0.5, heading_mode="local")
+    b = dc.best_heading(p, pts, w, previous=2.0, theta=0.5, heading_mode="local")
     assert a == pytest.approx(-np.pi / 4, abs=1e-6)
     assert b == pytest.approx(3 * np.pi / 4, abs=1e-6)
-    g = dc.best_heading(p, pts, w, previous=2.0, theta=0.5, mode="global")
+    g = dc.best_heading(p, pts, w, previous=2.0, theta=0.5, heading_mode="global")
     assert g == pytest.approx(3 * np.pi / 4, abs=1e-6)
 
 
@@ -264,7 +265,7 @@ def test_controller_on_a_ros_grid_decides_as_the_simulation(fig7: dc.Scenario) -
     np.testing.assert_array_equal(d.headings, sim.headings)
     np.testing.assert_array_equal(d.next_positions, sim.positions)
     np.testing.assert_array_equal(d.fallback, sim.fallback)
-    assert d.targets.shape == (5, 2) and len(d.cells) == 5
+    assert d.targets.shape == (5, 2) and len(d.voronoi_cells) == 5
 
 
 def test_controller_falls_back_to_the_centroid_without_frontier() -> None:
@@ -371,3 +372,42 @@ def test_scenario_file_errors_name_the_key(tmp_path: Path) -> None:
         dc.Scenario.preset("paper-fig8")
     with pytest.raises(dc.DiscoverageIOError):
         dc.Scenario.from_toml(tmp_path / "missing.toml")
+
+
+def test_objective_over_no_frontier_is_zero_not_minus_zero() -> None:
+    empty = np.zeros((0, 2))
+    for f in (dc.objective, dc.objective_derivative):
+        h = f([0.0, 0.0], [0.0, 1.0], empty, np.zeros(0))
+        assert h.tolist() == [0.0, 0.0]
+        assert not np.signbit(h).any()
+
+
+def test_time_optimal_rate_of_decimal_settings_is_exact(golden: dict[str, Any]) -> None:
+    fig7 = dc.Scenario.preset("paper-fig7")
+    assert fig7.time_optimal_rate == golden["paper-fig7"]["time_optimal_rate"] == 50.0
+    assert dc.Simulation(fig7).run(max_steps=1).summary["time_optimal_rate"] == 50.0
+    # 2 N v r / A in general: 2 * 3 * 0.3 * 1.5 / 0.25**2
+    other = fig7.replace(robots=fig7.robot_positions[:3], speed=0.3, vision_radius=1.5)
+    assert other.replace(resolution=0.25).time_optimal_rate == pytest.approx(43.2, rel=1e-15)
+
+
+def test_run_batch_reports_each_count_once_and_the_end_once() -> None:
+    s = dc.Scenario.preset("paper-fig3").replace(max_iterations=5)
+    seen: list[tuple[int, int]] = []
+    dc.run_batch([s] * 3, threads=1, progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (3, 3) and seen.count((3, 3)) == 1
+    counts = [d for d, _ in seen]
+    assert counts == sorted(set(counts))  # increasing, no count twice
+
+
+def test_random_starts_can_take_the_papers_initial_heading() -> None:
+    fig7 = dc.Scenario.preset("paper-fig7")
+    drawn = fig7.random_starts(5, 3)
+    paper = fig7.random_starts(5, 3, heading=0.0)
+    np.testing.assert_array_equal(paper.robot_positions, drawn.robot_positions)
+    assert paper.robot_headings.tolist() == [0.0] * 5
+    assert len(set(drawn.robot_headings.tolist())) == 5  # random headings by default
+    assert fig7.random_starts(5, 3, heading=1.5).robot_headings.tolist() == [1.5] * 5
+    with pytest.raises(dc.ParameterError) as e:
+        fig7.random_starts(5, 3, heading=float("nan"))
+    assert e.value.parameter == "heading"

@@ -400,8 +400,78 @@ def test_a_simulation_of_a_preset_by_name() -> None:
 
 def test_best_heading_names_its_own_arguments() -> None:
     with pytest.raises(dc.ParameterError) as e:
+        dc.best_heading([0, 0], [[1, 1]], [1.0], heading_mode="globl")  # type: ignore[arg-type]
+    assert e.value.parameter == "heading_mode"
+    with pytest.deprecated_call(), pytest.raises(dc.ParameterError) as e:
         dc.best_heading([0, 0], [[1, 1]], [1.0], mode="globl")  # type: ignore[arg-type]
-    assert e.value.parameter == "mode"
+    assert e.value.parameter == "mode"  # the old name, as the caller wrote it
     with pytest.raises(dc.ParameterError) as e:
         dc.best_heading([0, 0], [[1, 1]], [1.0], previous=float("nan"))
     assert e.value.parameter == "previous"
+
+
+def test_a_region_listed_from_another_corner_or_clockwise_is_the_same_region() -> None:
+    # Clockwise from the same corner is a rotation of the reversed list: equal too.
+    ccw = dc.Scenario(region=SQUARE, robots=[[5.0, 5.0]])
+    for corners in (np.roll(SQUARE, 1, axis=0), np.roll(SQUARE[::-1], 2, axis=0)):
+        other = dc.Scenario(region=corners, robots=[[5.0, 5.0]])
+        assert other == ccw and hash(other) == hash(ccw)
+    clockwise = [SQUARE[0], SQUARE[3], SQUARE[2], SQUARE[1]]
+    assert dc.Scenario(region=clockwise, robots=[[5.0, 5.0]]) == ccw
+    assert dc.Scenario(region=[*SQUARE[:3], [0.0, 9.0]], robots=[[5.0, 5.0]]) != ccw
+    fig7 = dc.Scenario.preset("paper-fig7")
+    shifted = fig7.replace(region=np.roll(fig7.region, 3, axis=0))
+    assert shifted == fig7
+    # The runs agree with the equality: the same robots, the same trajectories.
+    np.testing.assert_array_equal(
+        dc.Simulation(shifted).run().positions, dc.Simulation(fig7).run().positions
+    )
+
+
+def test_cell_centres_are_where_a_grid_density_is_given() -> None:
+    s = dc.Scenario.preset("paper-fig7")
+    centres = s.cell_centres()
+    ny, nx = s.grid_shape
+    assert centres.shape == (ny, nx, 2)
+    sim = dc.Simulation(s)
+    ox, oy = sim.origin
+    np.testing.assert_allclose(centres[0, 0], [ox + 0.2, oy + 0.2])
+    np.testing.assert_allclose(centres[2, 3], [ox + 3.5 * 0.4, oy + 2.5 * 0.4])
+    # A grid density built on them is the density it samples.
+    values = s.density_at(centres.reshape(-1, 2)).reshape(ny, nx)
+    gridded = s.replace(density=values)
+    np.testing.assert_allclose(gridded.density_at(centres.reshape(-1, 2)), values.ravel())
+    shifted = s.replace(grid_offset=[0.5, 0.0])
+    ox, oy = dc.Simulation(shifted).origin  # the lattice moved by half a cell
+    np.testing.assert_allclose(shifted.cell_centres()[0, 0], [ox + 0.2, oy + 0.2])
+    assert abs(ox - dc.Simulation(s).origin[0]) == pytest.approx(0.2)
+
+
+def test_a_grid_density_on_another_grid_says_why_it_is_not_resampled() -> None:
+    s = dc.Scenario.preset("paper-fig7")
+    gridded = s.replace(density=np.ones(s.grid_shape))
+    with pytest.raises(dc.ParameterError, match="is not resampled") as e:
+        gridded.replace(resolution=0.2)
+    assert e.value.parameter == "density.values"
+    assert "(38, 50)" in str(e.value) and "cell_centres()" in str(e.value)
+
+
+def test_toml_mistakes_are_placed_at_file_line_column(tmp_path: Path) -> None:
+    path = tmp_path / "mine.toml"
+    path.write_text(as_toml(BASE) + 'theta = "0.5"\n', encoding="utf-8")
+    line = len(path.read_text(encoding="utf-8").splitlines())
+    with pytest.raises(dc.ParameterError) as e:
+        dc.Scenario.from_toml(path)
+    assert f"({path}:{line}:9)" in str(e.value) and "byte" not in str(e.value)
+    assert e.value.parameter == "theta"
+    with pytest.raises(dc.ParameterError, match=f"line {line}, column 9"):
+        dc.Scenario.from_toml_str(path.read_text(encoding="utf-8"))
+    path.write_text(as_toml(BASE) + "theta = \n", encoding="utf-8")
+    with pytest.raises(dc.ScenarioFileError, match=f"{path.name}:{line}:"):
+        dc.Scenario.from_toml(path)
+
+
+def test_a_missing_scenario_file_says_so_in_words(tmp_path: Path) -> None:
+    with pytest.raises(dc.DiscoverageIOError) as e:
+        dc.Scenario.from_toml(tmp_path / "nothing.toml")
+    assert str(e.value) == f"{tmp_path / 'nothing.toml'}: no such file"

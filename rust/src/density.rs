@@ -104,7 +104,11 @@ impl Density {
                 return Err(Error::param(
                     "density.values",
                     format!(
-                        "has shape ({ny}, {nx}) but the map grid has shape ({}, {})",
+                        "has shape ({ny}, {nx}) but the map grid has shape ({}, {}): a grid \
+                         density gives phi for each map cell and is not resampled when the \
+                         grid changes (its resolution, region or offset): give values of the \
+                         grid's shape (Scenario.cell_centres() has the cells' centres) or a \
+                         gaussian_mixture density",
                         spec.ny, spec.nx
                     ),
                 ));

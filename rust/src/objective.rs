@@ -282,7 +282,8 @@ fn raw_sums(
                         * (-alpha * alpha * ka).exp()
                         * factor(alpha)
                 })
-                .sum()
+                // From +0.0 (`sum` starts at -0.0): no frontier gives H = 0, not -0.
+                .fold(0.0, |acc, v| acc + v)
         })
         .collect()
 }

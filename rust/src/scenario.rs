@@ -748,13 +748,22 @@ impl Scenario {
     /// [`Scenario::from_toml_str`], with a relative map file path taken from `base` (the
     /// scenario file's folder) rather than the working directory.
     pub fn from_toml_str_in(text: &str, base: Option<&std::path::Path>) -> Result<Scenario> {
-        let document = toml::Deserializer::parse(text).map_err(|e| scenario_error(&e, text))?;
+        Scenario::from_toml_text(text, base, None)
+    }
+
+    /// Reads TOML `text`; a mistake is placed at `file:line:column` when the text came from
+    /// `file`, else at `line L, column C`.
+    fn from_toml_text(
+        text: &str,
+        base: Option<&std::path::Path>,
+        file: Option<&std::path::Path>,
+    ) -> Result<Scenario> {
+        let place = |at: usize| place_of(text, at, file);
+        let document =
+            toml::Deserializer::parse(text).map_err(|e| scenario_error(&e, text, &place))?;
         schema::read_in(
             document,
-            |e: &toml::de::Error| {
-                let line = e.span().map(|s| format!("line {}", line_of(text, s.start)));
-                (e.message().to_string(), line)
-            },
+            |e: &toml::de::Error| (e.message().to_string(), e.span().map(|s| place(s.start))),
             base,
         )
     }
@@ -780,24 +789,42 @@ impl Scenario {
             }
             Ok(())
         };
-        regular(&std::fs::metadata(path).map_err(|e| io(e.to_string()))?)?;
-        let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+        regular(&std::fs::metadata(path).map_err(|e| io(io_reason(&e)))?)?;
+        let file = std::fs::File::open(path).map_err(|e| io(io_reason(&e)))?;
         // What was opened, in case the path changed since it was looked at.
-        regular(&file.metadata().map_err(|e| io(e.to_string()))?)?;
+        regular(&file.metadata().map_err(|e| io(io_reason(&e)))?)?;
         let mut bytes = Vec::new();
         file.take(MAX_SCENARIO_FILE_BYTES + 1)
             .read_to_end(&mut bytes)
-            .map_err(|e| io(e.to_string()))?;
+            .map_err(|e| io(io_reason(&e)))?;
         if bytes.len() as u64 > MAX_SCENARIO_FILE_BYTES {
             return Err(io(too_large(bytes.len() as u64)));
         }
         let text = String::from_utf8(bytes).map_err(|e| io(format!("is not UTF-8 text ({e})")))?;
-        Scenario::from_toml_str_in(&text, path.parent())
+        Scenario::from_toml_text(&text, path.parent(), Some(path))
     }
 
     /// The scenario as TOML text; [`Scenario::from_toml_str`] reads it back identical.
     pub fn to_toml_string(&self) -> String {
         schema::to_toml_string(self)
+    }
+
+    /// The corners in one order for every listing of the same polygon: counter-clockwise
+    /// (reversed where they wind clockwise, by the shoelace sign, as [`ConvexRegion::new`]
+    /// takes them), starting at the lowest corner (least x, then least y). A region listed
+    /// clockwise, or from another corner, is the same region.
+    fn corners_canonical(&self) -> Vec<[f64; 2]> {
+        let mut corners = self.corners_ccw();
+        let key = |c: &[f64; 2]| (c[0] + 0.0, c[1] + 0.0); // -0.0 as 0.0, as == has them
+        let first = (0..corners.len()).min_by(|&a, &b| {
+            key(&corners[a])
+                .partial_cmp(&key(&corners[b]))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        if let Some(first) = first {
+            corners.rotate_left(first);
+        }
+        corners
     }
 
     /// The corners in counter-clockwise order: as given, or reversed where they wind
@@ -819,7 +846,7 @@ impl Scenario {
 
     /// Feeds every field to `state`, consistently with `==`: equal scenarios hash alike (the
     /// two zeros of a float hash as one, as they compare equal; a region hashes in its
-    /// counter-clockwise order).
+    /// canonical order, [`Scenario::corners_canonical`]).
     pub fn hash_into<H: Hasher>(&self, state: &mut H) {
         // Destructured, so that a new field cannot be forgotten here.
         let Scenario {
@@ -854,7 +881,7 @@ impl Scenario {
         let f = |x: f64| if x == 0.0 { 0u64 } else { x.to_bits() };
         name.hash(state);
         region.len().hash(state);
-        for c in self.corners_ccw() {
+        for c in self.corners_canonical() {
             (f(c[0]), f(c[1])).hash(state);
         }
         density.kind().hash(state);
@@ -1046,7 +1073,8 @@ impl PartialEq for Scenario {
             grid_offset,
             sensing_rule,
         } = self;
-        let same_region = *region == other.region || self.corners_ccw() == other.corners_ccw();
+        let same_region =
+            *region == other.region || self.corners_canonical() == other.corners_canonical();
         same_region
             && *name == other.name
             && *density == other.density
@@ -1066,6 +1094,21 @@ impl PartialEq for Scenario {
             && *record_overlap == other.record_overlap
             && *grid_offset == other.grid_offset
             && *sensing_rule == other.sensing_rule
+    }
+}
+
+/// Why reading a file failed, in words (the system's message without its "(os error N)").
+fn io_reason(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+        _ => {
+            let text = e.to_string();
+            match text.rfind(" (os error ") {
+                Some(k) if text.ends_with(')') => text[..k].to_string(),
+                _ => text,
+            }
+        }
     }
 }
 
@@ -1198,16 +1241,34 @@ fn can_still_place(placed: usize, missing: usize, left: usize) -> bool {
     missing as f64 <= expected + 3.0 * expected.sqrt() + 1.0
 }
 
-/// The 1-based line of byte `at` of `text`.
-fn line_of(text: &str, at: usize) -> usize {
-    text.get(..at)
-        .map_or(1, |before| before.matches('\n').count() + 1)
+/// The 1-based line and column (in characters) of byte `at` of `text`.
+fn line_and_column(text: &str, at: usize) -> (usize, usize) {
+    let at = (0..=at.min(text.len()))
+        .rev()
+        .find(|&k| text.is_char_boundary(k))
+        .unwrap_or(0);
+    let before = &text[..at];
+    let line_start = before.rfind('\n').map_or(0, |k| k + 1);
+    (
+        before.matches('\n').count() + 1,
+        before[line_start..].chars().count() + 1,
+    )
+}
+
+/// Where byte `at` of `text` is, for a message: `file:line:column` (the form editors and
+/// terminals jump to) when the text came from `file`, else `line L, column C`.
+fn place_of(text: &str, at: usize, file: Option<&std::path::Path>) -> String {
+    let (line, column) = line_and_column(text, at);
+    match file {
+        Some(f) => format!("{}:{line}:{column}", f.display()),
+        None => format!("line {line}, column {column}"),
+    }
 }
 
 /// A TOML syntax error: text that is not a TOML document at all.
-fn scenario_error(e: &toml::de::Error, text: &str) -> Error {
+fn scenario_error(e: &toml::de::Error, text: &str, place: &dyn Fn(usize) -> String) -> Error {
     let reason = match e.span() {
-        Some(span) => format!("{} (line {})", e.message(), line_of(text, span.start)),
+        Some(span) => format!("{} ({})", e.message(), place(span.start)),
         None => e.message().to_string(),
     };
     Error::InvalidScenario {
@@ -1268,8 +1329,11 @@ impl Scenario {
     /// robots each sweeping a fresh strip of width `2 r` (vision radius) a distance `v`
     /// (speed) per iteration, over cells of area `A` (resolution squared). 50 for Fig. 7.
     pub fn time_optimal_rate(&self) -> f64 {
-        2.0 * self.robots.len() as f64 * self.controller.speed * self.vision_radius
-            / (self.resolution * self.resolution)
+        // In cells: a strip `2 r / res` cells wide advancing `v / res` cells. Dividing each
+        // length by the resolution (not the product by its square) keeps decimal settings
+        // exact: 50.0 for Fig. 7, not 49.99999999999999.
+        let cells = |metres: f64| metres / self.resolution;
+        2.0 * self.robots.len() as f64 * cells(self.controller.speed) * cells(self.vision_radius)
     }
 }
 

@@ -3,7 +3,8 @@
 
 use std::hash::{Hash, Hasher};
 
-use numpy::{PyArray1, PyArray2};
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -112,16 +113,28 @@ impl PyScenario {
     }
 
     /// The same scenario with `count` robots at seeded random start positions (uniform in
-    /// the region, at least `min_separation` metres apart, random headings). Runs without
-    /// the GIL; Ctrl-C stops it with KeyboardInterrupt.
-    #[pyo3(signature = (count, seed, min_separation=None))]
+    /// the region, at least `min_separation` metres apart), with random headings, or all
+    /// with `heading` (the paper starts every robot at heading 0): the positions are the
+    /// same either way. Runs without the GIL; Ctrl-C stops it with KeyboardInterrupt.
+    #[pyo3(signature = (count, seed, min_separation=None, heading=None))]
     fn random_starts(
         &self,
         py: Python<'_>,
         count: Whole,
         seed: Bound<'_, PyAny>,
         min_separation: Option<f64>,
+        heading: Option<Real>,
     ) -> PyResult<Self> {
+        let heading = heading.map(|h| h.get(py, "heading")).transpose()?;
+        if let Some(h) = heading {
+            if !(h.is_finite() && h.abs() <= 1e9) {
+                return Err(param_error(
+                    py,
+                    "heading",
+                    format!("must be finite with abs(heading) <= 1e9 rad, got {h}"),
+                ));
+            }
+        }
         // Beyond usize (a 32-bit machine) is beyond the core's limit too, which says so.
         let count = usize::try_from(non_negative(py, &count, "count")?).unwrap_or(usize::MAX);
         let seed: u64 = seed.extract().map_err(|e| {
@@ -156,7 +169,12 @@ impl PyScenario {
         }
         py.check_signals()?; // an interrupt since the last look comes before the result
         match placed.or_raise(py)? {
-            Some(inner) => Ok(PyScenario { inner }),
+            Some(mut inner) => {
+                if let Some(h) = heading {
+                    inner.robots.iter_mut().for_each(|r| r.heading = h);
+                }
+                Ok(PyScenario { inner })
+            }
             None => Err(internal("random placement cancelled without an interrupt")),
         }
     }
@@ -356,6 +374,20 @@ impl PyScenario {
     fn grid_shape(&self, py: Python<'_>) -> PyResult<(usize, usize)> {
         let (_, spec) = self.inner.validate().or_raise(py)?;
         Ok((spec.ny, spec.nx))
+    }
+    /// Centres of the map grid's cells, (ny, nx, 2) metres, row 0 the lowest y: what a grid
+    /// density's `values` (ny, nx) are given at.
+    fn cell_centres<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (_, spec) = self.inner.validate().or_raise(py)?;
+        let mut out = Array3::<f64>::zeros((spec.ny, spec.nx, 2));
+        for iy in 0..spec.ny {
+            for ix in 0..spec.nx {
+                let c = spec.centre_of(ix, iy);
+                out[[iy, ix, 0]] = c.x;
+                out[[iy, ix, 1]] = c.y;
+            }
+        }
+        Ok(out.into_pyarray(py))
     }
     /// The paper's time-optimal exploration rate 2 N v r / A, cells per iteration.
     #[getter]
