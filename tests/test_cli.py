@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -303,3 +304,86 @@ def test_run_help_names_the_figure_options(capsys: pytest.CaptureFixture[str]) -
     text = " ".join(capsys.readouterr().out.split())
     assert "--plot" in text and "run.png" in text and "walls, unknown space" in text
     assert "map = ..." in text
+
+
+# --- what a new user meets (issue 15) ---------------------------------------------------
+
+
+@pytest.mark.parametrize("command", ["run", "sweep", "compare", "reproduce"])
+def test_help_prints_percent_signs_as_percent_signs(
+    command: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit):
+        cli.main([command, "--help"])
+    text = capsys.readouterr().out
+    assert "%%" not in text
+    if command == "sweep":
+        assert "90/95/98/100 % explored" in text
+
+
+def test_run_summary_says_why_it_stopped_and_sets_the_first_20_rate_beside_the_paper(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], golden: dict[str, Any]
+) -> None:
+    g = golden["paper-fig7"]
+    assert cli.main(["run", "paper-fig7", "--out", str(tmp_path / "a")]) == 0
+    printed = capsys.readouterr().out
+    assert f"complete after {g['iterations']} iterations" in printed
+    # The rate the paper compares (iterations 1-20) beside the whole run's mean.
+    assert f"{g['mean_newly_1_20']:.2f} cells/iteration over iterations 1-20" in printed
+    assert "over the whole run (time-optimal 50.0)" in printed
+    args = ["run", "paper-fig7", "--out", str(tmp_path / "b"), "--max-iterations", "20"]
+    assert cli.main(args) == 0
+    printed = capsys.readouterr().out
+    assert "stopped at its iteration limit (max_iterations) after 20 iterations" in printed
+    assert "max_iterations after" not in printed
+
+
+def test_run_sets_any_key_with_set(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    fig7 = dc.Scenario.preset("paper-fig7")
+    args = ["run", "paper-fig7", "--out", str(tmp_path), "--max-iterations", "3"]
+    args += ["--set", "theta=0.6", "--set", "heading_mode=global", "--set", "grid_offset=[0.5,0]"]
+    args += ["--set", "density.sigma=3", "--set", 'name="mine"']
+    assert cli.main(args) == 0
+    written = dc.Scenario.from_toml(tmp_path / "scenario.toml")
+    density = dict(fig7.density, sigma=3.0)
+    assert written == fig7.replace(
+        theta=0.6,
+        heading_mode="global",
+        grid_offset=[0.5, 0.0],
+        density=density,
+        name="mine",
+        max_iterations=3,
+    )
+    capsys.readouterr()
+    for bad, message in [
+        (["--set", "theta"], "--set: expected KEY=VALUE"),
+        (["--set", "theta=0.6", "--set", "theta=0.7"], "--set theta: given twice"),
+        (["--set", "max_iterations=4", "--max-iterations", "5"], "give max_iterations once"),
+        (["--set", "thetaa=0.6"], "thetaa"),
+        (["--set", "theta=-1"], "theta"),
+    ]:
+        assert cli.main(["run", "paper-fig7", "--out", str(tmp_path / "x"), *bad]) == 2, bad
+        assert message in capsys.readouterr().err, bad
+    assert not (tmp_path / "x").exists()
+
+
+def test_run_reads_a_scenario_from_standard_input(tmp_path: Path) -> None:
+    text = dc.Scenario.preset("paper-fig3").replace(max_iterations=4).to_toml()
+    done = subprocess.run(
+        [sys.executable, "-m", "discoverage.cli", "run", "-", "--out", str(tmp_path)],
+        input=text,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert dc.Scenario.from_toml(tmp_path / "scenario.toml") == dc.Scenario.from_toml_str(text)
+    assert json.loads((tmp_path / "summary.json").read_text())["iterations"] == 4
+    bad = subprocess.run(
+        [sys.executable, "-m", "discoverage.cli", "run", "-", "--out", str(tmp_path / "b")],
+        input="theta = \n",
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert bad.returncode == 2 and "line 1, column" in bad.stderr

@@ -107,6 +107,45 @@ def test_stats_leave_out_runs_without_a_value() -> None:
         SweepResult(rows, []).values("y")
 
 
+def test_where_selects_rows_of_a_table_that_kept_no_runs() -> None:
+    # A sweep that keeps no runs (the CLI's, keep_results=False) once raised IndexError.
+    rows = [{"theta": 0.5, "x": 1}, {"theta": 0.6, "x": 2}, {"theta": 0.5, "x": 3}]
+    picked = SweepResult(rows, []).where(theta=0.5)
+    assert picked.rows == [rows[0], rows[2]] and picked.results == []
+
+
+def test_one_run_shows_its_value_without_a_spread() -> None:
+    assert str(SweepResult([{"x": 64}], []).stats("x")) == "64.00 (n = 1)"
+    assert str(SweepResult([{"x": 64}, {"x": None}], []).stats("x")) == (
+        "64.00 (n = 1, 1 without a value)"
+    )
+    assert str(SweepResult([{"x": None}], []).stats("x")) == "no value (n = 0, 1 without a value)"
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--param", "theta=0.5", "--param", "theta=0.6"], "--param theta: given twice"),
+        (
+            ["--param", "heading_mode=local", "--heading-mode", "global"],
+            "--param heading_mode, --heading-mode: give heading_mode once",
+        ),
+        (
+            ["--param", "max_iterations=5,6", "--max-iterations", "7"],
+            "--param max_iterations, --max-iterations",
+        ),
+    ],
+)
+def test_cli_sweep_refuses_a_parameter_given_twice(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], message: str
+) -> None:
+    # Before: the last --param theta, or the --param over --heading-mode, won silently.
+    out = tmp_path / "x.csv"
+    assert cli.main(["sweep", "paper-fig7", *extra, "--out", str(out), "--no-progress"]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_csv_reads_back(fig7: dc.Scenario, tmp_path: Path) -> None:
     table = run_sweep(
         fig7.replace(max_iterations=10), {"heading_mode": ["local", "global"]}, progress=False
@@ -150,7 +189,11 @@ def test_cli_sweep_writes_the_csv(
     args = ["sweep", "paper-fig7", "--param", "theta=0.5:1.0:3", "--seeds", "2"]
     assert cli.main([*args, "--out", str(out), "--threads", "2"]) == 0
     printed = capsys.readouterr().out
-    assert "6 runs" in printed and "iterations:" in printed
+    assert "6 runs" in printed
+    # One line per value of theta, each over its two seeds.
+    lines = [line for line in printed.splitlines() if line.startswith("theta=")]
+    assert [line.split(":")[0] for line in lines] == ["theta=0.5", "theta=0.75", "theta=1.0"]
+    assert all("iterations " in line and "(n = 2)" in line for line in lines)
     rows = list(csv.DictReader(out.read_text().splitlines()))
     assert [(float(r["theta"]), int(r["seed"])) for r in rows] == [
         (0.5, 0),
@@ -164,7 +207,8 @@ def test_cli_sweep_writes_the_csv(
     assert int(rows[3]["iterations"]) == expected.iterations
     before = out.read_text()
     assert cli.main([*args, "--out", str(out)]) == 2
-    assert "would overwrite" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"{out}: exists; would overwrite it" in err  # the file, not its folder
     assert out.read_text() == before
     assert cli.main([*args, "--out", str(out), "--force", "--threads", "1"]) == 0
     assert out.read_text() == before  # same sweep, other thread count, same table

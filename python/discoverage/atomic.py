@@ -119,6 +119,11 @@ def refuse_overwrite(out: Path, names: Iterable[str], force: bool) -> None:
                 "replaced (with or without --force): choose another output path"
             )
         clashes.append(name)
+    if len(clashes) == 1 and not force:  # the file itself, not only its folder
+        raise DiscoverageIOError(
+            f"{out / clashes[0]}: exists; would overwrite it (from an earlier run); "
+            "pass --force to replace it or choose another --out"
+        )
     if clashes and not force:
         raise DiscoverageIOError(
             f"{out}: would overwrite {', '.join(clashes)} from an earlier run; "

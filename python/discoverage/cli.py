@@ -35,14 +35,65 @@ OUTPUT_FILES = ("summary.json", "iterations.csv", "trajectories.csv", "scenario.
 
 
 def load_scenario(spec: str) -> _core.Scenario:
-    """A preset name, or the path of a TOML scenario file. A preset's name is the preset
-    even where a file or folder of that name exists (``./NAME`` is the file)."""
+    """A preset name, the path of a TOML scenario file, or ``-``: a scenario file's text on
+    standard input (a relative map path in it is taken from the working folder). A preset's
+    name is the preset even where a file or folder of that name exists (``./NAME`` is the
+    file)."""
+    if spec == "-":
+        return _core.Scenario.from_toml_str(_read_stdin())
     if spec in {name for name, _ in _core.presets()}:
         return _core.Scenario.preset(spec)
     separators = [os.sep, *([os.altsep] if os.altsep else [])]
     if spec.endswith(".toml") or any(c in spec for c in separators) or os.path.lexists(spec):
         return _core.Scenario.from_toml(spec)
     return _core.Scenario.preset(spec)
+
+
+def _read_stdin() -> str:
+    """A scenario file's text from standard input, at most the size of a scenario file."""
+    if sys.stdin is None or sys.stdin.isatty():
+        raise InputError(
+            "scenario: '-' reads a scenario file from standard input, e.g. "
+            "`discoverage scenario paper-fig7 | discoverage run - --out DIR`; "
+            "standard input is a terminal"
+        )
+    limit = 64 * 2**20
+    text = sys.stdin.read(limit + 1)
+    if len(text) > limit:
+        raise InputError("scenario: standard input is larger than a scenario file (64 MiB)")
+    return text
+
+
+def apply_settings(scenario: _core.Scenario, specs: Sequence[str] | None) -> _core.Scenario:
+    """The scenario with each ``--set KEY=VALUE`` applied: VALUE is a number, ``true`` or
+    ``false``, a list (``[0.1, 0.2]``), a quoted string, or a bare word taken as a string
+    (``heading_mode=global``), so any key of a scenario file can be set (``density.sigma``
+    a key of its table); a key given twice is refused."""
+    changes: dict[str, Any] = {}
+    for spec in specs or []:
+        key, sep, value = spec.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise InputError(f"--set: expected KEY=VALUE, got {spec!r}")
+        if key in changes:
+            raise InputError(f"--set {key}: given twice; give each key once")
+        try:
+            changes[key] = json.loads(value.strip())
+        except ValueError:
+            changes[key] = value.strip()  # a bare word: a string (heading_mode=global)
+    if not changes:
+        return scenario
+    document = scenario.to_dict()
+    for key, value in changes.items():
+        if "." in key:  # density.sigma, say: a key of a table
+            table, _, sub = key.partition(".")
+            inner = document.get(table)
+            if not isinstance(inner, dict):
+                raise InputError(f"--set {key}: the scenario has no table {table!r}")
+            inner[sub] = value
+        else:
+            document[key] = value
+    return _core.Scenario.from_dict(document)
 
 
 def result_files(result: _core.RunResult) -> dict[str, str]:
@@ -97,10 +148,22 @@ def result_files(result: _core.RunResult) -> dict[str, str]:
     }
 
 
+#: How a run's end reads in a sentence.
+END_PHRASES = {
+    "complete": "complete after",
+    "max_iterations": "stopped at its iteration limit (max_iterations) after",
+    "stalled": "stalled (no new cell for stall_iterations) after",
+}
+
+
 def format_summary(summary: dict[str, Any]) -> str:
-    """A few lines a person reads."""
+    """A few lines a person reads. With ``mean_newly_explored_1_20`` (the mean newly explored
+    over iterations 1-20, the rate the paper sets beside the time-optimal one; a sweep's
+    column) that rate comes first."""
+    first_20 = summary.get("mean_newly_explored_1_20")
+    end = END_PHRASES.get(summary["end_reason"], f"{summary['end_reason']} after")
     lines = [
-        f"{summary['scenario'] or 'scenario'}: {summary['end_reason']} after "
+        f"{summary['scenario'] or 'scenario'}: {end} "
         f"{summary['iterations']} iterations, {100 * summary['explored_fraction']:.1f}% of "
         f"{summary['cells_in_region']} cells explored",
     ]
@@ -111,17 +174,29 @@ def format_summary(summary: dict[str, Any]) -> str:
     ]
     if marks:
         lines.append("  reached " + ", ".join(marks))
-    lines.append(
-        f"  mean newly explored {summary['mean_newly_explored']:.2f} cells/iteration "
-        f"(time-optimal {summary['time_optimal_rate']:.1f})"
-    )
+    rate = f"{summary['mean_newly_explored']:.2f} cells/iteration over the whole run"
+    if first_20 is not None and summary["iterations"] > 20:
+        rate = f"{first_20:.2f} cells/iteration over iterations 1-20, {rate}"
+    lines.append(f"  mean newly explored {rate} (time-optimal {summary['time_optimal_rate']:.1f})")
     if summary["min_distance"] is not None:
         lines.append(f"  closest two robots came: {summary['min_distance']:.3f} m")
     return "\n".join(lines)
 
 
+def first_20_rate(result: _core.RunResult) -> float | None:
+    """The mean newly explored cells over iterations 1-20 (fewer if the run is shorter)."""
+    newly = result.newly_explored[1:21]
+    return float(newly.mean()) if len(newly) else None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
+    _refuse_doubles(
+        args.set,
+        {"max_iterations": args.max_iterations, "heading_mode": args.heading_mode},
+        "--set",
+    )
+    scenario = apply_settings(scenario, args.set)
     changes: dict[str, Any] = {}
     if args.max_iterations is not None:
         changes["max_iterations"] = args.max_iterations
@@ -155,7 +230,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         files["run.html"] = viewer.html(result)
     args.written = write_outputs(out, files, force=args.force)
-    print(format_summary(result.summary))
+    print(format_summary({**result.summary, "mean_newly_explored_1_20": first_20_rate(result)}))
     print(f"  wrote {', '.join(names)} to {out}")
     return 0
 
@@ -202,9 +277,24 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _refuse_doubles(specs: Sequence[str] | None, flags: dict[str, Any], option: str) -> None:
+    """Refuses a key given both as ``option NAME=...`` and as its own flag (``--NAME``):
+    one would silently win."""
+    for spec in specs or []:
+        name = spec.partition("=")[0].strip()
+        if flags.get(name) is not None:
+            flag = "--" + name.replace("_", "-")
+            raise InputError(f"{option} {name}, {flag}: give {name} once, not both")
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from discoverage import sweep
 
+    _refuse_doubles(
+        args.param,
+        {"heading_mode": args.heading_mode, "max_iterations": args.max_iterations},
+        "--param",
+    )
     base = load_scenario(args.scenario)
     if args.heading_mode is not None:
         base = base.replace(heading_mode=args.heading_mode)
@@ -215,6 +305,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         name, sep, values = spec.partition("=")
         if not sep or not name.strip():
             raise InputError(f"--param: expected NAME=VALUES, got {spec!r}")
+        if name.strip() in params:
+            raise InputError(
+                f"--param {name.strip()}: given twice; give all its values in one --param "
+                f"(a comma list: {name.strip()}=0.5,0.6)"
+            )
         try:
             params[name.strip()] = sweep.parse_values(values)
         except ValueError as e:
@@ -269,8 +364,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if out is not None:
         force = args.force or args.resume
         args.written = write_outputs(out.parent, {out.name: table.to_csv()}, force=force)
-    for column in ("iterations", "iterations_to_98", "iterations_to_100"):
-        print(f"{column}: {table.stats(column)}")
+    print(sweep_summary(table, list(params)))
     reasons: dict[str, int] = {}
     for row in table.rows:
         reasons[row["end_reason"]] = reasons.get(row["end_reason"], 0) + 1
@@ -278,6 +372,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     wrote = ", ".join(str(p) for p in (out, args.out_dir) if p is not None)
     print(f"{len(table.rows)} runs in {table.seconds:.2f} s ({ends}); wrote {wrote}")
     return 0
+
+
+#: The columns a sweep's console summary shows.
+SWEEP_SUMMARY_COLUMNS = ("iterations", "iterations_to_98", "iterations_to_100")
+
+
+def sweep_summary(table: Any, names: Sequence[str]) -> str:
+    """The console summary of a sweep: one line per combination of the swept parameters
+    ``names`` (their values first), each column's mean over the group's runs (the seeds);
+    without parameters one line per column over all runs."""
+    if not names:
+        return "\n".join(f"{c}: {table.stats(c)}" for c in SWEEP_SUMMARY_COLUMNS)
+    lines = []
+    groups: dict[tuple[Any, ...], None] = {}
+    for row in table.rows:
+        groups.setdefault(tuple(row[n] for n in names), None)
+    for key in groups:
+        group = table.where(**dict(zip(names, key)))
+        label = " ".join(f"{n}={v}" for n, v in zip(names, key))
+        stats = ", ".join(f"{c} {group.stats(c)}" for c in SWEEP_SUMMARY_COLUMNS)
+        lines.append(f"{label}: {stats}")
+    return "\n".join(lines)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -485,8 +601,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "scenario",
-        help="a preset name (see `discoverage presets`) or a .toml file (./NAME for a file "
-        "named like a preset)",
+        help="a preset name (see `discoverage presets`), a .toml file (./NAME for a file "
+        "named like a preset), or - for a scenario file on standard input",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="set any key of the scenario (a TOML value: theta=0.6, heading_mode=global, "
+        "grid_offset=[0.1,0.2], density.sigma=3); repeat for several",
     )
     run.add_argument(
         "--out", required=True, type=checks.output_path, help="output folder (created if missing)"
@@ -552,7 +675,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run a scenario over parameters, seeds or start positions; write a CSV",
         description="Run every combination of the --param values (and of the --seeds "
         "random start configurations) in parallel and write one CSV row per run: the "
-        "parameters, the end, iterations to 90/95/98/100 %% explored, the mean newly "
+        "parameters, the end, iterations to 90/95/98/100 % explored, the mean newly "
         "explored cells. The same sweep gives the same table on any number of threads, "
         "on any executor (--executor) and after an interrupt (--out-dir, --resume).",
     )
@@ -631,7 +754,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run planners side by side on maps; write tables and a report",
         description="Run every combination of --maps, --planners, --robots and --seeds "
         "(seeded random starts, the same for every planner) in parallel and write "
-        "runs.csv (one row per run), robots.csv, summary.csv (mean, sd, 95 %% interval per "
+        "runs.csv (one row per run), robots.csv, summary.csv (mean, sd, 95 % interval per "
         "map, planner and team size), report.md with its figures, and runs.parquet where "
         "pyarrow is installed. docs/compare.md defines every column.",
     )

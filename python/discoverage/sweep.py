@@ -179,7 +179,13 @@ class Stats:
     maximum: float
 
     def __str__(self) -> str:
-        text = f"{self.mean:.2f} ± {self.sd:.2f} (n = {self.n}"
+        # One run has no spread to show: its value alone (not "± 0.00").
+        if self.n == 0:
+            text = "no value (n = 0"
+        elif self.n == 1:
+            text = f"{self.mean:.2f} (n = 1"
+        else:
+            text = f"{self.mean:.2f} ± {self.sd:.2f} (n = {self.n}"
         return text + (f", {self.missing} without a value)" if self.missing else ")")
 
 
@@ -225,9 +231,10 @@ class SweepResult:
         )
 
     def where(self, **equal: Any) -> SweepResult:
-        """The rows (and runs) whose columns equal the given values."""
+        """The rows (and runs, when kept) whose columns equal the given values."""
         keep = [j for j, r in enumerate(self.rows) if all(r.get(k) == v for k, v in equal.items())]
-        return SweepResult([self.rows[j] for j in keep], [self.results[j] for j in keep])
+        runs = [self.results[j] for j in keep] if self.results else []
+        return SweepResult([self.rows[j] for j in keep], runs)
 
     def to_csv(self, file: str | os.PathLike[str] | IO[str] | None = None) -> str:
         """The table as CSV (a header, one line per run; floats at full precision, empty for
