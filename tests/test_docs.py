@@ -80,6 +80,29 @@ def test_reproduction_docs_quote_the_grid_offset_distribution_and_the_radius_tie
         assert phrase.format(r["iterations_to_98"], r["iterations"]) in text, rule
 
 
+def test_reproduction_docs_fig3_paragraph_is_what_the_experiment_gives() -> None:
+    # The numbers of docs/reproduction.md's Fig. 3 section, from reproduce's own experiment
+    # (its numbers.json "fig3"): the 0.05 m row had gone stale once.
+    from discoverage.reproduce import experiments
+
+    n = experiments.fig3(experiments.Settings()).numbers
+    text = " ".join((ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").split())
+    rows = n["theta_2_refinement"]
+    sides = " | ".join(f"{r['resolution']:g}" for r in rows)
+    assert f"| cell side (m) | {sides} |" in text
+    top = " | ".join(f"{r['largest_error_top']:.4f}" for r in rows)
+    assert f"| highest maxima's distance to π/4 | {top} |" in text
+    engine = " | ".join(f"{r['engine_error']:.4f}" for r in rows)
+    assert f"| engine's global heading's distance to π/4 or -3π/4 | {engine} |" in text
+    headings = [f"{r['engine_global_heading']:.3f}" for r in rows]
+    assert f"{', '.join(headings[:-1])} and {headings[-1]} rad" in text
+    assert f"settles on one bump ({rows[0]['engine_global_heading']:.3f} rad on the 0.1 m" in text
+    deficit = f"{n['engine_relative_deficit_theta_2']:.0e}".replace("e-0", "e-")
+    assert f"lower by {deficit} relative" in text
+    assert f"exp(-π²/8) = {n['angular_weight_at_pi_theta_2']:.2f}" in text
+    assert f"({n['frontier_cells']} frontier cells on the ring)" in text
+
+
 def test_ci_runs_exactly_the_readme_test_command() -> None:
     shell = code_blocks("sh")
     test_command = shell[1].strip()

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 
@@ -47,7 +48,7 @@ def test_the_scenario_key_chooses_the_planner_and_the_keyword_overrides_it() -> 
     # The default is DisCoverage's run, the paper's numbers.
     fig7 = dc.Scenario.preset("paper-fig7")
     assert dc.Simulation(fig7).run() == dc.Simulation(fig7, planner="discoverage").run()
-    assert dc.Simulation(fig7).run().iterations == 53
+    assert dc.Simulation(fig7).run().iterations == GOLDEN["paper-fig7"]["iterations"]
 
 
 def test_planner_params_are_read_with_defaults_for_what_is_left_out() -> None:

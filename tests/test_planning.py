@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 from discoverage.planning import View
@@ -52,9 +53,9 @@ def test_python_planner_runs_the_paper_run_to_the_same_numbers() -> None:
     result = dc.run_planner(s, planner)
     engine = dc.Simulation(s).run()
     assert result.end_reason == "complete"
-    assert result.summary["iterations_to_98"] == 45
-    assert result.iterations == 53
-    assert planner.calls == 53
+    g = GOLDEN["paper-fig7"]
+    assert result.summary["iterations_to_98"] == g["iterations_to_98"]
+    assert result.iterations == planner.calls == g["iterations"]
     np.testing.assert_array_equal(result.positions, engine.positions)
     np.testing.assert_array_equal(result.explored_cells, engine.explored_cells)
 

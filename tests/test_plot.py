@@ -493,7 +493,7 @@ def test_coverage_and_objective_keep_their_labels_inside_a_plain_savefig(
     fig7_result: dc.RunResult, fig3: plot.Snapshot
 ) -> None:
     ax = plot.plot_coverage(fig7_result)
-    assert "100% at 53" in [t.get_text() for t in ax.texts]
+    assert f"100% at {GOLDEN['paper-fig7']['iterations']}" in [t.get_text() for t in ax.texts]
     assert _texts_outside_the_figure(ax.figure) == []
     ax = plot.plot_objective(fig3, theta=0.5)
     assert _texts_outside_the_figure(ax.figure) == []

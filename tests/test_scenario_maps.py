@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GOLDEN
 
 import discoverage as dc
 
@@ -68,7 +69,7 @@ def test_the_paper_run_is_unchanged_with_line_of_sight_and_geodesic_cells(
     r = dc.Simulation(s).run()
     np.testing.assert_array_equal(r.positions, fig7_result.positions)
     np.testing.assert_array_equal(r.explored_cells, fig7_result.explored_cells)
-    assert r.iterations == fig7_result.iterations == 53
+    assert r.iterations == fig7_result.iterations == GOLDEN["paper-fig7"]["iterations"]
 
 
 def test_every_form_of_a_walled_scenario_reads_back_equal() -> None:

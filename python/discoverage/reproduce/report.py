@@ -190,7 +190,7 @@ def _summary(n: Numbers) -> list[str]:
         f"θ = {scene['theta']:g}, σ = {scene['sigma']:g}, cells of {scene['resolution']:g} m × "
         f"{scene['resolution']:g} m, v = {scene['speed']:g} m per iteration, the {mode} heading "
         "search"
-        + (" (the paper's direct method)" if mode == "local" else "")
+        + (" (the maximum reached from the current heading up dH/dδ)" if mode == "local" else "")
         + " unless a row says otherwise.",
         "",
     ]
@@ -300,8 +300,8 @@ def _fig5(n: Numbers) -> list[str]:
         "",
         "With the global maximum (re-optimised every iteration, as Fig. 5 describes), the robot "
         "oscillates about the middle of the explored band forever: once past the middle, the "
-        "other frontier is the farther one. With the local search (the paper's direct method) "
-        "the robot keeps tracking the maximum next to its start heading "
+        "other frontier is the farther one. With the local search (from the current heading up "
+        "dH/dδ) the robot keeps tracking the maximum next to its start heading "
         f"{scene['start_heading']:g}, with the distance component or without (with it, H still "
         f"has a small local maximum at {scene['start_heading']:g}, panel c), and takes the long "
         "way to the far frontier: no oscillation, but the detour of Fig. 5(a). The distance "
@@ -435,8 +435,9 @@ def _fig7(n: Numbers) -> list[str]:
         )
         + f". We keep the {scene['neighbourhood']}-neighbourhood"
         + (
-            ": it is what makes an isolated unexplored cell one frontier cell, as the paper "
-            "describes in Fig. 7(b)-(c)."
+            " (the paper does not give its rule): the two rules differ only on an unknown cell "
+            "whose free neighbours are all diagonal, a frontier cell with 8 neighbours and not "
+            "with 4; an isolated unknown cell is a frontier cell under both."
             if scene["neighbourhood"] == 8
             else "."
         ),
@@ -651,8 +652,8 @@ def _choices(n: Numbers) -> list[str]:
             for cl in [_closer(c, ours_row, metrics)]
         )
         + ". We keep the reading of `docs/algorithm.md`: it takes the paper's "
-        f"r = {scene['vision_radius']:g} m and frontier rule at their word (a cell is seen when "
-        "its centre lies in the disc, an isolated unknown cell is a frontier cell) rather than "
+        f"r = {scene['vision_radius']:g} m at its word (a cell is seen when its centre lies in "
+        f"the disc) and the {scene['neighbourhood']}-neighbour frontier rule rather than "
         "tuning them to the paper's results; `docs/reproduction.md` discusses each choice.",
         "",
     ]
