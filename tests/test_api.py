@@ -304,6 +304,7 @@ def test_controller_reads_occupancy_thresholds() -> None:
         (np.full((4, 4), 101, dtype=np.int16), "-1 or 0..=100"),
         (np.full((4, 4), -2, dtype=np.int16), "-1 or 0..=100"),
         (np.zeros(4, dtype=np.int8), "2-D"),
+        (np.zeros((0, 0), dtype=np.int8), "at least one cell"),  # once named `grid`
     ],
 )
 def test_controller_rejects_bad_occupancy(occupancy: np.ndarray, message: str) -> None:

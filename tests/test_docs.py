@@ -103,6 +103,21 @@ def test_reproduction_docs_fig3_paragraph_is_what_the_experiment_gives() -> None
     assert f"({n['frontier_cells']} frontier cells on the ring)" in text
 
 
+def test_reproduce_run_time_is_quoted_alike_in_help_readme_and_docs(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from discoverage import cli
+
+    with pytest.raises(SystemExit):
+        cli.main(["reproduce", "--help"])
+    assert cli.REPRODUCE_TIME in " ".join(capsys.readouterr().out.split())
+    assert f"discoverage reproduce --out out/paper   # {cli.REPRODUCE_TIME}" in README
+    docs = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    assert f"discoverage reproduce --out out/paper            # {cli.REPRODUCE_TIME}" in docs
+    for text in (README, docs):
+        assert len(re.findall(r"\d+(?:-\d+)? s on \d cores", text)) == 1
+
+
 def test_ci_runs_exactly_the_readme_test_command() -> None:
     shell = code_blocks("sh")
     test_command = shell[1].strip()

@@ -119,6 +119,10 @@ def test_only_text_that_is_not_toml_is_a_scenario_file_error() -> None:
     assert e.value.key == "theta"
     with pytest.raises(dc.ScenarioFileError, match="line 1"):
         dc.Scenario.from_toml_str("region = [[0, 0], [1, 0]\n")
+    # A key of a table is named by its path, as the schema errors name it.
+    with pytest.raises(dc.ScenarioFileError, match=r"`density\.sigma`") as e:
+        dc.Scenario.from_toml_str(as_toml(BASE) + '[density]\nkind = "uniform"\nsigma = \n')
+    assert e.value.key == "density.sigma"
 
 
 def schema_keys() -> list[str]:

@@ -181,7 +181,15 @@ impl PyController {
             None => vec![0.0; positions.len()],
         };
         let (rows, cols) = occupancy.shape();
-        let spec = GridSpec::new(origin, resolution, cols, rows).or_raise(py)?;
+        // The grid is the occupancy array here: a mistake in its shape names that argument.
+        let spec = GridSpec::new(origin, resolution, cols, rows)
+            .map_err(|e| match e {
+                crate::error::Error::InvalidParameter { name, reason } if name == "grid" => {
+                    crate::error::Error::param("occupancy", reason)
+                }
+                other => other,
+            })
+            .or_raise(py)?;
         let view = occupancy.view();
         let (controller, thresholds, neighbourhood) =
             (&self.inner, self.thresholds, self.neighbourhood);
