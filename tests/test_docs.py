@@ -103,6 +103,51 @@ def test_reproduction_docs_fig3_paragraph_is_what_the_experiment_gives() -> None
     assert f"({n['frontier_cells']} frontier cells on the ring)" in text
 
 
+def _table_numbers(row: str, skip_label: bool) -> list[str]:
+    """The numbers of a Markdown table row (without its first cell, the label)."""
+    cells = [c.strip() for c in row.strip().strip("|").split("|")]
+    return re.findall(r"-?\d+(?:\.\d+)?", " ".join(cells[1:] if skip_label else cells))
+
+
+def _same_number(doc: str, engine: str) -> bool:
+    """``doc`` is ``engine`` as the docs round it (to its own digits)."""
+    digits = len(doc.split(".")[1]) if "." in doc else 0
+    return float(doc) == round(float(engine), digits)
+
+
+#: Rows of docs/reproduction.md laid out unlike the report's: the Fig. 3 refinement table
+#: (transposed; test_reproduction_docs_fig3_paragraph_is_what_the_experiment_gives) and the
+#: Fig. 3 maxima (more digits than the report prints, pinned by tests/test_plot.py).
+_DOC_ROWS_ELSEWHERE = ("| cell side (m) |", "| highest maxima", "| engine's global", "| Fig. 3,")
+
+
+@pytest.mark.slow
+def test_every_table_number_of_the_reproduction_docs_is_in_the_report() -> None:
+    # Each table row of docs/reproduction.md has its numbers, as the docs round them, in
+    # one row of the report that `discoverage reproduce` renders from numbers.json: a
+    # table typed by hand cannot go stale unnoticed.
+    from discoverage import reproduce
+
+    rep = reproduce.build(quick=False, progress=False)
+    report_rows = [
+        _table_numbers(line, skip_label=False)
+        for line in rep.report.splitlines()
+        if line.startswith("|")
+    ]
+    docs = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").splitlines()
+    stale = []
+    for row in docs:
+        if not row.startswith("|") or row.startswith(_DOC_ROWS_ELSEWHERE):
+            continue
+        numbers = _table_numbers(row, skip_label=True)
+        found = any(
+            all(any(_same_number(d, e) for e in engine) for d in numbers) for engine in report_rows
+        )
+        if numbers and not found:
+            stale.append(row)
+    assert stale == []
+
+
 def test_reproduce_run_time_is_quoted_alike_in_help_readme_and_docs(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

@@ -605,6 +605,7 @@ def fig7(st: Settings) -> Fig7:
         "four_robot_run_mean_newly_1_20": float(_early(four).mean()),
         "four_robot_run_iterations": four.iterations,
         "global_iterations_to": {str(lv): glob.summary[f"iterations_to_{lv}"] for lv in LEVELS},
+        "global_mean_newly_1_20": float(_early(glob).mean()),
         "fig7f_iterations_to": {str(lv): flat.summary[f"iterations_to_{lv}"] for lv in LEVELS},
         "fig7f_mean_newly_1_20": float(_early(flat).mean()),
         "first_fallback_iteration": int(np.flatnonzero(local.fallback_robots)[0])

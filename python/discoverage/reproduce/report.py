@@ -370,7 +370,8 @@ def _fig7(n: Numbers) -> list[str]:
         )
     lines += [
         f"| mean newly explored, iterations {window} | about {p_newly:g} | "
-        f"{f7['mean_newly_1_20']:.2f} | | {f7['fig7f_mean_newly_1_20']:.2f} |",
+        f"{f7['mean_newly_1_20']:.2f} | {f7['global_mean_newly_1_20']:.2f} | "
+        f"{f7['fig7f_mean_newly_1_20']:.2f} |",
         "",
     ]
     per = f7["mean_newly_1_20_by_robot"]
