@@ -114,6 +114,28 @@ def test_where_selects_rows_of_a_table_that_kept_no_runs() -> None:
     assert picked.rows == [rows[0], rows[2]] and picked.results == []
 
 
+def test_random_starts_of_a_sweep_can_all_take_the_papers_heading(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], fig7: dc.Scenario
+) -> None:
+    plan = expand(fig7, seeds=[0, 1], start_heading=0.0)
+    for (row, s), seed in zip(plan, [0, 1]):
+        assert row["seed"] == seed and s.robot_headings.tolist() == [0.0] * 5
+        drawn = fig7.random_starts(5, seed)
+        np.testing.assert_array_equal(s.robot_positions, drawn.robot_positions)
+    out = tmp_path / "starts.csv"
+    args = ["sweep", "paper-fig7", "--seeds", "2", "--start-heading", "0", "--no-progress"]
+    assert cli.main([*args, "--out", str(out)]) == 0
+    rows = list(csv.DictReader(out.read_text().splitlines()))
+    expected = dc.Simulation(fig7.random_starts(5, 1, heading=0.0)).run()
+    assert int(rows[1]["iterations"]) == expected.iterations
+    capsys.readouterr()
+    bad = ["sweep", "paper-fig7", "--start-heading", "0", "--out", str(tmp_path / "x.csv")]
+    assert cli.main(bad) == 2
+    assert "--start-heading: only with --seeds" in capsys.readouterr().err
+    with pytest.raises(dc.InputError, match="start_heading: only with seeds"):
+        expand(fig7, start_heading=0.0)
+
+
 def test_one_run_shows_its_value_without_a_spread() -> None:
     assert str(SweepResult([{"x": 64}], []).stats("x")) == "64.00 (n = 1)"
     assert str(SweepResult([{"x": 64}, {"x": None}], []).stats("x")) == (

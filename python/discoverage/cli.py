@@ -323,6 +323,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError("--robots: only with --seeds (random start configurations)")
     if args.min_separation is not None and seeds is None:
         raise InputError("--min-separation: only with --seeds (random start configurations)")
+    if args.start_heading is not None and seeds is None:
+        raise InputError("--start-heading: only with --seeds (random start configurations)")
+    if args.start_heading is not None and not math.isfinite(args.start_heading):
+        raise InputError(f"--start-heading: must be finite (radians), got {args.start_heading}")
     runs = math.prod(len(v) for v in params.values()) * (1 if seeds is None else len(seeds))
     if runs > checks.MAX_RUNS:
         raise InputError(
@@ -347,6 +351,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 seeds=seeds,
                 robots=args.robots,
                 min_separation=args.min_separation,
+                start_heading=args.start_heading,
                 threads=args.threads,
                 progress=_progress(args),
                 executor=executor,
@@ -703,6 +708,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sw.add_argument(
         "--min-separation", type=float, help="metres between random starts (default: one cell)"
+    )
+    sw.add_argument(
+        "--start-heading",
+        type=float,
+        metavar="RAD",
+        help="every robot of a random start at this heading (0: the paper's start; default: "
+        "random headings)",
     )
     sw.add_argument("--heading-mode", choices=["local", "global"], help="override the search")
     sw.add_argument(

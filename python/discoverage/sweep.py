@@ -80,15 +80,19 @@ def expand(
     robots: int | None = None,
     min_separation: float | None = None,
     starts: Sequence[npt.ArrayLike] | None = None,
+    start_heading: float | None = None,
 ) -> list[tuple[dict[str, Any], _core.Scenario]]:
     """Every combination of the ``params`` values (the first name varies slowest) with every
     start configuration: the base's own, or ``robots`` robots (default: as many as the base
-    has) at seeded random positions for each of ``seeds`` (:meth:`Scenario.random_starts`), or
+    has) at seeded random positions for each of ``seeds`` (:meth:`Scenario.random_starts`;
+    random headings, or every robot at ``start_heading``: 0.0 is the paper's start), or
     each of the given ``starts`` ((n, 2) positions, headings 0). Returns (row, scenario) pairs;
     a row names the run: ``run`` (its index), the parameter values, then ``seed`` or
     ``start`` when starts vary."""
     if seeds is not None and starts is not None:
         raise InputError("seeds, starts: give one of them, not both")
+    if start_heading is not None and seeds is None:
+        raise InputError("start_heading: only with seeds (random start configurations)")
     params = dict(params or {})
     for name, values in params.items():
         if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
@@ -100,7 +104,7 @@ def expand(
         count = base.num_robots if robots is None else checks.positive_int(robots, "robots")
 
         def seeded(seed: int) -> Callable[[_core.Scenario], _core.Scenario]:
-            return lambda s: s.random_starts(count, seed, min_separation)
+            return lambda s: s.random_starts(count, seed, min_separation, start_heading)
 
         checked = [checks.seed(seed, "seeds") for seed in seeds]
         configs = [({"seed": seed}, seeded(seed)) for seed in checked]
@@ -358,6 +362,7 @@ def run_sweep(
     robots: int | None = None,
     min_separation: float | None = None,
     starts: Sequence[npt.ArrayLike] | None = None,
+    start_heading: float | None = None,
     threads: int | None = None,
     progress: Progress = True,
     label: str = "sweep",
@@ -382,7 +387,13 @@ def run_sweep(
     from discoverage import distributed
 
     plan = expand(
-        base, params, seeds=seeds, robots=robots, min_separation=min_separation, starts=starts
+        base,
+        params,
+        seeds=seeds,
+        robots=robots,
+        min_separation=min_separation,
+        starts=starts,
+        start_heading=start_heading,
     )
     keep = (executor is None and out is None) if keep_results is None else bool(keep_results)
     definition = {
@@ -393,6 +404,8 @@ def run_sweep(
         "robots": robots,
         "min_separation": min_separation,
         "starts": None if starts is None else [np.asarray(p).tolist() for p in starts],
+        # Only when given: the definitions of earlier sweep folders stay as they were.
+        **({} if start_heading is None else {"start_heading": float(start_heading)}),
     }
     done = distributed.run_chunked(
         [(row["run"], s) for row, s in plan],
