@@ -387,3 +387,11 @@ def test_run_reads_a_scenario_from_standard_input(tmp_path: Path) -> None:
         check=False,
     )
     assert bad.returncode == 2 and "line 1, column" in bad.stderr
+    empty = subprocess.run(
+        [sys.executable, "-m", "discoverage.cli", "run", "-", "--out", str(tmp_path / "c")],
+        input="",
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert empty.returncode == 2 and "standard input is empty" in empty.stderr

@@ -65,6 +65,8 @@ def _read_stdin() -> str:
     text = sys.stdin.read(limit + 1)
     if len(text) > limit:
         raise InputError("scenario: standard input is larger than a scenario file (64 MiB)")
+    if not text.strip():
+        raise InputError("scenario: standard input is empty; '-' reads a scenario file's text")
     return text
 
 
