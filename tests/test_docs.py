@@ -80,6 +80,89 @@ def test_reproduction_docs_quote_the_grid_offset_distribution_and_the_radius_tie
         assert phrase.format(r["iterations_to_98"], r["iterations"]) in text, rule
 
 
+def test_reproduction_docs_fig3_paragraph_is_what_the_experiment_gives() -> None:
+    # The numbers of docs/reproduction.md's Fig. 3 section, from reproduce's own experiment
+    # (its numbers.json "fig3"): the 0.05 m row had gone stale once.
+    from discoverage.reproduce import experiments
+
+    n = experiments.fig3(experiments.Settings()).numbers
+    text = " ".join((ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").split())
+    rows = n["theta_2_refinement"]
+    sides = " | ".join(f"{r['resolution']:g}" for r in rows)
+    assert f"| cell side (m) | {sides} |" in text
+    top = " | ".join(f"{r['largest_error_top']:.4f}" for r in rows)
+    assert f"| highest maxima's distance to π/4 | {top} |" in text
+    engine = " | ".join(f"{r['engine_error']:.4f}" for r in rows)
+    assert f"| engine's global heading's distance to π/4 or -3π/4 | {engine} |" in text
+    headings = [f"{r['engine_global_heading']:.3f}" for r in rows]
+    assert f"{', '.join(headings[:-1])} and {headings[-1]} rad" in text
+    assert f"settles on one bump ({rows[0]['engine_global_heading']:.3f} rad on the 0.1 m" in text
+    deficit = f"{n['engine_relative_deficit_theta_2']:.0e}".replace("e-0", "e-")
+    assert f"lower by {deficit} relative" in text
+    assert f"exp(-π²/8) = {n['angular_weight_at_pi_theta_2']:.2f}" in text
+    assert f"({n['frontier_cells']} frontier cells on the ring)" in text
+
+
+def _table_numbers(row: str, skip_label: bool) -> list[str]:
+    """The numbers of a Markdown table row (without its first cell, the label)."""
+    cells = [c.strip() for c in row.strip().strip("|").split("|")]
+    return re.findall(r"-?\d+(?:\.\d+)?", " ".join(cells[1:] if skip_label else cells))
+
+
+def _same_number(doc: str, engine: str) -> bool:
+    """``doc`` is ``engine`` as the docs round it (to its own digits)."""
+    digits = len(doc.split(".")[1]) if "." in doc else 0
+    return float(doc) == round(float(engine), digits)
+
+
+#: Rows of docs/reproduction.md laid out unlike the report's: the Fig. 3 refinement table
+#: (transposed; test_reproduction_docs_fig3_paragraph_is_what_the_experiment_gives) and the
+#: Fig. 3 maxima (more digits than the report prints, pinned by tests/test_plot.py).
+_DOC_ROWS_ELSEWHERE = ("| cell side (m) |", "| highest maxima", "| engine's global", "| Fig. 3,")
+
+
+@pytest.mark.slow
+def test_every_table_number_of_the_reproduction_docs_is_in_the_report() -> None:
+    # Each table row of docs/reproduction.md has its numbers, as the docs round them, in
+    # one row of the report that `discoverage reproduce` renders from numbers.json: a
+    # table typed by hand cannot go stale unnoticed.
+    from discoverage import reproduce
+
+    rep = reproduce.build(quick=False, progress=False)
+    report_rows = [
+        _table_numbers(line, skip_label=False)
+        for line in rep.report.splitlines()
+        if line.startswith("|")
+    ]
+    docs = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8").splitlines()
+    stale = []
+    for row in docs:
+        if not row.startswith("|") or row.startswith(_DOC_ROWS_ELSEWHERE):
+            continue
+        numbers = _table_numbers(row, skip_label=True)
+        found = any(
+            all(any(_same_number(d, e) for e in engine) for d in numbers) for engine in report_rows
+        )
+        if numbers and not found:
+            stale.append(row)
+    assert stale == []
+
+
+def test_reproduce_run_time_is_quoted_alike_in_help_readme_and_docs(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from discoverage import cli
+
+    with pytest.raises(SystemExit):
+        cli.main(["reproduce", "--help"])
+    assert cli.REPRODUCE_TIME in " ".join(capsys.readouterr().out.split())
+    assert f"discoverage reproduce --out out/paper   # {cli.REPRODUCE_TIME}" in README
+    docs = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    assert f"discoverage reproduce --out out/paper            # {cli.REPRODUCE_TIME}" in docs
+    for text in (README, docs):
+        assert len(re.findall(r"\d+(?:-\d+)? s on \d cores", text)) == 1
+
+
 def test_ci_runs_exactly_the_readme_test_command() -> None:
     shell = code_blocks("sh")
     test_command = shell[1].strip()
