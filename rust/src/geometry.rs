@@ -198,7 +198,7 @@ fn fmt_corner(k: usize, c: [f64; 2]) -> String {
 pub const MIN_RELATIVE_SIZE: f64 = 1e-7;
 
 /// A number in short form for messages (`1e300`, not 301 digits).
-fn short(x: f64) -> String {
+pub(crate) fn short(x: f64) -> String {
     if x != 0.0 && (x.abs() >= 1e6 || x.abs() < 1e-4) {
         format!("{x:.3e}")
     } else {

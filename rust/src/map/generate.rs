@@ -14,7 +14,7 @@
 //! [`RandomObstacles`] by field.
 
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
+use crate::geometry::{short, Vec2};
 use crate::grid::{state, GridSpec};
 use crate::random::SplitMix64;
 
@@ -414,7 +414,10 @@ fn threshold(p: f64) -> u64 {
 /// A probability in `[lo, hi]`.
 fn fraction(name: &str, v: f64, hi: f64) -> Result<f64> {
     if !(0.0..=hi).contains(&v) {
-        return Err(Error::param(name, format!("must be in [0, {hi}], got {v}")));
+        return Err(Error::param(
+            name,
+            format!("must be in [0, {}], got {}", short(hi), short(v)),
+        ));
     }
     Ok(v)
 }
@@ -424,7 +427,7 @@ fn cells(name: &str, metres: f64, resolution: f64, min: usize) -> Result<usize> 
     if !(metres.is_finite() && metres > 0.0) {
         return Err(Error::param(
             name,
-            format!("must be a positive number of metres, got {metres}"),
+            format!("must be a positive number of metres, got {}", short(metres)),
         ));
     }
     let n = (metres / resolution).round();
@@ -432,13 +435,22 @@ fn cells(name: &str, metres: f64, resolution: f64, min: usize) -> Result<usize> 
         return Err(Error::param(
             name,
             format!(
-                "{metres} m is {n} cells of {resolution} m; it must be at least {min} cell{}",
+                "{} m is {n} cells of {} m; it must be at least {min} cell{}",
+                short(metres),
+                short(resolution),
                 if min == 1 { "" } else { "s" }
             ),
         ));
     }
     if n > MAX_GENERATED_CELLS as f64 {
-        return Err(Error::param(name, format!("{metres} m is too many cells")));
+        return Err(Error::param(
+            name,
+            format!(
+                "{} m is too many cells of {} m (at most {MAX_GENERATED_CELLS})",
+                short(metres),
+                short(resolution)
+            ),
+        ));
     }
     Ok(n as usize)
 }
@@ -448,7 +460,10 @@ fn size(width: f64, height: f64, resolution: f64, min: usize) -> Result<(usize, 
     if !(resolution.is_finite() && resolution > 0.0) {
         return Err(Error::param(
             "resolution",
-            format!("must be a positive number of metres, got {resolution}"),
+            format!(
+                "must be a positive number of metres, got {}",
+                short(resolution)
+            ),
         ));
     }
     let nx = cells("width", width, resolution, min)?;
