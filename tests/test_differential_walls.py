@@ -21,7 +21,7 @@ and previous headings), and compared:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
@@ -146,9 +146,23 @@ CASES.append(
         ],
     )
 )
-KNOWN_FREE = Case(
-    "rooms-known-free", rooms_map(), [(3.3, 3.6), (9.2, 9.1)], 10, keys={"paths": "known-free"}
-)
+
+
+def _named(name: str) -> Case:
+    return next(c for c in CASES if c.name == name)
+
+
+KNOWN_FREE = [
+    Case(
+        "rooms-known-free",
+        rooms_map(),
+        [(3.3, 3.6), (9.2, 9.1)],
+        10,
+        keys={"paths": "known-free"},
+    ),
+    replace(_named("pillars"), name="pillars-known-free", keys={"paths": "known-free"}),
+    replace(_named("boxes-1"), name="boxes-1-known-free", keys={"paths": "known-free"}),
+]
 
 
 def _scenario(case: Case) -> dc.Scenario:
@@ -178,21 +192,14 @@ def _start_cell_free(case: Case) -> None:
         assert case.states[int(y), int(x)] == ref.FREE, (case.name, x, y)
 
 
-def _check_paths(
-    eng: dict, exact: W.GeodesicPaths, belief: np.ndarray, grid: ref.Grid, stats: dict, ends: bool
-) -> np.ndarray:
-    """Lengths and owners; returns the cells where the engine has a path. ``ends=False``
-    leaves the frontier cells out of the upper bound, the owners and the count of cells the
-    engine misses (known-free paths: see the xfail test)."""
+def _check_paths(eng: dict, exact: W.GeodesicPaths, grid: ref.Grid, stats: dict) -> np.ndarray:
+    """Lengths and owners; returns the cells where the engine has a path."""
     lengths = np.asarray(eng["lengths"])
     owners = np.asarray(eng["owners"])
     has = np.isfinite(lengths)
-    checked = has if ends else has & (belief != ref.FRONTIER)
     # the engine never has a path where there is none, and has one wherever there is one
     assert not np.any(has & ~np.isfinite(exact.lengths))
     missing = ~has & np.isfinite(exact.lengths)
-    if not ends:
-        missing &= belief != ref.FRONTIER
     stats["missing"] = stats.get("missing", 0) + int(missing.sum())
     # every engine length is a real path (never shorter than the exact one); the engine's
     # length is its owner's, compared with that robot's exact length
@@ -201,19 +208,16 @@ def _check_paths(
     e = lengths[has]
     assert np.all(e >= mine - 1e-9), float(np.min(e - mine))
     # ... and at most 2 % (plus the apex offsets) longer
-    c = checked[has]
-    assert np.all(e[c] <= (1 + LENGTH_RTOL) * mine[c] + 4 * APEX_OFFSET_CELLS * grid.resolution), (
-        float(np.max(e[c] / mine[c]))
+    assert np.all(e <= (1 + LENGTH_RTOL) * mine + 4 * APEX_OFFSET_CELLS * grid.resolution), float(
+        np.max(e / mine)
     )
-    ratio = e[c & (mine > 0)] / mine[c & (mine > 0)]
+    ratio = e[mine > 0] / mine[mine > 0]
     stats["max_length_ratio"] = max(stats.get("max_length_ratio", 1.0), float(ratio.max()))
     # owners agree wherever the exact best and second-best differ by more than 2 %
-    clear_cut = c & (exact.second_lengths[has] > (1 + LENGTH_RTOL) * exact.lengths[has])
+    clear_cut = exact.second_lengths[has] > (1 + LENGTH_RTOL) * exact.lengths[has]
     np.testing.assert_array_equal(own[clear_cut], exact.owners[has][clear_cut])
-    stats["cells"] = stats.get("cells", 0) + int(c.sum())
-    stats["owners_differ"] = stats.get("owners_differ", 0) + int(
-        (own[c] != exact.owners[has][c]).sum()
-    )
+    stats["cells"] = stats.get("cells", 0) + int(has.sum())
+    stats["owners_differ"] = stats.get("owners_differ", 0) + int((own != exact.owners[has]).sum())
     return has
 
 
@@ -252,7 +256,7 @@ def _apparent_objective(eng: dict, grid, i, p, frontier, weights, sc) -> ref.Fro
     return ref.FrontierObjective(p, pts[keep], w[keep], sc.theta, sc.sigma)
 
 
-def _check_heading(sim, eng, exact, grid, belief, p0, d0, chosen, stats, ends) -> None:
+def _check_heading(sim, eng, exact, grid, belief, p0, d0, chosen, stats) -> None:
     """The engine's heading: the reference's search on the engine's own paths gives it; and
     under the exact path objective it scores within HEADING_LOG_TOL of the reference's
     heading from the same previous heading. Frontier cells the engine has no path to are out
@@ -269,8 +273,6 @@ def _check_heading(sim, eng, exact, grid, belief, p0, d0, chosen, stats, ends) -
         again = W.path_heading(own, d0[i], sc.theta, sc.heading_mode)
         assert abs(float(ref.wrap(again - chosen[i]))) <= HEADING_REPRODUCED, (i, again, chosen[i])
         stats["headings"] = stats.get("headings", 0) + 1
-        if not ends:  # the exact objective's frontier lengths are not the engine's
-            continue
         obj = W.path_objective(exact, grid, i, p0[i], fidx, weights, sc.theta, sc.sigma)
         assert not obj.empty  # a robot with frontier cells of its own does not fall back
         best = W.path_heading(obj, d0[i], sc.theta, sc.heading_mode)
@@ -279,11 +281,8 @@ def _check_heading(sim, eng, exact, grid, belief, p0, d0, chosen, stats, ends) -
         assert gap <= HEADING_LOG_TOL, (i, chosen[i], best, gap)
 
 
-def _run_and_compare(case: Case, ends: bool = True) -> dict:
-    """Steps the engine through ``case``, comparing every iteration with the reference;
-    ``ends=False`` leaves out what the engine's known-free paths get wrong: the frontier cells'
-    lengths and owners, and the heading's score under the exact objective (which depends on
-    them)."""
+def _run_and_compare(case: Case) -> dict:
+    """Steps the engine through ``case``, comparing every iteration with the reference."""
     _start_cell_free(case)
     sim = dc.Simulation(_scenario(case))
     if case.region is None:
@@ -311,11 +310,11 @@ def _run_and_compare(case: Case, ends: bool = True) -> dict:
             walls = W.region_walls(belief, grid)
         exact = W.geodesic_paths(belief, grid, p0, walls=walls, known_only=known_only)
         eng = sim.paths()
-        _check_paths(eng, exact, belief, grid, stats, ends)
+        _check_paths(eng, exact, grid, stats)
         if sim.step() is not None:
             break
         p1 = sim.positions.copy()
-        _check_heading(sim, eng, exact, grid, belief, p0, d0, sim.headings, stats, ends)
+        _check_heading(sim, eng, exact, grid, belief, p0, d0, sim.headings, stats)
         stats["revealed"] += _check_sensing(truth, belief, sim.states, grid, p1, radius)
         _check_motion(truth, belief, grid, p0, p1)
     return stats
@@ -329,21 +328,18 @@ def test_engine_matches_the_walls_reference_every_iteration(case: Case) -> None:
     assert stats["missing"] == 0
 
 
-def test_engine_with_known_free_paths_matches_the_reference_but_at_the_frontier() -> None:
-    stats = _run_and_compare(KNOWN_FREE, ends=False)
+@pytest.mark.parametrize("case", KNOWN_FREE, ids=lambda c: c.name)
+def test_engine_with_known_free_paths_matches_the_reference_at_the_frontier_too(
+    case: Case,
+) -> None:
+    """Known-free paths (unknown cells occlude, a frontier cell ends a path): the frontier
+    cells' paths as well, which bend at the cell's own corners (convex once the cell is left
+    out) and around the blocking cell nearest to them. Before: on the rooms map up to 59 %
+    longer than the shortest, 45 cells without a path though one exists; 5.7 % on pillars."""
+    stats = _run_and_compare(case)
     assert stats["revealed"] > 50 and stats["headings"] > 10 and stats["cells"] > 1000
     assert stats["missing"] == 0
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="engine: with known-free paths, frontier cells get paths up to 59 % longer than the "
-    "shortest, or none though one exists (rooms map, 10 steps: 19 cells over 2 %, 45 missing; "
-    "step 0: cell (0, 7) 7.67 cells long, the shortest 4.81 bending at the cell's own corner "
-    "(1, 7); cells (6, 0), (7, 0), (8, 0), (0, 6) no path, (6, 0)'s shortest 4.46 cells)",
-)
-def test_engine_with_known_free_paths_matches_the_reference_at_the_frontier_too() -> None:
-    _run_and_compare(KNOWN_FREE)
+    assert stats["max_length_ratio"] < 1.002  # measured 1.0005 (rooms), 1.001 (pillars)
 
 
 def test_engine_on_an_open_map_is_the_convex_reference() -> None:

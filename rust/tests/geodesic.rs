@@ -868,6 +868,92 @@ fn known_only_paths_go_around_unknown_space() {
     assert_eq!(known.assign(&spec, &[15], None), vec![0]);
 }
 
+/// A belief of `nx` x `ny` free cells with the `obstacles` and `unknown` cells, its frontier
+/// scanned (8-neighbourhood), and the known-only partition updated for `robots`.
+fn known_only_on(
+    nx: usize,
+    ny: usize,
+    obstacles: &[(usize, usize)],
+    unknown: &[(usize, usize)],
+    robots: &[Vec2],
+) -> (GridMap, GeodesicPartition) {
+    let spec = GridSpec::new(Vec2::zeros(), 1.0, nx, ny).unwrap();
+    let mut s = vec![state::FREE; spec.len()];
+    for &(x, y) in obstacles {
+        s[y * nx + x] = state::OBSTACLE;
+    }
+    for &(x, y) in unknown {
+        s[y * nx + x] = state::UNKNOWN;
+    }
+    let mut belief = GridMap::from_states(spec, s).unwrap();
+    discoverage::frontier::Frontier::scan(&mut belief, Neighbourhood::Eight);
+    let mut g = GeodesicPartition::new(GeodesicOptions {
+        known_only: true,
+        ..GeodesicOptions::default()
+    });
+    g.update(&belief, robots);
+    (belief, g)
+}
+
+#[test]
+fn known_only_paths_into_a_frontier_cell_bend_at_the_cells_own_corner() {
+    // The rooms map of tests/test_differential_walls.py at its start, reduced: column 0 is
+    // a known wall up to row 5 and unknown above, so (0, 6), (0, 7), ... are frontier cells
+    // (they occlude and end paths). The straight line from the robot to (0, 6) crosses the
+    // wall cell (0, 5), the one to (0, 7) the frontier cell (0, 6); the shortest paths bend
+    // at the cells' own grid points (1, 6) and (1, 7), which are convex corners only once
+    // the end cell is left out (two of their four cells occlude). Before, (0, 6) got no path
+    // and (0, 7) one of 7.67 cells instead of 4.81.
+    let wall: Vec<(usize, usize)> = (0..6).map(|y| (0, y)).collect();
+    let unknown: Vec<(usize, usize)> = (6..10).map(|y| (0, y)).collect();
+    let robot = Vec2::new(3.3, 3.6);
+    let (belief, g) = known_only_on(10, 10, &wall, &unknown, &[robot]);
+    assert_eq!(belief.state(60), state::FRONTIER);
+    assert_eq!(belief.state(70), state::FRONTIER);
+    for (cell, corner) in [(60, Vec2::new(1.0, 6.0)), (70, Vec2::new(1.0, 7.0))] {
+        let centre = belief.spec().centre(cell);
+        let exact = (corner - robot).norm() + (centre - corner).norm();
+        let length = g.path_length(cell).expect("a path into the frontier cell");
+        assert!(
+            length >= exact && length < exact + 1e-2,
+            "{cell}: {length} vs {exact}"
+        );
+        let path = g.path(cell);
+        assert_eq!(path.len(), 3, "{path:?}");
+        assert!((path[1] - corner).norm() < 1e-2, "{path:?}");
+        // The bend is the path's first waypoint, and it lies in a free cell.
+        let w = g.first_waypoint(cell).unwrap();
+        assert_eq!(w, path[1]);
+        assert_eq!(belief.state(w.y as usize * 10 + w.x as usize), state::FREE);
+    }
+    assert!((g.path_length(60).unwrap() - 4.0313).abs() < 1e-3);
+    assert!((g.path_length(70).unwrap() - 4.8120).abs() < 1e-3);
+}
+
+#[test]
+fn known_only_paths_into_a_frontier_cell_bend_around_the_blocking_cell_nearest_to_it() {
+    // From the pillars map of tests/test_differential_walls.py: the robot's straight line to
+    // the frontier cell (1, 2) is blocked first by the known pillar (3..=4, 7) next to the
+    // robot and then by the frontier cell (2, 4). The shortest path bends at (2, 5), the top
+    // left corner of (2, 4), which no corner around the pillar replaces; every free
+    // neighbour of (1, 2) sees the robot, so none carries that corner to it. Before, the
+    // path went another way, 6.60 cells instead of 6.57 (on the pillars map 5.7 % longer).
+    let robot = Vec2::new(3.25, 8.82);
+    let (belief, g) = known_only_on(8, 10, &[(3, 7), (4, 7)], &[(2, 4), (1, 2)], &[robot]);
+    let cell = 2 * 8 + 1;
+    assert_eq!(belief.state(cell), state::FRONTIER);
+    let corner = Vec2::new(2.0, 5.0);
+    let exact = (corner - robot).norm() + (belief.spec().centre(cell) - corner).norm();
+    let length = g.path_length(cell).unwrap();
+    assert!(
+        length >= exact && length < exact + 1e-2,
+        "{length} vs {exact}"
+    );
+    let path = g.path(cell);
+    assert_eq!(path.len(), 3, "{path:?}");
+    assert!((path[1] - corner).norm() < 1e-2, "{path:?}");
+}
+
 #[test]
 fn nothing_panics_before_an_update_nor_for_robots_outside_the_grid() {
     let belief = wall_with_gap();

@@ -504,8 +504,8 @@ def geodesic_paths(
     the convex corners) whose segment to the centre c is clear, ``dist_r`` the Dijkstra
     distance over the corner visibility graph; with ``known_only`` a frontier cell's path may
     also bend last at a corner of the cell itself that is convex once the cell is left out of
-    the occluding cells (**(open)**: section 11 does not say; a shortest path into an
-    occluding end cell can bend there, around the other cell at that corner).
+    the occluding cells (section 11; a shortest path into an occluding end cell can bend
+    there, around the other cell at that corner).
 
     Its owner: the Euclidean-nearest robot (the convex partition's owner, smallest
     ``dx*dx + dy*dy``, ties to the smaller position) when that robot sees the centre, with

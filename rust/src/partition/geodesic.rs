@@ -114,6 +114,22 @@ impl Label {
     };
 }
 
+/// A path into an end cell bent last at one of its own grid points
+/// ([`GeodesicPartition::end_bend`]).
+#[derive(Clone, Copy, Debug)]
+struct EndBend {
+    /// The whole length, metres.
+    via: f64,
+    /// The grid point.
+    point: (i64, i64),
+    /// The apex off it, grid units.
+    at: Vec2,
+    /// The length to the apex, metres.
+    length: f64,
+    /// The apex before it (an apex code).
+    parent: u32,
+}
+
 /// A corner apex: a grid point where one of the four cells around occludes.
 #[derive(Clone, Copy, Debug)]
 struct Corner {
@@ -471,6 +487,27 @@ impl GeodesicPartition {
         self.first_blocker(from, to, false)
     }
 
+    /// The occluding cell nearest to `from` on the segment from `from` to `to` (grid
+    /// units), the cell at `from` left out (it is the segment's end cell, `from` its
+    /// centre), walked cell by cell; `None` where the segment is clear.
+    fn last_blocker(&self, from: Vec2, to: Vec2) -> Option<(i64, i64)> {
+        let own = (floor_i(from.x), floor_i(from.y));
+        let occludes = |c: (i64, i64)| c != own && self.occludes(c.0, c.1);
+        let mut blocker = None;
+        walk_segment(from, to, |p| {
+            let hit = if p.a == p.b {
+                occludes(p.a)
+            } else {
+                occludes(p.a) && occludes(p.b)
+            };
+            if hit {
+                blocker = Some(if p.a == own { p.b } else { p.a });
+            }
+            !hit
+        });
+        blocker
+    }
+
     /// The apex's position (grid units and metres) and its path length.
     #[inline]
     fn apex_geometry(&self, apex: u32, positions: &[Vec2]) -> (Vec2, Vec2, f64) {
@@ -797,6 +834,7 @@ impl GeodesicPartition {
                 (x + 1, y + 1),
             ];
             let mut choice: Option<(f64, u32)> = None;
+            let end = f & (flag::EXPANDS | flag::OCCLUDES) == flag::OCCLUDES;
             // (A bend of c's path is never shorter than its straight line.)
             if self.improves(m, direct, owner) {
                 choice = match self.blocker(a_grid, centre) {
@@ -806,7 +844,23 @@ impl GeodesicPartition {
                     // far from the cells that border it).
                     Some(b) => {
                         let beat = (self.labels[m].dist, self.labels[m].owner);
-                        self.best_bend(spec, Some(b), &extra, target, apex, beat)
+                        let mut bend = self.best_bend(spec, Some(b), &extra, target, apex, beat);
+                        if end {
+                            // An end cell passes no corner's label on, and its neighbours
+                            // may all see the apex: the corner it bends at can lie around
+                            // the blocking cell nearest to it rather than the first one.
+                            if let Some(last) = self.last_blocker(centre, a_grid) {
+                                if last != b {
+                                    let beat = bend.map_or(beat, |(l, a)| (l, self.apex_owner(a)));
+                                    if let Some(better) =
+                                        self.best_bend(spec, Some(last), &extra, target, apex, beat)
+                                    {
+                                        bend = Some(better);
+                                    }
+                                }
+                            }
+                        }
+                        bend
                     }
                 };
             }
@@ -817,6 +871,27 @@ impl GeodesicPartition {
                 };
                 if let Some(better) = self.best_bend(spec, None, &extra, target, NONE, beat) {
                     choice = Some(better);
+                }
+            }
+            if end {
+                // An end cell that occludes (a frontier cell with `known_only`): its path may
+                // bend last at one of its own grid points, convex once the cell is left out.
+                let beat = match choice {
+                    Some((l, a)) => (l, self.apex_owner(a)),
+                    None => (self.labels[m].dist, self.labels[m].owner),
+                };
+                let end = self.end_bend(
+                    spec,
+                    (cx, cy),
+                    (x, y),
+                    (apex, a_grid, a_metres, a_length),
+                    &extra,
+                    m_metres,
+                    beat,
+                );
+                if let Some(e) = end {
+                    let slot = self.end_corner(spec, e.point, e.at, e.length, e.parent);
+                    choice = Some((e.via, slot));
                 }
             }
             if let Some((via, a)) = choice {
@@ -830,6 +905,123 @@ impl GeodesicPartition {
                 self.offer_corner(spec, positions, apex, x, y, away, queue);
             }
         }
+    }
+
+    /// The shortest path found into the occluding end cell `m` (a frontier cell with
+    /// `known_only`, centre `m_metres`) that bends last at a grid point `g` shared by `m`
+    /// and its neighbour `c`, where `g` is a convex corner once `m` is left out (one other
+    /// cell of the four around `g` occludes, one sharing an edge with `m`): the path to the
+    /// apex off `g` (from `c`'s apex, or bent at a labelled corner around the cell that
+    /// blocks it or among `extra`), then into `m`. Only one that beats `(length, owner)`.
+    #[allow(clippy::too_many_arguments)]
+    fn end_bend(
+        &self,
+        spec: &GridSpec,
+        (cx, cy): (usize, usize),
+        (mx, my): (i64, i64),
+        (apex, a_grid, a_metres, a_length): (u32, Vec2, Vec2, f64),
+        extra: &[(i64, i64)],
+        m_metres: Vec2,
+        beat: (f64, u32),
+    ) -> Option<EndBend> {
+        let mut best: Option<EndBend> = None;
+        let (cx, cy) = (cx as i64, cy as i64);
+        for g in [(mx, my), (mx + 1, my), (mx, my + 1), (mx + 1, my + 1)] {
+            if !(g.0 == cx || g.0 == cx + 1) || !(g.1 == cy || g.1 == cy + 1) {
+                continue; // not a grid point of c
+            }
+            let Some(away) = self.end_corner_away((mx, my), g) else {
+                continue;
+            };
+            let at = Vec2::new(g.0 as f64, g.1 as f64) + away * self.offset;
+            let metres = spec.origin + at * spec.resolution;
+            let leg = (m_metres - metres).norm();
+            let target = (at, metres, true);
+            let direct = a_length + (metres - a_metres).norm();
+            let mut to: Option<(f64, u32)> = match self.first_blocker(a_grid, at, true) {
+                None => Some((direct, apex)),
+                Some(b) => {
+                    self.best_bend(spec, Some(b), extra, target, NONE, (f64::INFINITY, NONE))
+                }
+            };
+            let around = to.map_or((f64::INFINITY, NONE), |(l, a)| (l, self.apex_owner(a)));
+            if let Some(better) = self.best_bend(spec, None, extra, target, NONE, around) {
+                to = Some(better);
+            }
+            let Some((length, parent)) = to else { continue };
+            let via = length + leg;
+            let owner = self.apex_owner(parent);
+            let (b, o) = match &best {
+                Some(e) => (e.via, self.apex_owner(e.parent)),
+                None => beat,
+            };
+            if via < b || (via == b && self.before(owner, o)) {
+                best = Some(EndBend {
+                    via,
+                    point: g,
+                    at,
+                    length,
+                    parent,
+                });
+            }
+        }
+        best
+    }
+
+    /// The direction away from the other occluding cell at grid point `g`, when `g` is a
+    /// convex corner once the end cell `m` is left out: exactly one other of the four cells
+    /// around `g` occludes, and it shares an edge with `m`. (Where it touches `m` only at
+    /// `g`, the two free cells at `g` share edges with `m`, and a path enters `m` across
+    /// them without bending at `g`.)
+    fn end_corner_away(&self, (mx, my): (i64, i64), (gx, gy): (i64, i64)) -> Option<Vec2> {
+        let mut other = None;
+        for (x, y) in [(gx - 1, gy - 1), (gx, gy - 1), (gx - 1, gy), (gx, gy)] {
+            if (x, y) == (mx, my) || !self.occludes(x, y) {
+                continue;
+            }
+            if other.is_some() {
+                return None;
+            }
+            other = Some((x, y));
+        }
+        let (ox, oy) = other?;
+        if ox != mx && oy != my {
+            return None; // diagonal to m
+        }
+        Some(Vec2::new(
+            if ox == gx - 1 { 1.0 } else { -1.0 },
+            if oy == gy - 1 { 1.0 } else { -1.0 },
+        ))
+    }
+
+    /// A corner entry for the bend at grid point `g` into an end cell (apex `at`, grid
+    /// units; path length `length` to it from `parent`). It is no node of the search (not
+    /// in the corner table by grid point, never queued): only the vertex of that one path.
+    fn end_corner(
+        &mut self,
+        spec: &GridSpec,
+        g: (i64, i64),
+        at: Vec2,
+        length: f64,
+        parent: u32,
+    ) -> u32 {
+        let owner = self.apex_owner(parent);
+        let slot = self.corners.len() as u32;
+        let first = if parent & ROBOT != 0 {
+            slot
+        } else {
+            self.corners[parent as usize].first
+        };
+        self.corners.push(Corner {
+            point: g,
+            at,
+            metres: spec.origin + at * spec.resolution,
+            length,
+            parent,
+            owner,
+            first,
+        });
+        slot
     }
 
     /// Offers the path to `apex` and on to the convex corner at grid point `(x, y)` (its
