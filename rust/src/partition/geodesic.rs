@@ -92,6 +92,8 @@ mod flag {
     pub const FINAL: u8 = 16;
     /// Queued as a seed of the search.
     pub const SEED: u8 = 32;
+    /// One of the cell's four grid points is a convex corner (per update).
+    pub const CORNERED: u8 = 64;
 }
 
 /// A cell's label: its path's length, owner and apex, together (the search reads and
@@ -408,6 +410,16 @@ impl GeodesicPartition {
                 self.clearance[(y * nx + x) as usize]
             }
         };
+        // From the far end: where the whole segment lies within the open square around the
+        // end's cell, it is clear (the first jump below, taken from the other end).
+        let (ex, ey) = (floor_i(to.x), floor_i(to.y));
+        let k = clearance(ex, ey);
+        if k >= 3 {
+            let d = to - from;
+            if d.x.abs().max(d.y.abs()) <= (k - 1) as f64 {
+                return None;
+            }
+        }
         let mut a = from;
         let mut jumps = true;
         // Each round either jumps (at least 2 cells) or walks to a cell with room to jump,
@@ -899,6 +911,9 @@ impl GeodesicPartition {
                 queue.push(m as u32, via);
             }
         }
+        if self.flags[c] & flag::CORNERED == 0 {
+            return;
+        }
         let (gx, gy) = (cx as i64, cy as i64);
         for (x, y) in [(gx, gy), (gx + 1, gy), (gx, gy + 1), (gx + 1, gy + 1)] {
             if let Some(away) = self.convex_corner(x, y) {
@@ -1210,6 +1225,9 @@ impl GeodesicPartition {
     #[inline]
     fn near_corner(&self, x: usize, y: usize) -> bool {
         let Some(spec) = &self.spec else { return false };
+        if self.flags[y * spec.nx + x] & flag::CORNERED == 0 {
+            return false;
+        }
         let stride = spec.nx + 1;
         let k = y * stride + x;
         [k, k + 1, k + stride, k + stride + 1]
@@ -1273,6 +1291,19 @@ impl GeodesicPartition {
                 }
             });
         self.corner_kind = kinds;
+        let kinds = &self.corner_kind;
+        self.flags
+            .par_chunks_mut(spec.nx)
+            .with_min_len(64)
+            .enumerate()
+            .for_each(|(y, row)| {
+                let (below, above) = (&kinds[y * stride..], &kinds[(y + 1) * stride..]);
+                for (x, f) in row.iter_mut().enumerate() {
+                    if below[x] | below[x + 1] | above[x] | above[x + 1] != 0 {
+                        *f |= flag::CORNERED;
+                    }
+                }
+            });
     }
 
     /// The corner table's entry for grid point `(gx, gy)`, made when new.
