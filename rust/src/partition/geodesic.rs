@@ -26,6 +26,10 @@
 //!    the apex sees; a settled corner is the apex of the cells around it and offers the
 //!    path along each wall face it starts to the corner at the face's far end; a blocked
 //!    neighbour bends at a labelled corner around the blocking cell or of the two cells.
+//!    Into an end cell that occludes (a frontier cell with `known_only`) a path may also
+//!    bend at one of the cell's own grid points that is a convex corner once the cell is
+//!    left out, and a blocked one at a labelled corner around the blocking cell nearest to
+//!    the end cell.
 //!    An improved node is queued again. The queue keeps the exact order of its buckets
 //!    (one per half cell of length, however far apart the seeds' lengths are), so nodes
 //!    come out nearly in order of length and most are expanded once. The order is part of
