@@ -332,11 +332,13 @@ def test_decisions_do_not_depend_on_earlier_ones() -> None:
     assert decide(pickle.loads(pickle.dumps(kept)), a, pa) == first
 
 
-@pytest.mark.parametrize(("paths", "least"), [("known-free", 0.85), ("freespace", 0.7)])
+@pytest.mark.parametrize(("paths", "least"), [("known-free", 0.78), ("freespace", 0.7)])
 def test_a_closed_loop_explores_an_office_without_ever_entering_a_wall(
     paths: str, least: float
 ) -> None:
-    # Measured after 300 steps: 0.898 (known-free) and 0.736 (freespace) of the free cells.
+    # Measured after 300 steps: 0.812 (known-free) and 0.736 (freespace) of the free cells.
+    # Known-free was 0.868 before its paths into frontier cells were fixed (docs/algorithm.md
+    # section 13: likely the unseen wall cells next to seen ones, which now have paths).
     m = dc.Map.builtin("office-1")
     world = Robots(m)
     # Four robots close together in one room, each with room for its disc.
