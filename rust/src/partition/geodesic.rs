@@ -26,6 +26,10 @@
 //!    the apex sees; a settled corner is the apex of the cells around it and offers the
 //!    path along each wall face it starts to the corner at the face's far end; a blocked
 //!    neighbour bends at a labelled corner around the blocking cell or of the two cells.
+//!    Into an end cell that occludes (a frontier cell with `known_only`) a path may also
+//!    bend at one of the cell's own grid points that is a convex corner once the cell is
+//!    left out, and a blocked one at a labelled corner around the blocking cell nearest to
+//!    the end cell.
 //!    An improved node is queued again. The queue keeps the exact order of its buckets
 //!    (one per half cell of length, however far apart the seeds' lengths are), so nodes
 //!    come out nearly in order of length and most are expanded once. The order is part of
@@ -92,6 +96,8 @@ mod flag {
     pub const FINAL: u8 = 16;
     /// Queued as a seed of the search.
     pub const SEED: u8 = 32;
+    /// One of the cell's four grid points is a convex corner (per update).
+    pub const CORNERED: u8 = 64;
 }
 
 /// A cell's label: its path's length, owner and apex, together (the search reads and
@@ -112,6 +118,22 @@ impl Label {
         owner: NONE,
         apex: NONE,
     };
+}
+
+/// A path into an end cell bent last at one of its own grid points
+/// ([`GeodesicPartition::end_bend`]).
+#[derive(Clone, Copy, Debug)]
+struct EndBend {
+    /// The whole length, metres.
+    via: f64,
+    /// The grid point.
+    point: (i64, i64),
+    /// The apex off it, grid units.
+    at: Vec2,
+    /// The length to the apex, metres.
+    length: f64,
+    /// The apex before it (an apex code).
+    parent: u32,
 }
 
 /// A corner apex: a grid point where one of the four cells around occludes.
@@ -392,6 +414,16 @@ impl GeodesicPartition {
                 self.clearance[(y * nx + x) as usize]
             }
         };
+        // From the far end: where the whole segment lies within the open square around the
+        // end's cell, it is clear (the first jump below, taken from the other end).
+        let (ex, ey) = (floor_i(to.x), floor_i(to.y));
+        let k = clearance(ex, ey);
+        if k >= 3 {
+            let d = to - from;
+            if d.x.abs().max(d.y.abs()) <= (k - 1) as f64 {
+                return None;
+            }
+        }
         let mut a = from;
         let mut jumps = true;
         // Each round either jumps (at least 2 cells) or walks to a cell with room to jump,
@@ -469,6 +501,27 @@ impl GeodesicPartition {
             return None;
         }
         self.first_blocker(from, to, false)
+    }
+
+    /// The occluding cell nearest to `from` on the segment from `from` to `to` (grid
+    /// units), the cell at `from` left out (it is the segment's end cell, `from` its
+    /// centre), walked cell by cell; `None` where the segment is clear.
+    fn last_blocker(&self, from: Vec2, to: Vec2) -> Option<(i64, i64)> {
+        let own = (floor_i(from.x), floor_i(from.y));
+        let occludes = |c: (i64, i64)| c != own && self.occludes(c.0, c.1);
+        let mut blocker = None;
+        walk_segment(from, to, |p| {
+            let hit = if p.a == p.b {
+                occludes(p.a)
+            } else {
+                occludes(p.a) && occludes(p.b)
+            };
+            if hit {
+                blocker = Some(if p.a == own { p.b } else { p.a });
+            }
+            !hit
+        });
+        blocker
     }
 
     /// The apex's position (grid units and metres) and its path length.
@@ -803,6 +856,7 @@ impl GeodesicPartition {
                 (x + 1, y + 1),
             ];
             let mut choice: Option<(f64, u32)> = None;
+            let end = f & (flag::EXPANDS | flag::OCCLUDES) == flag::OCCLUDES;
             // (A bend of c's path is never shorter than its straight line.)
             if self.improves(m, direct, owner) {
                 choice = match self.blocker(a_grid, centre) {
@@ -812,7 +866,23 @@ impl GeodesicPartition {
                     // far from the cells that border it).
                     Some(b) => {
                         let beat = (self.labels[m].dist, self.labels[m].owner);
-                        self.best_bend(spec, Some(b), &extra, target, apex, beat)
+                        let mut bend = self.best_bend(spec, Some(b), &extra, target, apex, beat);
+                        if end {
+                            // An end cell passes no corner's label on, and its neighbours
+                            // may all see the apex: the corner it bends at can lie around
+                            // the blocking cell nearest to it rather than the first one.
+                            if let Some(last) = self.last_blocker(centre, a_grid) {
+                                if last != b {
+                                    let beat = bend.map_or(beat, |(l, a)| (l, self.apex_owner(a)));
+                                    if let Some(better) =
+                                        self.best_bend(spec, Some(last), &extra, target, apex, beat)
+                                    {
+                                        bend = Some(better);
+                                    }
+                                }
+                            }
+                        }
+                        bend
                     }
                 };
             }
@@ -825,10 +895,34 @@ impl GeodesicPartition {
                     choice = Some(better);
                 }
             }
+            if end {
+                // An end cell that occludes (a frontier cell with `known_only`): its path may
+                // bend last at one of its own grid points, convex once the cell is left out.
+                let beat = match choice {
+                    Some((l, a)) => (l, self.apex_owner(a)),
+                    None => (self.labels[m].dist, self.labels[m].owner),
+                };
+                let end = self.end_bend(
+                    spec,
+                    (cx, cy),
+                    (x, y),
+                    (apex, a_grid, a_metres, a_length),
+                    &extra,
+                    m_metres,
+                    beat,
+                );
+                if let Some(e) = end {
+                    let slot = self.end_corner(spec, e.point, e.at, e.length, e.parent);
+                    choice = Some((e.via, slot));
+                }
+            }
             if let Some((via, a)) = choice {
                 self.set(m, via, a);
                 queue.push(m as u32, via);
             }
+        }
+        if self.flags[c] & flag::CORNERED == 0 {
+            return;
         }
         let (gx, gy) = (cx as i64, cy as i64);
         for (x, y) in [(gx, gy), (gx + 1, gy), (gx, gy + 1), (gx + 1, gy + 1)] {
@@ -836,6 +930,123 @@ impl GeodesicPartition {
                 self.offer_corner(spec, positions, apex, x, y, away, queue);
             }
         }
+    }
+
+    /// The shortest path found into the occluding end cell `m` (a frontier cell with
+    /// `known_only`, centre `m_metres`) that bends last at a grid point `g` shared by `m`
+    /// and its neighbour `c`, where `g` is a convex corner once `m` is left out (one other
+    /// cell of the four around `g` occludes, one sharing an edge with `m`): the path to the
+    /// apex off `g` (from `c`'s apex, or bent at a labelled corner around the cell that
+    /// blocks it or among `extra`), then into `m`. Only one that beats `(length, owner)`.
+    #[allow(clippy::too_many_arguments)]
+    fn end_bend(
+        &self,
+        spec: &GridSpec,
+        (cx, cy): (usize, usize),
+        (mx, my): (i64, i64),
+        (apex, a_grid, a_metres, a_length): (u32, Vec2, Vec2, f64),
+        extra: &[(i64, i64)],
+        m_metres: Vec2,
+        beat: (f64, u32),
+    ) -> Option<EndBend> {
+        let mut best: Option<EndBend> = None;
+        let (cx, cy) = (cx as i64, cy as i64);
+        for g in [(mx, my), (mx + 1, my), (mx, my + 1), (mx + 1, my + 1)] {
+            if !(g.0 == cx || g.0 == cx + 1) || !(g.1 == cy || g.1 == cy + 1) {
+                continue; // not a grid point of c
+            }
+            let Some(away) = self.end_corner_away((mx, my), g) else {
+                continue;
+            };
+            let at = Vec2::new(g.0 as f64, g.1 as f64) + away * self.offset;
+            let metres = spec.origin + at * spec.resolution;
+            let leg = (m_metres - metres).norm();
+            let target = (at, metres, true);
+            let direct = a_length + (metres - a_metres).norm();
+            let mut to: Option<(f64, u32)> = match self.first_blocker(a_grid, at, true) {
+                None => Some((direct, apex)),
+                Some(b) => {
+                    self.best_bend(spec, Some(b), extra, target, NONE, (f64::INFINITY, NONE))
+                }
+            };
+            let around = to.map_or((f64::INFINITY, NONE), |(l, a)| (l, self.apex_owner(a)));
+            if let Some(better) = self.best_bend(spec, None, extra, target, NONE, around) {
+                to = Some(better);
+            }
+            let Some((length, parent)) = to else { continue };
+            let via = length + leg;
+            let owner = self.apex_owner(parent);
+            let (b, o) = match &best {
+                Some(e) => (e.via, self.apex_owner(e.parent)),
+                None => beat,
+            };
+            if via < b || (via == b && self.before(owner, o)) {
+                best = Some(EndBend {
+                    via,
+                    point: g,
+                    at,
+                    length,
+                    parent,
+                });
+            }
+        }
+        best
+    }
+
+    /// The direction away from the other occluding cell at grid point `g`, when `g` is a
+    /// convex corner once the end cell `m` is left out: exactly one other of the four cells
+    /// around `g` occludes, and it shares an edge with `m`. (Where it touches `m` only at
+    /// `g`, the two free cells at `g` share edges with `m`, and a path enters `m` across
+    /// them without bending at `g`.)
+    fn end_corner_away(&self, (mx, my): (i64, i64), (gx, gy): (i64, i64)) -> Option<Vec2> {
+        let mut other = None;
+        for (x, y) in [(gx - 1, gy - 1), (gx, gy - 1), (gx - 1, gy), (gx, gy)] {
+            if (x, y) == (mx, my) || !self.occludes(x, y) {
+                continue;
+            }
+            if other.is_some() {
+                return None;
+            }
+            other = Some((x, y));
+        }
+        let (ox, oy) = other?;
+        if ox != mx && oy != my {
+            return None; // diagonal to m
+        }
+        Some(Vec2::new(
+            if ox == gx - 1 { 1.0 } else { -1.0 },
+            if oy == gy - 1 { 1.0 } else { -1.0 },
+        ))
+    }
+
+    /// A corner entry for the bend at grid point `g` into an end cell (apex `at`, grid
+    /// units; path length `length` to it from `parent`). It is no node of the search (not
+    /// in the corner table by grid point, never queued): only the vertex of that one path.
+    fn end_corner(
+        &mut self,
+        spec: &GridSpec,
+        g: (i64, i64),
+        at: Vec2,
+        length: f64,
+        parent: u32,
+    ) -> u32 {
+        let owner = self.apex_owner(parent);
+        let slot = self.corners.len() as u32;
+        let first = if parent & ROBOT != 0 {
+            slot
+        } else {
+            self.corners[parent as usize].first
+        };
+        self.corners.push(Corner {
+            point: g,
+            at,
+            metres: spec.origin + at * spec.resolution,
+            length,
+            parent,
+            owner,
+            first,
+        });
+        slot
     }
 
     /// Offers the path to `apex` and on to the convex corner at grid point `(x, y)` (its
@@ -1024,6 +1235,9 @@ impl GeodesicPartition {
     #[inline]
     fn near_corner(&self, x: usize, y: usize) -> bool {
         let Some(spec) = &self.spec else { return false };
+        if self.flags[y * spec.nx + x] & flag::CORNERED == 0 {
+            return false;
+        }
         let stride = spec.nx + 1;
         let k = y * stride + x;
         [k, k + 1, k + stride, k + stride + 1]
@@ -1087,6 +1301,19 @@ impl GeodesicPartition {
                 }
             });
         self.corner_kind = kinds;
+        let kinds = &self.corner_kind;
+        self.flags
+            .par_chunks_mut(spec.nx)
+            .with_min_len(64)
+            .enumerate()
+            .for_each(|(y, row)| {
+                let (below, above) = (&kinds[y * stride..], &kinds[(y + 1) * stride..]);
+                for (x, f) in row.iter_mut().enumerate() {
+                    if below[x] | below[x + 1] | above[x] | above[x + 1] != 0 {
+                        *f |= flag::CORNERED;
+                    }
+                }
+            });
     }
 
     /// The corner table's entry for grid point `(gx, gy)`, made when new.
