@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import sys
+import threading
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +17,30 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 import discoverage as dc
+
+
+def ticks_while(work: Callable[[], object]) -> int:
+    """How often a second thread woke (about once per ms) while ``work`` ran: a call that
+    holds the GIL leaves it a tick or two, one that releases it dozens even on a loaded
+    machine."""
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        work()
+    finally:
+        stop.set()
+        t.join()
+    return ticks
+
 
 #: The engine's numbers for the paper presets (tests/golden.toml).
 GOLDEN: dict[str, Any] = tomllib.loads(

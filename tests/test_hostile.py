@@ -11,12 +11,12 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from conftest import ticks_while
 
 import discoverage as dc
 
@@ -602,19 +602,9 @@ def test_decide_reads_the_occupancy_grid_without_the_gil() -> None:
     now borrowed in its own dtype and read without the GIL: another thread runs meanwhile."""
     grid = np.zeros((6000, 6000), np.int8)
     controller = dc.Controller([[0, 0], [600, 0], [600, 600], [0, 600]])
-    ticks = 0
-    stop = threading.Event()
 
-    def count() -> None:
-        nonlocal ticks
-        while not stop.is_set():
-            ticks += 1
-            time.sleep(0.001)
+    def decide() -> None:
+        for _ in range(3):
+            controller.decide(grid, (0, 0), 0.1, [[300, 300], [100, 100]])
 
-    t = threading.Thread(target=count)
-    t.start()
-    for _ in range(3):
-        controller.decide(grid, (0, 0), 0.1, [[300, 300], [100, 100]])
-    stop.set()
-    t.join()
-    assert ticks > 20
+    assert ticks_while(decide) > 20

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import ticks_while
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -389,25 +390,11 @@ def test_simulations_in_several_threads_match_sequential_runs(fig7: dc.Scenario)
 @pytest.mark.latency
 def test_run_releases_the_gil() -> None:
     sim = dc.Simulation(long_scenario())
-    ticks = 0
-    stop = threading.Event()
-
-    def count() -> None:
-        nonlocal ticks
-        while not stop.is_set():
-            ticks += 1
-            time.sleep(0.001)
-
-    t = threading.Thread(target=count)
-    t.start()
     # About 0.2 s of work (3000 steps): a run that held the GIL would leave the counter
     # a tick or two; released, it ticks about once per ms, and still dozens of times
     # when the machine is loaded. (400 steps, 23 ms since the engine got faster, once
     # gave only 8 ticks on a loaded machine.)
-    sim.run(max_steps=3000)
-    stop.set()
-    t.join()
-    assert ticks > 20  # the counter ran while run() worked
+    assert ticks_while(lambda: sim.run(max_steps=3000)) > 20  # the counter ran meanwhile
 
 
 def _interrupt_run_after(delay: float) -> tuple[dc.Simulation, float]:
