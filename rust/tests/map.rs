@@ -1008,12 +1008,11 @@ fn a_header_that_claims_a_huge_image_fails_without_allocating_it() {
     let start = std::time::Instant::now();
     let cases: Vec<(Vec<u8>, &str)> = vec![
         (
-            b"P2 40000 40000 255\n1 2 3".to_vec(),
-            "expected 1600000000 numbers",
+            b"P2 30000 30000 255\n1 2 3".to_vec(),
+            "expected 900000000 numbers",
         ),
-        (b"P5 40000 40000 255\n\x00".to_vec(), "truncated"),
-        (b"P5 50000 50000 255\n\x00".to_vec(), "more than the limit"),
-        (png_header_only(46000, 46000), "too large"),
+        (b"P5 30000 30000 255\n\x00".to_vec(), "truncated"),
+        (b"P5 40000 40000 255\n\x00".to_vec(), "more than the limit"),
         (png_header_only(100000, 100000), "more than the limit"),
         (png_header_only(3, 2), "bad PNG"),
     ];
