@@ -91,8 +91,10 @@ def test_grid_density_of_ones_runs_like_uniform() -> None:
     uniform = dc.Scenario.preset("paper-fig7f")
     ones = uniform.replace(density=np.ones(uniform.grid_shape))
     a, b = dc.Simulation(uniform).run(), dc.Simulation(ones).run()
-    assert a.iterations == b.iterations
-    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.iterations == b.iterations == 52
+    # The same run to rounding: a uniform density sums a row in closed form, a grid density
+    # cell by cell (the fallback's centroids differ in their last bits).
+    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-12)
     assert dc.Scenario.from_toml_str(ones.to_toml()) == ones
 
 

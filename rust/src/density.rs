@@ -285,10 +285,15 @@ impl<'a> DensityBlock<'a> {
         debug_assert!(self.x0 <= a && a <= b && b < self.x0 + self.cols);
         match self.density {
             Density::Uniform => {
-                // Summed in order, not in closed form: a grid density of ones gives the
-                // same bits.
+                // In closed form: the centres are origin + (ix + 1/2) r, and the sum of the
+                // n half-integers ix + 1/2 over a..=b is n (a + b + 1) / 2, exact in f64
+                // (both factors are integers far below 2^26). Two roundings where a sum in
+                // order takes n: at least as accurate, and O(1) per row, which is what makes
+                // a centroid cost O(rows) (Lloyd's decision, the fallback). A grid density
+                // of ones sums in order: the same centroid to rounding, not to the bit.
                 let n = (b + 1 - a) as f64;
-                let sx = (a..=b).fold(0.0, |sx, ix| sx + self.spec.centre_of(ix, 0).x);
+                let halves = n * (a + b + 1) as f64 * 0.5;
+                let sx = n * self.spec.origin.x + halves * self.spec.resolution;
                 (factor * n, factor * sx)
             }
             Density::GaussianMixture { scale, .. } => {
@@ -391,6 +396,20 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The uniform row sum is in closed form: on a grid whose centres are exact binary
+    /// fractions it is the exact sum, where a sum in order is not.
+    #[test]
+    fn uniform_row_sums_are_exact_on_binary_grids() {
+        let spec = GridSpec::new(Vec2::new(-3.0, 0.0), 0.125, 5000, 1).unwrap();
+        let block = DensityBlock::new(&Density::Uniform, &spec, (0, 4999), (0, 0));
+        // Columns 17..=4711: centres -3 + (ix + 1/2) / 8, exactly representable.
+        let (a, b) = (17usize, 4711usize);
+        let n = (b + 1 - a) as i64;
+        let eighths: i64 = (a as i64..=b as i64).map(|ix| -24 + ix).sum::<i64>() * 2 + n;
+        let exact = eighths as f64 / 16.0; // the centres are (2 (ix - 24) + 1) / 16
+        assert_eq!(block.row_sums(0, a, b, 1.0), (n as f64, exact));
     }
 
     #[test]
