@@ -338,9 +338,13 @@ def test_planners_section_times_every_planner_against_discoverage(
         "lloyd",
         "random-walk",
     }
+    base = pl["planners"]["discoverage"]["raw_s"]
+    assert pl["rounds"] == 2
     for name, e in pl["planners"].items():
         assert len(e["raw_s"]) == 2, name
         assert e["decide_s"] == statistics.median(e["raw_s"]), name
-        assert e["ratio"] == e["decide_s"] / pl["planners"]["discoverage"]["decide_s"], name
+        # Paired within each round (the planners of a round share the machine's state).
+        ratios = [t / b for t, b in zip(e["raw_s"], base)]
+        assert e["ratio"] == statistics.median(ratios), name
         assert e["frontier_cells"] > 0, name
     assert pl["planners"]["discoverage"]["ratio"] == 1.0

@@ -159,10 +159,10 @@ class Settings:
     controller_repeats: int = 15
     controller_geodesic_repeats: int = 3
     # planners: one decision of every built-in planner, N robots on a G x G obstacle-free
-    # square at the explored fraction, medians of `planners_iterations` iterations.
+    # square at the explored fraction, `planners_iterations` rounds (every planner once).
     planners_grid: int = 1024
     planners_robots: int = 100
-    planners_iterations: int = 5
+    planners_iterations: int = 30
     # sweep: `sweep_runs` seeded random-start paper-fig7 runs through run_chunked, the local
     # rayon batch against a LocalCluster of `sweep_workers` worker processes (one thread
     # each) on the same cores, alternating, `sweep_repeats` times (issue 12: 20 000 runs).
@@ -1180,35 +1180,46 @@ def bench_planners(
     """The decision time (the ``heading`` phase: the planner's ``plan``) of every built-in
     planner, each from the same start: ``robots`` seeded robots on an obstacle-free
     ``grid`` x ``grid`` square explored to ``fraction`` as in the scaling section, then
-    ``warmup`` unprofiled and ``iterations`` profiled iterations. ``ratio`` is a planner's
-    median over DisCoverage's."""
+    ``warmup`` unprofiled iterations each and ``iterations`` profiled rounds. A round
+    steps every planner's simulation once, in an order turned each round, so the planners
+    of one round see the same machine (a shared 2-vCPU machine switches between giving
+    one core and two). ``ratio`` is the median over rounds of a planner's time over
+    DisCoverage's in the same round; ``decide_s`` each planner's median."""
     out: dict[str, Any] = {
         "grid": grid,
         "robots": robots,
         "map": "obstacle-free square (convex cells, straight-line paths)",
         "target_fraction": fraction,
+        "rounds": iterations,
         "planners": {},
     }
     side = grid * RESOLUTION
+    sims: dict[str, _core.Simulation] = {}
+    frontier: dict[str, int] = {}
     for name in PLANNERS:
         _log(f"planners: {name} on {grid}^2 with N={robots}")
         scenario = _scenario(grid, robots, seed, f"planners-{grid}-{robots}").replace(planner=name)
         sim = _core.Simulation(scenario)
         _reveal_to_fraction(sim, fraction, side * side)
         out["explored_fraction"] = sim.explored_fraction
-        frontier = len(sim.frontier_indices)
+        frontier[name] = len(sim.frontier_indices)
         if warmup > 0:
             sim.profile(warmup)
-        rows = sim.profile(iterations)
-        decide = [float(x) for x in rows["heading"]]
+        sims[name] = sim
+    decide: dict[str, list[float]] = {name: [] for name in PLANNERS}
+    order = list(PLANNERS)
+    for k in range(max(1, iterations)):
+        turned = order[k % len(order) :] + order[: k % len(order)]
+        for name in turned:
+            decide[name].append(float(sims[name].profile(1)["heading"][0]))
+    base = decide["discoverage"]
+    for name in PLANNERS:
         out["planners"][name] = {
-            "decide_s": _median(decide),
-            "raw_s": decide,
-            "frontier_cells": frontier,
+            "decide_s": _median(decide[name]),
+            "raw_s": decide[name],
+            "frontier_cells": frontier[name],
+            "ratio": paired_speedup(decide[name], base) if min(base) > 0 else math.nan,
         }
-    base = out["planners"]["discoverage"]["decide_s"]
-    for entry in out["planners"].values():
-        entry["ratio"] = entry["decide_s"] / base if base > 0 else math.nan
     return out
 
 
@@ -1878,7 +1889,8 @@ def render(report: dict[str, Any]) -> str:
         pl = results["planners"]
         lines.append(
             f"planners: one decision at N={pl['robots']} on {pl['grid']}^2, {pl['map']}, "
-            f"explored {100 * pl['explored_fraction']:.0f} % (median ms; ratio to DisCoverage)"
+            f"explored {100 * pl['explored_fraction']:.0f} %, {pl['rounds']} rounds "
+            "(median ms; ratio: median over rounds of its time over DisCoverage's)"
         )
         lines += _table(
             ("planner", "decide", "ratio"),
