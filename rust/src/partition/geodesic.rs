@@ -79,7 +79,21 @@ const CORNER_OFFSET: f64 = 1e-3;
 /// crossed), so that rounding never puts a robot inside it.
 const MOTION_MARGIN: f64 = 1e-6;
 /// Bucket width of the search queue, cells.
+/// The clearance (cells, Chebyshev, to the nearest occluding cell) at which a sight test's
+/// walk stops to jump again.
+const RESUME_CLEARANCE: u8 = 3;
 const BUCKET_CELLS: f64 = 0.5;
+
+/// How a cell-by-cell stretch of a sight test ended ([`GeodesicPartition::stretch`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Stretch {
+    /// At this occluding cell (or the first of two meeting at a corner).
+    Blocked((i64, i64)),
+    /// In a cell with room to jump, this fraction of the way along.
+    Resume(f64),
+    /// At the end, clear.
+    Clear,
+}
 
 /// Cell flags (one byte per cell, rebuilt per update).
 mod flag {
@@ -453,45 +467,207 @@ impl GeodesicPartition {
                 continue;
             }
             // Cell by cell, until the segment enters a cell with room to jump.
-            let mut blocker = None;
-            let mut resume = None;
-            walk_segment(a, to, |p| {
-                if p.a == p.b {
-                    if p.a == last {
-                        if check_last && self.occludes(p.a.0, p.a.1) {
-                            blocker = Some(p.a);
-                        }
-                        return false;
-                    }
-                    if self.occludes(p.a.0, p.a.1) {
-                        blocker = Some(p.a);
-                        return false;
-                    }
-                    if jumps && p.t > 0.0 && clearance(p.a.0, p.a.1) >= 3 {
-                        resume = Some(p.t);
-                        return false;
-                    }
-                    true
-                } else if self.occludes(p.a.0, p.a.1) && self.occludes(p.b.0, p.b.1) {
-                    blocker = Some(p.a);
-                    false
-                } else {
-                    true
-                }
-            });
-            match (blocker, resume) {
-                (Some(b), _) => return Some(b),
-                (None, Some(t)) => {
+            match self.stretch(a, to, last, check_last, jumps) {
+                Stretch::Blocked(b) => return Some(b),
+                Stretch::Resume(t) => {
                     let next = a + d * t;
                     if next == a {
                         jumps = false; // no progress (rounding): walk the rest exactly
                     }
                     a = next;
                 }
-                (None, None) => return None,
+                Stretch::Clear => return None,
             }
         }
         None
+    }
+
+    /// One cell-by-cell stretch of [`GeodesicPartition::first_blocker`] from `a` to `to`:
+    /// the [`walk_segment`] traversal, stopped at the first occluding cell (a cell piece
+    /// that occludes, or a corner between two that do), at the end cell `last` (which
+    /// blocks only with `check_last`), or with `jumps` where it enters a cell with room
+    /// to jump (clearance at least 3), at that piece's fraction of the segment.
+    ///
+    /// The traversal's own loop with the test inlined, for the segments off grid lines
+    /// (the walks of almost every sight test); the decisions are [`walk_segment`]'s, the
+    /// same comparisons on the same numbers, so the answers are the same
+    /// (`stretch_is_the_walk_with_the_test`). One byte per cell: the clearance map is 0
+    /// exactly where a cell occludes.
+    #[inline]
+    fn stretch(
+        &self,
+        a: Vec2,
+        to: Vec2,
+        last: (i64, i64),
+        check_last: bool,
+        jumps: bool,
+    ) -> Stretch {
+        let Some(spec) = &self.spec else {
+            return Stretch::Blocked((0, 0));
+        };
+        let (dx, dy) = (to.x - a.x, to.y - a.y);
+        const LIMIT: f64 = (1u64 << 52) as f64;
+        let unusual = ![a.x, a.y, to.x, to.y]
+            .iter()
+            .all(|v| v.is_finite() && v.abs() < LIMIT)
+            || (dx == 0.0 && a.x == floor_i(a.x) as f64)
+            || (dy == 0.0 && a.y == floor_i(a.y) as f64);
+        if unusual {
+            return self.stretch_by_walk(a, to, last, check_last, jumps);
+        }
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let clearance = |x: i64, y: i64| -> u8 {
+            if x < 0 || y < 0 || x >= nx || y >= ny {
+                0
+            } else {
+                self.clearance[(y * nx + x) as usize]
+            }
+        };
+        // A cell piece entered at fraction `at / of` of the segment (divided only where
+        // the fraction is needed).
+        let cell = |x: i64, y: i64, at: f64, of: f64| -> Option<Stretch> {
+            let k = clearance(x, y);
+            if (x, y) == last {
+                return Some(if check_last && k == 0 {
+                    Stretch::Blocked((x, y))
+                } else {
+                    Stretch::Clear
+                });
+            }
+            if k == 0 {
+                return Some(Stretch::Blocked((x, y)));
+            }
+            if jumps && k >= RESUME_CLEARANCE {
+                let t = (at / of).clamp(0.0, 1.0);
+                if t > 0.0 {
+                    return Some(Stretch::Resume(t));
+                }
+            }
+            None
+        };
+        let sign = |d: f64| -> i64 {
+            if d > 0.0 {
+                1
+            } else if d < 0.0 {
+                -1
+            } else {
+                0
+            }
+        };
+        let (sx, sy) = (sign(dx), sign(dy));
+        let first = |p: f64, d: f64| -> i64 {
+            if d < 0.0 {
+                ceil_i(p) - 1
+            } else {
+                floor_i(p)
+            }
+        };
+        let (mut ix, mut iy) = (first(a.x, dx), first(a.y, dy));
+        let (ex, ey) = if sx == 0 && sy == 0 {
+            (ix, iy)
+        } else {
+            let (ex, ey) = end_cell(a, to);
+            (if sx == 0 { ix } else { ex }, if sy == 0 { iy } else { ey })
+        };
+        if let Some(end) = cell(ix, iy, 0.0, 1.0) {
+            return end;
+        }
+        let (adx, ady) = (dx.abs(), dy.abs());
+        let mut ax = if sx > 0 {
+            (ix + 1) as f64 - a.x
+        } else {
+            a.x - ix as f64
+        };
+        let mut ay = if sy > 0 {
+            (iy + 1) as f64 - a.y
+        } else {
+            a.y - iy as f64
+        };
+        while (ix, iy) != (ex, ey) {
+            let order = if ix == ex {
+                std::cmp::Ordering::Greater
+            } else if iy == ey {
+                std::cmp::Ordering::Less
+            } else {
+                (ax * ady).total_cmp(&(ay * adx))
+            };
+            let end = match order {
+                std::cmp::Ordering::Less => {
+                    let at = ax;
+                    ix += sx;
+                    ax += 1.0;
+                    cell(ix, iy, at, adx)
+                }
+                std::cmp::Ordering::Greater => {
+                    let at = ay;
+                    iy += sy;
+                    ay += 1.0;
+                    cell(ix, iy, at, ady)
+                }
+                std::cmp::Ordering::Equal => {
+                    // Exactly through a corner: the two side cells meet there.
+                    if clearance(ix + sx, iy) == 0 && clearance(ix, iy + sy) == 0 {
+                        return Stretch::Blocked((ix + sx, iy));
+                    }
+                    let at = ax;
+                    ix += sx;
+                    iy += sy;
+                    ax += 1.0;
+                    ay += 1.0;
+                    cell(ix, iy, at, adx)
+                }
+            };
+            if let Some(end) = end {
+                return end;
+            }
+        }
+        Stretch::Clear
+    }
+
+    /// [`GeodesicPartition::stretch`] through [`walk_segment`] itself: the segments on grid
+    /// lines and those with non-finite or huge ends.
+    fn stretch_by_walk(
+        &self,
+        a: Vec2,
+        to: Vec2,
+        last: (i64, i64),
+        check_last: bool,
+        jumps: bool,
+    ) -> Stretch {
+        let clearance = |x: i64, y: i64| -> u8 {
+            match &self.spec {
+                Some(spec) if x >= 0 && y >= 0 && x < spec.nx as i64 && y < spec.ny as i64 => {
+                    self.clearance[y as usize * spec.nx + x as usize]
+                }
+                _ => 0,
+            }
+        };
+        let mut end = Stretch::Clear;
+        walk_segment(a, to, |p| {
+            if p.a == p.b {
+                if p.a == last {
+                    if check_last && self.occludes(p.a.0, p.a.1) {
+                        end = Stretch::Blocked(p.a);
+                    }
+                    return false;
+                }
+                if self.occludes(p.a.0, p.a.1) {
+                    end = Stretch::Blocked(p.a);
+                    return false;
+                }
+                if jumps && p.t > 0.0 && clearance(p.a.0, p.a.1) >= RESUME_CLEARANCE {
+                    end = Stretch::Resume(p.t);
+                    return false;
+                }
+                true
+            } else if self.occludes(p.a.0, p.a.1) && self.occludes(p.b.0, p.b.1) {
+                end = Stretch::Blocked(p.a);
+                false
+            } else {
+                true
+            }
+        });
+        end
     }
 
     /// The first occluding cell on the segment between two points (grid units), the cell
@@ -2051,5 +2227,101 @@ impl Buckets {
             }
             self.current += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::SplitMix64;
+
+    /// A `nx` x `ny` belief of free cells with obstacle cells scattered at `density` and a
+    /// few walls (runs along rows and columns), so that segments meet single cells, corners
+    /// between diagonal cells and long faces.
+    fn cluttered(nx: usize, ny: usize, density: f64, rng: &mut SplitMix64) -> GridMap {
+        let spec = GridSpec::new(Vec2::new(-1.5, 2.0), 0.25, nx, ny).unwrap();
+        let mut s = vec![state::FREE; spec.len()];
+        for c in s.iter_mut() {
+            if rng.next_f64() < density {
+                *c = state::OBSTACLE;
+            }
+        }
+        for _ in 0..4 {
+            let (x, y) = (
+                (rng.next_f64() * nx as f64) as usize,
+                (rng.next_f64() * ny as f64) as usize,
+            );
+            let horizontal = rng.next_f64() < 0.5;
+            for k in 0..12 {
+                let (x, y) = if horizontal { (x + k, y) } else { (x, y + k) };
+                if x < nx && y < ny {
+                    s[y * nx + x] = state::OBSTACLE;
+                }
+            }
+        }
+        // Some unknown cells too (they do not occlude with freespace paths).
+        for c in s.iter_mut() {
+            if *c == state::FREE && rng.next_f64() < 0.1 {
+                *c = state::UNKNOWN;
+            }
+        }
+        GridMap::from_states(spec, s).unwrap()
+    }
+
+    /// A point of the grid (grid units): a cell centre, a grid point, a point on a grid
+    /// line, or anywhere, so that walks pass exactly through corners and along lines.
+    fn point(nx: usize, ny: usize, rng: &mut SplitMix64) -> Vec2 {
+        let (x, y) = (rng.next_f64() * nx as f64, rng.next_f64() * ny as f64);
+        match (rng.next_f64() * 5.0) as u32 {
+            0 => Vec2::new(x.floor() + 0.5, y.floor() + 0.5),
+            1 => Vec2::new(x.floor(), y.floor()),
+            2 => Vec2::new(x.floor(), y),
+            3 => Vec2::new(x, y.floor() + 0.5),
+            _ => Vec2::new(x, y),
+        }
+    }
+
+    /// The inlined stretch gives what the traversal with the test as its visitor gives, on
+    /// every kind of segment: through corners, along lines, from and to centres.
+    #[test]
+    fn stretch_is_the_walk_with_the_test() {
+        let mut rng = SplitMix64::new(19);
+        let (mut blocked, mut resumed, mut clear) = (0usize, 0usize, 0usize);
+        for trial in 0..40 {
+            let (nx, ny) = (20 + trial % 17, 15 + (trial * 7) % 23);
+            let belief = cluttered(nx, ny, 0.02 + 0.01 * (trial % 9) as f64, &mut rng);
+            let mut g = GeodesicPartition::new(GeodesicOptions::default());
+            let robots = [belief.spec().centre_of(1, 1)];
+            g.update(&belief, &robots);
+            assert!(g.occluders > 0);
+            for _ in 0..2000 {
+                let (a, to) = (point(nx, ny, &mut rng), point(nx, ny, &mut rng));
+                let last = if rng.next_f64() < 0.8 {
+                    end_cell(a, to)
+                } else {
+                    (
+                        (rng.next_f64() * nx as f64) as i64,
+                        (rng.next_f64() * ny as f64) as i64,
+                    )
+                };
+                for (check_last, jumps) in
+                    [(false, true), (true, true), (false, false), (true, false)]
+                {
+                    let fast = g.stretch(a, to, last, check_last, jumps);
+                    let walked = g.stretch_by_walk(a, to, last, check_last, jumps);
+                    assert_eq!(fast, walked, "trial {trial}: {a} -> {to}, last {last:?}");
+                    match fast {
+                        Stretch::Blocked(_) => blocked += 1,
+                        Stretch::Resume(_) => resumed += 1,
+                        Stretch::Clear => clear += 1,
+                    }
+                }
+            }
+        }
+        // Every ending is exercised.
+        assert!(
+            blocked > 10_000 && resumed > 1_000 && clear > 10_000,
+            "{blocked} {resumed} {clear}"
+        );
     }
 }
