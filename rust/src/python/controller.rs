@@ -91,20 +91,12 @@ impl PyController {
         cells: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         // `cells` is the old name of `partition` (one release).
-        let (partition, partition_name) = match (partition, cells) {
-            (Some(_), Some(_)) => {
-                return Err(param_error(
-                    py,
-                    "partition",
-                    "given twice: as `partition` and as its old name `cells`",
-                ))
-            }
-            (None, Some(c)) => {
-                deprecated(py, "Controller(cells=...)", "Controller(partition=...)")?;
-                (Some(c), "cells")
-            }
-            (p, None) => (p, "partition"),
-        };
+        let (partition, partition_name) = renamed(
+            py,
+            (partition, "partition"),
+            (cells, "cells"),
+            ("Controller(cells=...)", "Controller(partition=...)"),
+        )?;
         // Wrong types are ParameterErrors naming the argument, as for scenario keys.
         let (theta, sigma, speed) = (
             theta.get(py, "theta")?,

@@ -275,6 +275,29 @@ pub(crate) fn must_propagate(py: Python<'_>, e: &PyErr) -> bool {
 
 /// Warns (DeprecationWarning, at the caller's line) that `old` is an old name of `new`, kept
 /// for one release.
+/// A keyword renamed for one release: the value given as `new` or as its old name `old`
+/// (which warns, naming the calls `old_call` and `new_call`), and the name it came under, so
+/// that errors about the value name what the caller wrote. Both given is a ParameterError.
+pub(crate) fn renamed<'py>(
+    py: Python<'py>,
+    (new, new_name): (Option<Bound<'py, PyAny>>, &'static str),
+    (old, old_name): (Option<Bound<'py, PyAny>>, &'static str),
+    (old_call, new_call): (&str, &str),
+) -> PyResult<(Option<Bound<'py, PyAny>>, &'static str)> {
+    match (new, old) {
+        (Some(_), Some(_)) => Err(param_error(
+            py,
+            new_name,
+            format!("given twice: as `{new_name}` and as its old name `{old_name}`"),
+        )),
+        (None, Some(o)) => {
+            deprecated(py, old_call, new_call)?;
+            Ok((Some(o), old_name))
+        }
+        (n, None) => Ok((n, new_name)),
+    }
+}
+
 pub(crate) fn deprecated(py: Python<'_>, old: &str, new: &str) -> PyResult<()> {
     let message = format!(
         "`{old}` is deprecated and will be removed in the next release: use `{new}` (the same \

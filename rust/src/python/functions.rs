@@ -95,27 +95,14 @@ pub(crate) fn best_heading(
     heading_mode: Option<Bound<'_, PyAny>>,
     mode: Option<Bound<'_, PyAny>>,
 ) -> PyResult<f64> {
-    let (heading_mode, mode_name) = match (heading_mode, mode) {
-        (Some(_), Some(_)) => {
-            return Err(param_error(
-                py,
-                "heading_mode",
-                "given twice: as `heading_mode` and as its old name `mode`",
-            ))
-        }
-        (None, Some(m)) => {
-            deprecated(
-                py,
-                "best_heading(mode=...)",
-                "best_heading(heading_mode=...)",
-            )?;
-            (text_arg(&m, "mode")?, "mode")
-        }
-        (h, None) => (
-            h.map_or_else(|| Ok("local".to_string()), |h| text_arg(&h, "heading_mode"))?,
-            "heading_mode",
-        ),
-    };
+    let (heading_mode, mode_name) = renamed(
+        py,
+        (heading_mode, "heading_mode"),
+        (mode, "mode"),
+        ("best_heading(mode=...)", "best_heading(heading_mode=...)"),
+    )?;
+    let heading_mode =
+        heading_mode.map_or_else(|| Ok("local".to_string()), |h| text_arg(&h, mode_name))?;
     let (previous, theta, sigma) = (
         previous.get(py, "previous")?,
         theta.get(py, "theta")?,
