@@ -396,6 +396,18 @@ impl GeodesicPartition {
             || self.flags[iy as usize * spec.nx + ix as usize] & flag::OCCLUDES != 0
     }
 
+    /// Cell `(x, y)`'s clearance: the Chebyshev distance in cells to the nearest occluding
+    /// cell, 0 where the cell occludes or lies off the grid (sight tests, per update).
+    #[inline]
+    fn clearance_of(&self, x: i64, y: i64) -> u8 {
+        match &self.spec {
+            Some(spec) if x >= 0 && y >= 0 && x < spec.nx as i64 && y < spec.ny as i64 => {
+                self.clearance[y as usize * spec.nx + x as usize]
+            }
+            _ => 0,
+        }
+    }
+
     /// Whether the segment between two points (grid units) is clear of occluding cells,
     /// the cell at `to` left out unless `check_last`.
     #[inline]
@@ -419,15 +431,8 @@ impl GeodesicPartition {
         if ![from.x, from.y, to.x, to.y].iter().all(|v| v.is_finite()) {
             return Some((i64::MIN, i64::MIN));
         }
-        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
         let last = end_cell(from, to);
-        let clearance = |x: i64, y: i64| -> u8 {
-            if x < 0 || y < 0 || x >= nx || y >= ny {
-                0
-            } else {
-                self.clearance[(y * nx + x) as usize]
-            }
-        };
+        let clearance = |x: i64, y: i64| self.clearance_of(x, y);
         // From the far end: where the whole segment lies within the open square around the
         // end's cell, it is clear (the first jump below, taken from the other end).
         let (ex, ey) = (floor_i(to.x), floor_i(to.y));
@@ -502,9 +507,9 @@ impl GeodesicPartition {
         check_last: bool,
         jumps: bool,
     ) -> Stretch {
-        let Some(spec) = &self.spec else {
+        if self.spec.is_none() {
             return Stretch::Blocked((0, 0));
-        };
+        }
         let (dx, dy) = (to.x - a.x, to.y - a.y);
         const LIMIT: f64 = (1u64 << 52) as f64;
         let unusual = ![a.x, a.y, to.x, to.y]
@@ -515,14 +520,7 @@ impl GeodesicPartition {
         if unusual {
             return self.stretch_by_walk(a, to, last, check_last, jumps);
         }
-        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
-        let clearance = |x: i64, y: i64| -> u8 {
-            if x < 0 || y < 0 || x >= nx || y >= ny {
-                0
-            } else {
-                self.clearance[(y * nx + x) as usize]
-            }
-        };
+        let clearance = |x: i64, y: i64| self.clearance_of(x, y);
         // A cell piece entered at fraction `at / of` of the segment (divided only where
         // the fraction is needed).
         let cell = |x: i64, y: i64, at: f64, of: f64| -> Option<Stretch> {
@@ -634,14 +632,7 @@ impl GeodesicPartition {
         check_last: bool,
         jumps: bool,
     ) -> Stretch {
-        let clearance = |x: i64, y: i64| -> u8 {
-            match &self.spec {
-                Some(spec) if x >= 0 && y >= 0 && x < spec.nx as i64 && y < spec.ny as i64 => {
-                    self.clearance[y as usize * spec.nx + x as usize]
-                }
-                _ => 0,
-            }
-        };
+        let clearance = |x: i64, y: i64| self.clearance_of(x, y);
         let mut end = Stretch::Clear;
         walk_segment(a, to, |p| {
             if p.a == p.b {
