@@ -760,14 +760,28 @@ impl GeodesicPartition {
         };
         let nearest = inner.assign(&spec, &labelled, None);
         let this = &*self;
-        let sight = |(&c, &o): (&u32, &u32)| -> bool {
+        // Neighbouring cells behind one wall are mostly hidden by the same occluding cell:
+        // each run of cells keeps the last blockers of its robot's tests, and a segment
+        // through the inside of one of them is hidden without a walk (the walk would stop
+        // there or before: the same answer).
+        let sight = |seen: &mut ShadowCache, (&c, &o): (&u32, &u32)| -> bool {
+            if o as usize >= n {
+                return false;
+            }
             let (ix, iy) = (c as usize % spec.nx, c as usize / spec.nx);
-            (o as usize) < n
-                && this.sees(
-                    this.at[o as usize],
-                    Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5),
-                    false,
-                )
+            let (from, to) = (this.at[o as usize], cell_centre(c as usize, spec.nx));
+            if seen.hides(o, from, to) {
+                return false;
+            }
+            match this.first_blocker(from, to, false) {
+                None => true,
+                Some(b) => {
+                    if b != (ix as i64, iy as i64) {
+                        seen.remember(o, b);
+                    }
+                    false
+                }
+            }
         };
         let in_sight: Vec<bool> = if self.occluders == 0 {
             nearest.iter().map(|&o| (o as usize) < n).collect()
@@ -776,7 +790,7 @@ impl GeodesicPartition {
                 .par_iter()
                 .zip(nearest.par_iter())
                 .with_min_len(4096)
-                .map(sight)
+                .map_init(ShadowCache::default, sight)
                 .collect()
         };
         self.labels.clear();
@@ -1011,17 +1025,20 @@ impl GeodesicPartition {
             // The corners of c and m: a corner already reached may give m a shorter path
             // than c's apex does, where the cell centres near the corner lie on the other
             // side of an ownership boundary and so never carry it as their apex.
+            // (Built only where a bend is tried: most relaxations need none.)
             let (qx, qy) = (cx as i64, cy as i64);
-            let extra = [
-                (qx, qy),
-                (qx + 1, qy),
-                (qx, qy + 1),
-                (qx + 1, qy + 1),
-                (x, y),
-                (x + 1, y),
-                (x, y + 1),
-                (x + 1, y + 1),
-            ];
+            let extra = || {
+                [
+                    (qx, qy),
+                    (qx + 1, qy),
+                    (qx, qy + 1),
+                    (qx + 1, qy + 1),
+                    (x, y),
+                    (x + 1, y),
+                    (x, y + 1),
+                    (x + 1, y + 1),
+                ]
+            };
             let mut choice: Option<(f64, u32)> = None;
             let end = f & (flag::EXPANDS | flag::OCCLUDES) == flag::OCCLUDES;
             // (A bend of c's path is never shorter than its straight line.)
@@ -1033,7 +1050,7 @@ impl GeodesicPartition {
                     // far from the cells that border it).
                     Some(b) => {
                         let beat = (self.labels[m].dist, self.labels[m].owner);
-                        let mut bend = self.best_bend(spec, Some(b), &extra, target, apex, beat);
+                        let mut bend = self.best_bend(spec, Some(b), &extra(), target, apex, beat);
                         if end {
                             // An end cell passes no corner's label on, and its neighbours
                             // may all see the apex: the corner it bends at can lie around
@@ -1041,9 +1058,14 @@ impl GeodesicPartition {
                             if let Some(last) = self.last_blocker(centre, a_grid) {
                                 if last != b {
                                     let beat = bend.map_or(beat, |(l, a)| (l, self.apex_owner(a)));
-                                    if let Some(better) =
-                                        self.best_bend(spec, Some(last), &extra, target, apex, beat)
-                                    {
+                                    if let Some(better) = self.best_bend(
+                                        spec,
+                                        Some(last),
+                                        &extra(),
+                                        target,
+                                        apex,
+                                        beat,
+                                    ) {
                                         bend = Some(better);
                                     }
                                 }
@@ -1058,7 +1080,7 @@ impl GeodesicPartition {
                     Some((l, a)) => (l, self.apex_owner(a)),
                     None => (self.labels[m].dist, self.labels[m].owner),
                 };
-                if let Some(better) = self.best_bend(spec, None, &extra, target, NONE, beat) {
+                if let Some(better) = self.best_bend(spec, None, &extra(), target, NONE, beat) {
                     choice = Some(better);
                 }
             }
@@ -1074,7 +1096,7 @@ impl GeodesicPartition {
                     (cx, cy),
                     (x, y),
                     (apex, a_grid, a_metres, a_length),
-                    &extra,
+                    &extra(),
                     m_metres,
                     beat,
                 );
@@ -1451,20 +1473,28 @@ impl GeodesicPartition {
         let mut kinds = std::mem::take(&mut self.corner_kind);
         kinds.clear();
         kinds.resize(stride * (spec.ny + 1), 0);
-        let this = &*self;
+        // The occluding cells with one cell of padding around the grid (outside the grid
+        // occludes); a grid point's 4-bit mask of the cells around it picks its code:
+        // exactly one bit is a convex corner (`convex_corner_of`).
+        let padded = spec.nx + 2;
+        let mut occluding = vec![1u8; padded * (spec.ny + 2)];
+        for (y, row) in self.flags.chunks(spec.nx).enumerate() {
+            let out = &mut occluding[(y + 1) * padded + 1..][..spec.nx];
+            for (o, &f) in out.iter_mut().zip(row) {
+                *o = (f & flag::OCCLUDES != 0) as u8;
+            }
+        }
         kinds
             .par_chunks_mut(stride)
             .with_min_len(64)
             .enumerate()
             .for_each(|(gy, row)| {
+                // Padded rows gy and gy + 1 are the grid rows below and above the line.
+                let below = &occluding[gy * padded..][..padded];
+                let above = &occluding[(gy + 1) * padded..][..padded];
                 for (gx, k) in row.iter_mut().enumerate() {
-                    let away = this.convex_corner_of(gx as i64, gy as i64);
-                    *k = match away {
-                        None => 0,
-                        Some(a) => (1..AWAY.len())
-                            .find(|&j| away_of(j as u8) == Some(a))
-                            .unwrap_or(0) as u8,
-                    };
+                    let mask = below[gx] | below[gx + 1] << 1 | above[gx] << 2 | above[gx + 1] << 3;
+                    *k = CORNER_CODE[mask as usize];
                 }
             });
         self.corner_kind = kinds;
@@ -1764,6 +1794,66 @@ impl GeodesicPartition {
     }
 }
 
+/// The last two occluding cells that hid a cell from one robot in the straight-sight pass.
+#[derive(Default)]
+struct ShadowCache {
+    robot: u32,
+    blockers: [Option<(i64, i64)>; 2],
+}
+
+impl ShadowCache {
+    /// Whether the segment `from`-`to` (grid units) of robot `robot` passes through the
+    /// inside of a remembered occluding cell, strictly between its ends: then the exact
+    /// traversal meets that cell or an earlier one, and the segment is blocked. Only the
+    /// cell shrunk by `1e-9` counts, so no touching case and no rounding of the
+    /// traversal's restart points decides here.
+    #[inline]
+    fn hides(&self, robot: u32, from: Vec2, to: Vec2) -> bool {
+        self.robot == robot
+            && self
+                .blockers
+                .iter()
+                .flatten()
+                .any(|&b| crosses_inside(from, to, b))
+    }
+
+    #[inline]
+    fn remember(&mut self, robot: u32, blocker: (i64, i64)) {
+        if self.robot != robot {
+            *self = ShadowCache {
+                robot,
+                blockers: [None; 2],
+            };
+        }
+        if self.blockers[0] != Some(blocker) {
+            self.blockers = [Some(blocker), self.blockers[0]];
+        }
+    }
+}
+
+/// Whether the segment `from`-`to` (grid units) meets the inside of cell `(bx, by)`
+/// shrunk by `1e-9` on every side, with both ends outside it (a slab test).
+#[inline]
+fn crosses_inside(from: Vec2, to: Vec2, (bx, by): (i64, i64)) -> bool {
+    const IN: f64 = 1e-9;
+    let d = to - from;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, dp, lo) in [(from.x, d.x, bx as f64), (from.y, d.y, by as f64)] {
+        let (lo, hi) = (lo + IN, lo + 1.0 - IN);
+        if dp == 0.0 {
+            if !(p > lo && p < hi) {
+                return false;
+            }
+            continue;
+        }
+        let (a, b) = ((lo - p) / dp, (hi - p) / dp);
+        let (a, b) = if a < b { (a, b) } else { (b, a) };
+        t0 = t0.max(a);
+        t1 = t1.min(b);
+    }
+    t0 < t1 && t0 > 0.0 && t1 < 1.0
+}
+
 /// Per cell of an `nx` x `ny` grid with `flags`: the Chebyshev distance in cells to the
 /// nearest occluding cell or to the grid's edge (a cell on the edge has 1), saturated at
 /// 255. Two passes of the 8-neighbour distance transform.
@@ -1825,6 +1915,11 @@ const AWAY: [(f64, f64); 5] = [
     (1.0, -1.0),
     (-1.0, -1.0),
 ];
+
+/// The [`AWAY`] code of a grid point from the mask of the occluding cells around it (bit
+/// 0 the cell below left, 1 below right, 2 above left, 3 above right): a convex corner
+/// where exactly one occludes, away from it.
+const CORNER_CODE: [u8; 16] = [0, 1, 2, 0, 3, 0, 0, 0, 4, 0, 0, 0, 0, 0, 0, 0];
 
 /// The direction of a code of [`AWAY`], `None` for 0.
 #[inline]
@@ -2314,5 +2409,81 @@ mod tests {
             blocked > 10_000 && resumed > 1_000 && clear > 10_000,
             "{blocked} {resumed} {clear}"
         );
+    }
+
+    /// The convex-corner table built row by row from bit masks gives, at every grid point,
+    /// the direction `convex_corner_of` finds from the four cells around it.
+    #[test]
+    fn corner_table_is_convex_corner_of() {
+        let mut rng = SplitMix64::new(23);
+        let mut corners = 0usize;
+        for trial in 0..20 {
+            let (nx, ny) = (9 + trial % 13, 7 + (trial * 5) % 17);
+            let belief = cluttered(nx, ny, 0.05 + 0.02 * (trial % 7) as f64, &mut rng);
+            let mut g = GeodesicPartition::new(GeodesicOptions::default());
+            g.update(&belief, &[belief.spec().centre_of(0, 0)]);
+            for gy in 0..=ny as i64 {
+                for gx in 0..=nx as i64 {
+                    let table = away_of(g.corner_kind[gy as usize * (nx + 1) + gx as usize]);
+                    assert_eq!(
+                        table,
+                        g.convex_corner_of(gx, gy),
+                        "trial {trial}: ({gx}, {gy})"
+                    );
+                    corners += table.is_some() as usize;
+                }
+            }
+        }
+        assert!(corners > 500, "{corners}");
+    }
+
+    /// A remembered blocker hides a segment only where the exact test blocks it too:
+    /// segments through its inside (other than the end cell, which the test leaves out),
+    /// never ones that touch it at a corner or along an edge or that start or end in it.
+    #[test]
+    fn a_remembered_blocker_hides_only_what_the_walk_blocks() {
+        let mut rng = SplitMix64::new(29);
+        let (mut hidden, mut tried) = (0usize, 0usize);
+        for trial in 0..30 {
+            let (nx, ny) = (16 + trial % 11, 12 + (trial * 3) % 13);
+            let belief = cluttered(nx, ny, 0.04 + 0.01 * (trial % 5) as f64, &mut rng);
+            let mut g = GeodesicPartition::new(GeodesicOptions::default());
+            g.update(&belief, &[belief.spec().centre_of(0, 0)]);
+            let occluding: Vec<(i64, i64)> = (0..belief.spec().len())
+                .filter(|&c| g.flags[c] & flag::OCCLUDES != 0)
+                .map(|c| ((c % nx) as i64, (c / nx) as i64))
+                .collect();
+            for _ in 0..3000 {
+                let (a, to) = (point(nx, ny, &mut rng), point(nx, ny, &mut rng));
+                let b = occluding[(rng.next_f64() * occluding.len() as f64) as usize];
+                if b == end_cell(a, to) {
+                    continue; // the end cell is left out (the pass's ends are centres)
+                }
+                tried += 1;
+                if crosses_inside(a, to, b) {
+                    hidden += 1;
+                    assert!(
+                        g.first_blocker(a, to, false).is_some(),
+                        "trial {trial}: {a} -> {to} through {b:?}"
+                    );
+                }
+            }
+            // Touching only: along an edge, through a corner, ending inside.
+            for &(bx, by) in occluding.iter().take(20) {
+                let (x, y) = (bx as f64, by as f64);
+                for (a, to) in [
+                    (Vec2::new(x - 2.0, y), Vec2::new(x + 3.0, y)),
+                    (Vec2::new(x - 1.0, y + 1.0), Vec2::new(x + 1.0, y - 1.0)),
+                    (Vec2::new(x - 2.0, y + 0.5), Vec2::new(x + 0.5, y + 0.5)),
+                    (Vec2::new(x + 0.5, y + 0.5), Vec2::new(x + 4.0, y + 0.5)),
+                ] {
+                    assert!(
+                        !crosses_inside(a, to, (bx, by)),
+                        "{a} -> {to} at {bx}, {by}"
+                    );
+                }
+            }
+        }
+        assert!(hidden > 1_000 && tried > 40_000, "{hidden} of {tried}");
     }
 }
