@@ -52,6 +52,33 @@ impl ConvexPartition {
         std::mem::take(&mut self.cells)
     }
 
+    /// The owner of every cell of `spec`, in cell order: [`Partition::assign`] of all the
+    /// cells (exactly so for the cells whose centres lie in the region), but the cells well inside each robot's
+    /// Voronoi cell are given a row run at a time (the runs [`owned_run`] proves owned, in
+    /// the rows and columns whose centres lie half a cell or more inside the cell's
+    /// polygon, so inside the region) and only the others cell by cell.
+    pub fn assign_all(&self, spec: &GridSpec) -> Vec<u32> {
+        let positions = self.index.positions();
+        let nx = spec.nx;
+        let runs: Vec<Vec<(usize, usize, usize)>> = (0..self.cells.len())
+            .into_par_iter()
+            .map(|i| owned_rows(spec, positions, &self.cells[i], i))
+            .collect();
+        let mut owners = vec![u32::MAX; spec.len()];
+        for (i, rows) in runs.iter().enumerate() {
+            for &(iy, ra, rb) in rows {
+                owners[iy * nx + ra..=iy * nx + rb].fill(i as u32);
+            }
+        }
+        let rest: Vec<u32> = (0..spec.len() as u32)
+            .filter(|&c| owners[c as usize] == u32::MAX)
+            .collect();
+        for (&c, o) in rest.iter().zip(self.assign(spec, &rest, None)) {
+            owners[c as usize] = o;
+        }
+        owners
+    }
+
     /// `sum phi(q) q / sum phi(q)` over the cells of the region whose nearest robot is `i`
     /// (obstacle cells left out: in a simulation they are the cells outside the region, on
     /// a robot stack's map also the occupied ones).
@@ -262,6 +289,49 @@ impl Partition for ConvexPartition {
     }
 }
 
+/// The row runs `(iy, ra, rb)` of robot `i`'s cell that [`ConvexPartition::assign_all`]
+/// gives at once: in each row whose centre line lies at least a cell inside the polygon's
+/// height, the columns whose centres lie at least half a cell inside its span there and
+/// that [`owned_run`] proves owned.
+fn owned_rows(
+    spec: &GridSpec,
+    positions: &[Vec2],
+    cell: &Cell,
+    i: usize,
+) -> Vec<(usize, usize, usize)> {
+    let vertices = cell.polygon.vertices();
+    let Some(&first) = vertices.first() else {
+        return Vec::new();
+    };
+    let (mut lo, mut hi) = (first, first);
+    for v in vertices {
+        lo = lo.inf(v);
+        hi = hi.sup(v);
+    }
+    let r = spec.resolution;
+    let inset = Vec2::new(0.0, r);
+    let Some((_, (y0, y1))) = spec.cell_range(lo + inset, hi - inset) else {
+        return Vec::new();
+    };
+    let p = positions[i];
+    let offsets: Vec<Vec2> = cell.neighbours.iter().map(|&j| positions[j] - p).collect();
+    let mut rows = Vec::new();
+    for iy in y0..=y1 {
+        let y = spec.centre_of(0, iy).y;
+        let Some((xl, xr)) = cell.polygon.span_at(y) else {
+            continue;
+        };
+        let Some((a, b)) = spec.column_range(xl + 0.5 * r, xr - 0.5 * r) else {
+            continue;
+        };
+        let run = owned_run(spec, p, y - p.y, &offsets, (a, b));
+        if run.cells.0 <= run.cells.1 {
+            rows.push((iy, run.cells.0, run.cells.1));
+        }
+    }
+    rows
+}
+
 /// What [`owned_run`] knows of one grid row of a robot's cell.
 struct RowRun {
     /// The columns `ra..=rb` (empty when `ra > rb`) whose cells are summed as one run.
@@ -411,6 +481,57 @@ mod tests {
             }
         }
         (weight > 0.0).then(|| sum / weight)
+    }
+
+    /// Owners by row runs are `assign`'s owners of every cell of the region (on grids
+    /// larger than the region), with robots anywhere, on centres and on lines.
+    #[test]
+    fn assign_all_is_assign_of_every_cell() {
+        let mut rng = SplitMix64::new(13);
+        let mut runs = 0usize;
+        for trial in 0..40 {
+            let region = ConvexRegion::new(&PAPER_REGION).unwrap();
+            let resolution = [0.4, 0.25, 0.1][trial % 3];
+            let grid = GridMap::for_region(&region, resolution).unwrap();
+            let spec = *grid.spec();
+            let n = 1 + trial % 15;
+            let mut positions = Vec::new();
+            while positions.len() < n {
+                let p = if trial % 4 == 0 {
+                    spec.centre_of(
+                        (rng.next_f64() * spec.nx as f64) as usize,
+                        (rng.next_f64() * spec.ny as f64) as usize,
+                    )
+                } else if trial % 4 == 1 {
+                    // On a line: many ties.
+                    Vec2::new(2.0 + positions.len() as f64, 7.0)
+                } else {
+                    Vec2::new(rng.next_f64() * 20.0, rng.next_f64() * 15.0)
+                };
+                if region.contains(p) && !positions.contains(&p) {
+                    positions.push(p);
+                }
+            }
+            let mut partition = ConvexPartition::new(region.clone());
+            partition.update(&grid, &positions);
+            let all: Vec<u32> = (0..spec.len() as u32).collect();
+            let (fast, slow) = (partition.assign_all(&spec), partition.assign(&spec, &all, None));
+            // (Outside the region `assign` keeps the owner met last that is nearer than its
+            // Voronoi neighbours, which depends on the cells asked before.)
+            for c in (0..spec.len()).filter(|&c| region.contains(spec.centre(c))) {
+                let q = spec.centre(c);
+                assert_eq!(
+                    fast[c],
+                    slow[c],
+                    "trial {trial}: cell {c} at {q:?}, nearest {}",
+                    partition.index().nearest(q)
+                );
+            }
+            runs += (0..n)
+                .map(|i| owned_rows(&spec, &positions, &partition.cells()[i], i).len())
+                .sum::<usize>();
+        }
+        assert!(runs > 1000, "{runs}");
     }
 
     /// `owned_run`'s bounds decide a centre only where `owns` decides it the same way, so

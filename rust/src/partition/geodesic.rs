@@ -758,7 +758,14 @@ impl GeodesicPartition {
         let Some(inner) = self.inner.as_ref() else {
             return;
         };
-        let nearest = inner.assign(&spec, &labelled, None);
+        // Whole row runs at once where every labelled cell lies in the region (always on a
+        // map of its own, whose region is the grid's rectangle): the same owners.
+        let nearest = if labelled.iter().all(|&c| !self.border[c as usize]) {
+            let all = inner.assign_all(&spec);
+            labelled.iter().map(|&c| all[c as usize]).collect()
+        } else {
+            inner.assign(&spec, &labelled, None)
+        };
         let this = &*self;
         // Neighbouring cells behind one wall are mostly hidden by the same occluding cell:
         // each run of cells keeps the last blockers of its robot's tests, and a segment
