@@ -515,7 +515,10 @@ mod tests {
             let mut partition = ConvexPartition::new(region.clone());
             partition.update(&grid, &positions);
             let all: Vec<u32> = (0..spec.len() as u32).collect();
-            let (fast, slow) = (partition.assign_all(&spec), partition.assign(&spec, &all, None));
+            let (fast, slow) = (
+                partition.assign_all(&spec),
+                partition.assign(&spec, &all, None),
+            );
             // (Outside the region `assign` keeps the owner met last that is nearer than its
             // Voronoi neighbours, which depends on the cells asked before.)
             for c in (0..spec.len()).filter(|&c| region.contains(spec.centre(c))) {

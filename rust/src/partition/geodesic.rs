@@ -401,7 +401,8 @@ impl GeodesicPartition {
     #[inline]
     fn clearance_of(&self, x: i64, y: i64) -> u8 {
         match &self.spec {
-            Some(spec) if x >= 0 && y >= 0 && x < spec.nx as i64 && y < spec.ny as i64 => {
+            // (A negative coordinate wraps to beyond the grid: one compare per axis.)
+            Some(spec) if (x as u64) < spec.nx as u64 && (y as u64) < spec.ny as u64 => {
                 self.clearance[y as usize * spec.nx + x as usize]
             }
             _ => 0,
@@ -432,7 +433,15 @@ impl GeodesicPartition {
             return Some((i64::MIN, i64::MIN));
         }
         let last = end_cell(from, to);
-        let clearance = |x: i64, y: i64| self.clearance_of(x, y);
+        // (`clearance_of` with the grid's bounds read once: one unsigned compare per axis.)
+        let (nx, ny, map) = (spec.nx as u64, spec.ny as u64, &self.clearance[..]);
+        let clearance = |x: i64, y: i64| -> u8 {
+            if (x as u64) < nx && (y as u64) < ny {
+                map[(y as u64 * nx + x as u64) as usize]
+            } else {
+                0
+            }
+        };
         // From the far end: where the whole segment lies within the open square around the
         // end's cell, it is clear (the first jump below, taken from the other end).
         let (ex, ey) = (floor_i(to.x), floor_i(to.y));
@@ -448,8 +457,9 @@ impl GeodesicPartition {
         // Each round either jumps (at least 2 cells) or walks to a cell with room to jump,
         // so rounds are bounded by the segment's length in cells; past the bound (or where
         // a restart made no progress) the rest is walked cell by cell.
-        for round in 0..(2 * spec.nx + 2 * spec.ny + 8) {
-            if round + 1 == 2 * spec.nx + 2 * spec.ny + 8 {
+        let rounds = 2 * spec.nx + 2 * spec.ny + 8;
+        for round in 0..rounds {
+            if round + 1 == rounds {
                 jumps = false;
             }
             let d = to - a;
