@@ -281,3 +281,39 @@ def test_the_report_links_one_viewer_page_per_run(tmp_path: Path) -> None:
     assert "[run-0001.html](run-0001.html)" in report
     page = (out / "run-0001.html").read_text()
     assert page.startswith("<!DOCTYPE html>") and "paper-fig7: lloyd, 2 robots, seed 0" in page
+
+
+def test_a_viewer_page_in_the_way_is_refused_before_any_run(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out = tmp_path / "cmp"
+    out.mkdir()
+    (out / "run-0001.html").write_text("an earlier page")
+    common = ["compare", "--maps", "paper-fig7", "--planners", "discoverage,lloyd", "--robots",
+              "2", "--seeds", "1", "--no-progress", "--no-figures", "--out", str(out)]  # fmt: skip
+    assert main([*common, "--html"]) == 2
+    err = capsys.readouterr().err
+    assert "run-0001.html: exists" in err and "--force" in err
+    assert sorted(p.name for p in out.iterdir()) == ["run-0001.html"]  # nothing ran or wrote
+    # Without pages the same folder is fine.
+    assert main(common) == 0
+    assert (out / "run-0001.html").read_text() == "an earlier page"
+
+    # From Python: refused before the first run (the progress callback never called).
+    calls: list[tuple[int, int]] = []
+    with pytest.raises(dc.DiscoverageIOError, match=r"run-0001\.html"):
+        dc.compare(maps=["paper-fig7"], planners=["discoverage", "lloyd"], robots=[2], seeds=1,
+                   progress=lambda k, n: calls.append((k, n)), viewers=True, out=out,
+                   figures=False, force=False)  # fmt: skip
+    assert calls == []
+
+
+def test_output_names_lists_the_figures_and_pages_of_the_runs() -> None:
+    jobs = plan_runs(["paper-fig7"], ["discoverage", "lloyd"], [2, 4], 1)
+    names = comparison.output_names(jobs, viewers=True, figures=False)
+    assert names[:4] == ["runs.csv", "robots.csv", "summary.csv", "report.md"]
+    assert [n for n in names if n.startswith("run-")] == [f"run-{k:04d}.html" for k in range(4)]
+    assert not any(n.endswith(".png") for n in names)
+    pytest.importorskip("matplotlib")
+    with_figures = comparison.output_names(jobs, figures=True)
+    assert "coverage-paper-fig7.png" in with_figures and "levels-paper-fig7.png" in with_figures

@@ -421,13 +421,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     command = "discoverage compare " + " ".join(
         shlex.quote(a) for a in (args.argv if args.argv is not None else sys.argv[2:])
     )
-    # Refused before the runs; the CLI writes the tables itself so that a Ctrl-C after
-    # they were written says so (args.written).
+    # Refused before the runs (every file: tables, figures, viewer pages); the CLI writes
+    # the tables itself so that a Ctrl-C after they were written says so (args.written).
+    maps, planners = names(args.maps, "--maps"), names(args.planners, "--planners")
     refuse_overwrite(Path(args.out), list(comparison.OUTPUT_FILES), args.force)
+    jobs = comparison.plan_runs(maps, planners, teams, seeds, max_iterations=args.max_iterations)
+    written = comparison.output_names(jobs, viewers=args.html, figures=not args.no_figures)
+    refuse_overwrite(Path(args.out), written, args.force)
     with _sweep_executor(args) as executor:
         table = comparison.compare(
-            maps=names(args.maps, "--maps"),
-            planners=names(args.planners, "--planners"),
+            maps=maps,
+            planners=planners,
             robots=teams,
             seeds=seeds,
             max_iterations=args.max_iterations,

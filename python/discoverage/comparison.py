@@ -19,9 +19,11 @@ thread count.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
+import re
 import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
@@ -43,6 +45,7 @@ __all__ = [
     "SUMMARY_METRICS",
     "CompareResult",
     "compare",
+    "output_names",
     "plan_runs",
     "record",
     "scenario_for",
@@ -321,7 +324,7 @@ def compare(
         min_separation=min_separation,
     )
     if out is not None:
-        refuse_overwrite(Path(out), list(OUTPUT_FILES), force)
+        refuse_overwrite(Path(out), output_names(jobs, viewers=viewers, figures=figures), force)
     total = len(jobs)
     bar = ProgressBar("compare") if progress is True else None
     report = bar if bar is not None else (progress if callable(progress) else None)
@@ -599,6 +602,29 @@ def write(
 
 def _page_name(run: int) -> str:
     return f"run-{run:04d}.html"
+
+
+def figure_stem(map_name: str) -> str:
+    """The part of a figure's file name that names its map (``coverage-STEM.png``)."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", map_name).strip("-.") or "map"
+
+
+def output_names(
+    jobs: Sequence[tuple[dict[str, Any], Any, Any]], *, viewers: bool = False, figures: bool = True
+) -> list[str]:
+    """Every file a comparison of ``jobs`` (:func:`plan_runs`) writes: the tables and the
+    report, ``runs.parquet`` where pyarrow is installed, the figures where matplotlib is
+    (with ``figures``) and, with ``viewers``, one page per run. Checked before the runs, so
+    that a clash does not waste them."""
+    names = list(OUTPUT_FILES)
+    if importlib.util.find_spec("pyarrow") is not None:
+        names.append("runs.parquet")
+    if figures and importlib.util.find_spec("matplotlib") is not None:
+        for m in dict.fromkeys(str(labels["map"]) for labels, _, _ in jobs):
+            names += [f"coverage-{figure_stem(m)}.png", f"levels-{figure_stem(m)}.png"]
+    if viewers:
+        names += [_page_name(j) for j in range(len(jobs))]
+    return names
 
 
 def _parquet(rows: list[dict[str, Any]]) -> bytes | None:

@@ -5,7 +5,6 @@ per team size) and T90 / T99 by team size (mean and 95 % interval per planner)."
 from __future__ import annotations
 
 import io
-import re
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -19,6 +18,8 @@ except ImportError as e:  # pragma: no cover - the import error is the message
     raise ImportError(
         "the comparison figures need matplotlib: pip install 'discoverage[plot]'"
     ) from e
+
+from discoverage.comparison import figure_stem
 
 if TYPE_CHECKING:
     from discoverage.comparison import CompareResult
@@ -117,7 +118,7 @@ def figures(table: CompareResult) -> dict[str, bytes]:
     maps, _, _ = _order(table)
     out: dict[str, bytes] = {}
     for m in maps:
-        stem = re.sub(r"[^A-Za-z0-9._-]+", "-", m).strip("-.") or "map"
+        stem = figure_stem(m)
         out[f"coverage-{stem}.png"] = _png(coverage_figure(table, m))
         out[f"levels-{stem}.png"] = _png(levels_figure(table, m))
     return out
