@@ -427,3 +427,14 @@ def test_controller_arguments_left_as_none_take_their_defaults() -> None:
         True,
     )
     assert dc.Controller([[0, 0], [10, 0], [10, 8], [0, 8]], theta=np.float32(0.75)).theta == 0.75
+
+
+def test_controllers_of_one_region_listed_from_any_corner_are_equal() -> None:
+    square = [[0.0, 0.0], [10.0, 0.0], [10.0, 8.0], [0.0, 8.0]]
+    base = dc.Controller(square, theta=0.7)
+    for k in range(4):
+        turned = square[k:] + square[:k]
+        assert dc.Controller(turned, theta=0.7) == base
+        assert dc.Controller(turned[::-1], theta=0.7) == base  # clockwise
+    assert dc.Controller(square, theta=0.8) != base
+    assert dc.Controller([[0.0, 0.0], [10.0, 0.0], [10.0, 9.0], [0.0, 9.0]], theta=0.7) != base

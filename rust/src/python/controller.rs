@@ -331,11 +331,12 @@ impl PyController {
         Ok(((region,), settings))
     }
 
-    /// Equal when every setting is (the region compared counter-clockwise).
+    /// Equal when every setting is (the region compared counter-clockwise from its
+    /// lowest corner, so listed from any corner and either way round it is the same).
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyController>().is_ok_and(|o| {
             let o = o.get();
-            self.inner.region().corners() == o.inner.region().corners()
+            from_lowest(self.inner.region().corners()) == from_lowest(o.inner.region().corners())
                 && self.inner.params() == o.inner.params()
                 && self.inner.density() == o.inner.density()
                 && self.neighbourhood == o.neighbourhood
@@ -371,4 +372,20 @@ impl PyDecision {
         )?;
         Ok(self.partition)
     }
+}
+
+/// The corners (counter-clockwise, as a region keeps them) starting at the lowest one:
+/// least x, then least y (`-0.0` as `0.0`, as `==` has them).
+fn from_lowest(corners: &[Vec2]) -> Vec<Vec2> {
+    let key = |c: &Vec2| (c.x + 0.0, c.y + 0.0);
+    let first = (0..corners.len())
+        .min_by(|&a, &b| {
+            key(&corners[a])
+                .partial_cmp(&key(&corners[b]))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .unwrap_or(0);
+    let mut out = corners.to_vec();
+    out.rotate_left(first);
+    out
 }
