@@ -423,15 +423,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     )
     # Refused before the runs (every file: tables, figures, viewer pages); the CLI writes
     # the tables itself so that a Ctrl-C after they were written says so (args.written).
-    maps, planners = names(args.maps, "--maps"), names(args.planners, "--planners")
+    # (The tables' names at once; compare checks every name again once it has planned.)
     refuse_overwrite(Path(args.out), list(comparison.OUTPUT_FILES), args.force)
-    jobs = comparison.plan_runs(maps, planners, teams, seeds, max_iterations=args.max_iterations)
-    written = comparison.output_names(jobs, viewers=args.html, figures=not args.no_figures)
-    refuse_overwrite(Path(args.out), written, args.force)
     with _sweep_executor(args) as executor:
         table = comparison.compare(
-            maps=maps,
-            planners=planners,
+            maps=names(args.maps, "--maps"),
+            planners=names(args.planners, "--planners"),
             robots=teams,
             seeds=seeds,
             max_iterations=args.max_iterations,
@@ -441,6 +438,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
             executor=executor,
             chunk_size=args.chunk_size,
             viewers=args.html,
+            check_out=args.out,
+            force=args.force,
+            figures=not args.no_figures,
         )
     args.written = comparison.write(
         table, args.out, force=args.force, figures=not args.no_figures, command=command

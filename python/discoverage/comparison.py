@@ -289,6 +289,7 @@ def compare(
     executor: Executor | None = None,
     chunk_size: int | None = None,
     viewers: bool = False,
+    check_out: str | os.PathLike[str] | None = None,
 ) -> CompareResult:
     """Runs every planner on every map with every team size from every seed's start
     positions (``seeds``: a count, the seeds 0..count-1, or the seeds themselves; the
@@ -301,6 +302,8 @@ def compare(
     ``t*_s`` columns. With ``out``, writes ``runs.csv``, ``robots.csv``, ``summary.csv``,
     ``report.md`` (and ``runs.parquet`` where pyarrow is installed, the figures where
     matplotlib is) into that folder, all or nothing (``force`` to replace them).
+    ``check_out``: a folder the caller writes the tables into itself (:func:`write`): its
+    clashes are refused before the runs, as with ``out``, and nothing is written there.
     ``executor``: any :class:`concurrent.futures.Executor` (a process pool, a Dask
     cluster's: ``docs/sweeps.md``) runs the built-in planners' runs in chunks of
     ``chunk_size`` (:func:`discoverage.distributed.run_chunked`; ``threads`` per chunk);
@@ -323,8 +326,10 @@ def compare(
         max_iterations=max_iterations,
         min_separation=min_separation,
     )
-    if out is not None:
-        refuse_overwrite(Path(out), output_names(jobs, viewers=viewers, figures=figures), force)
+    target = out if out is not None else check_out
+    if target is not None:
+        names = output_names(jobs, viewers=viewers, figures=figures)
+        refuse_overwrite(Path(target), names, force)
     total = len(jobs)
     bar = ProgressBar("compare") if progress is True else None
     report = bar if bar is not None else (progress if callable(progress) else None)
