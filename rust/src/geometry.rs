@@ -66,6 +66,19 @@ pub fn cross(a: Vec2, b: Vec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// The position of the lowest of `points` (least x, then least y; `-0.0` as `0.0`, as `==`
+/// has them; the first of equals), 0 when there are none: where the corners of a polygon
+/// start so that every listing of it from another corner compares equal.
+pub fn lowest_index(points: impl IntoIterator<Item = (f64, f64)>) -> usize {
+    let key = |(x, y): (f64, f64)| (x + 0.0, y + 0.0);
+    points
+        .into_iter()
+        .map(key)
+        .enumerate()
+        .min_by(|(_, a), (_, b)| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal))
+        .map_or(0, |(k, _)| k)
+}
+
 /// Squared distance `dx*dx + dy*dy` with `dx = a.x - b.x`, `dy = a.y - b.y`: the exact
 /// expression of the ownership rule (`algorithm.md` section 4).
 #[inline]

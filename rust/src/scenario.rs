@@ -45,7 +45,7 @@ use std::hash::{Hash, Hasher};
 use crate::controller::{positive, validate_robots, ControllerParams};
 use crate::density::Density;
 use crate::error::{Error, Result};
-use crate::geometry::{ConvexRegion, Vec2};
+use crate::geometry::{lowest_index, ConvexRegion, Vec2};
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::planners::{PlannerKind, PlannerParams};
 use crate::random::SplitMix64;
@@ -804,15 +804,8 @@ impl Scenario {
     /// clockwise, or from another corner, is the same region.
     fn corners_canonical(&self) -> Vec<[f64; 2]> {
         let mut corners = self.corners_ccw();
-        let key = |c: &[f64; 2]| (c[0] + 0.0, c[1] + 0.0); // -0.0 as 0.0, as == has them
-        let first = (0..corners.len()).min_by(|&a, &b| {
-            key(&corners[a])
-                .partial_cmp(&key(&corners[b]))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        if let Some(first) = first {
-            corners.rotate_left(first);
-        }
+        let first = lowest_index(corners.iter().map(|c| (c[0], c[1])));
+        corners.rotate_left(first);
         corners
     }
 

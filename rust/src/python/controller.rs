@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::controller::{CellModel, ControlDecision, Controller, ControllerParams, PathModel};
-use crate::geometry::Vec2;
+use crate::geometry::{lowest_index, Vec2};
 use crate::grid::{GridSpec, Neighbourhood};
 use crate::objective::HeadingMode;
 use crate::occupancy::OccupancyThresholds;
@@ -374,18 +374,10 @@ impl PyDecision {
     }
 }
 
-/// The corners (counter-clockwise, as a region keeps them) starting at the lowest one:
-/// least x, then least y (`-0.0` as `0.0`, as `==` has them).
+/// The corners (counter-clockwise, as a region keeps them) starting at the lowest one
+/// ([`lowest_index`], as a scenario's region compares).
 fn from_lowest(corners: &[Vec2]) -> Vec<Vec2> {
-    let key = |c: &Vec2| (c.x + 0.0, c.y + 0.0);
-    let first = (0..corners.len())
-        .min_by(|&a, &b| {
-            key(&corners[a])
-                .partial_cmp(&key(&corners[b]))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
-        .unwrap_or(0);
     let mut out = corners.to_vec();
-    out.rotate_left(first);
+    out.rotate_left(lowest_index(corners.iter().map(|c| (c.x, c.y))));
     out
 }
