@@ -53,10 +53,11 @@ impl ConvexPartition {
     }
 
     /// The owner of every cell of `spec`, in cell order: [`Partition::assign`] of all the
-    /// cells (exactly so for the cells whose centres lie in the region), but the cells well inside each robot's
-    /// Voronoi cell are given a row run at a time (the runs [`owned_run`] proves owned, in
-    /// the rows and columns whose centres lie half a cell or more inside the cell's
-    /// polygon, so inside the region) and only the others cell by cell.
+    /// cells (exactly so for the cells whose centres lie in the region), but the cells well
+    /// inside each robot's Voronoi cell are given a row run at a time (the runs
+    /// [`owned_run`] proves owned, in the rows and columns whose centres lie half a cell or
+    /// more inside the cell's polygon, so inside the region) and only the others cell by
+    /// cell.
     pub fn assign_all(&self, spec: &GridSpec) -> Vec<u32> {
         let positions = self.index.positions();
         let nx = spec.nx;
@@ -483,6 +484,23 @@ mod tests {
         (weight > 0.0).then(|| sum / weight)
     }
 
+    /// `n` distinct robots in `region`, drawn by `pick` (given how many are placed) until
+    /// enough fall inside.
+    fn robots_in(
+        region: &ConvexRegion,
+        n: usize,
+        mut pick: impl FnMut(usize) -> Vec2,
+    ) -> Vec<Vec2> {
+        let mut positions = Vec::new();
+        while positions.len() < n {
+            let p = pick(positions.len());
+            if region.contains(p) && !positions.contains(&p) {
+                positions.push(p);
+            }
+        }
+        positions
+    }
+
     /// Owners by row runs are `assign`'s owners of every cell of the region (on grids
     /// larger than the region), with robots anywhere, on centres and on lines.
     #[test]
@@ -495,23 +513,18 @@ mod tests {
             let grid = GridMap::for_region(&region, resolution).unwrap();
             let spec = *grid.spec();
             let n = 1 + trial % 15;
-            let mut positions = Vec::new();
-            while positions.len() < n {
-                let p = if trial % 4 == 0 {
+            let positions = robots_in(&region, n, |k| {
+                if trial % 4 == 0 {
                     spec.centre_of(
                         (rng.next_f64() * spec.nx as f64) as usize,
                         (rng.next_f64() * spec.ny as f64) as usize,
                     )
                 } else if trial % 4 == 1 {
-                    // On a line: many ties.
-                    Vec2::new(2.0 + positions.len() as f64, 7.0)
+                    Vec2::new(2.0 + k as f64, 7.0) // on a line: many ties
                 } else {
                     Vec2::new(rng.next_f64() * 20.0, rng.next_f64() * 15.0)
-                };
-                if region.contains(p) && !positions.contains(&p) {
-                    positions.push(p);
                 }
-            }
+            });
             let mut partition = ConvexPartition::new(region.clone());
             partition.update(&grid, &positions);
             let all: Vec<u32> = (0..spec.len() as u32).collect();
@@ -548,21 +561,17 @@ mod tests {
         let (mut decided, mut asked) = (0usize, 0usize);
         for trial in 0..60 {
             let n = 2 + trial % 12;
-            let mut positions = Vec::new();
-            while positions.len() < n {
+            let positions = robots_in(&region, n, |_| {
                 // Some robots on cell centres and grid lines: margins of exactly 0.
-                let p = if trial % 3 == 0 {
+                if trial % 3 == 0 {
                     spec.centre_of(
                         (rng.next_f64() * 49.0) as usize,
                         (rng.next_f64() * 37.0) as usize,
                     )
                 } else {
                     Vec2::new(rng.next_f64() * 20.0, rng.next_f64() * 15.0)
-                };
-                if region.contains(p) && !positions.contains(&p) {
-                    positions.push(p);
                 }
-            }
+            });
             let mut partition = ConvexPartition::new(region.clone());
             partition.update(&grid, &positions);
             let index = partition.index();

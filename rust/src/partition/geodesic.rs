@@ -401,11 +401,8 @@ impl GeodesicPartition {
     #[inline]
     fn clearance_of(&self, x: i64, y: i64) -> u8 {
         match &self.spec {
-            // (A negative coordinate wraps to beyond the grid: one compare per axis.)
-            Some(spec) if (x as u64) < spec.nx as u64 && (y as u64) < spec.ny as u64 => {
-                self.clearance[y as usize * spec.nx + x as usize]
-            }
-            _ => 0,
+            Some(spec) => clearance_in(&self.clearance, spec.nx, spec.ny, x, y),
+            None => 0,
         }
     }
 
@@ -433,15 +430,8 @@ impl GeodesicPartition {
             return Some((i64::MIN, i64::MIN));
         }
         let last = end_cell(from, to);
-        // (`clearance_of` with the grid's bounds read once: one unsigned compare per axis.)
-        let (nx, ny, map) = (spec.nx as u64, spec.ny as u64, &self.clearance[..]);
-        let clearance = |x: i64, y: i64| -> u8 {
-            if (x as u64) < nx && (y as u64) < ny {
-                map[(y as u64 * nx + x as u64) as usize]
-            } else {
-                0
-            }
-        };
+        // (`clearance_of` with the grid read once.)
+        let clearance = |x: i64, y: i64| clearance_in(&self.clearance, spec.nx, spec.ny, x, y);
         // From the far end: where the whole segment lies within the open square around the
         // end's cell, it is clear (the first jump below, taken from the other end).
         let (ex, ey) = (floor_i(to.x), floor_i(to.y));
@@ -1808,6 +1798,17 @@ impl GeodesicPartition {
             false
         });
         (t, normal)
+    }
+}
+
+/// Cell `(x, y)`'s entry of an `nx` x `ny` clearance map, 0 off the grid (a negative
+/// coordinate wraps to beyond it: one unsigned compare per axis).
+#[inline]
+fn clearance_in(map: &[u8], nx: usize, ny: usize, x: i64, y: i64) -> u8 {
+    if (x as u64) < nx as u64 && (y as u64) < ny as u64 {
+        map[y as usize * nx + x as usize]
+    } else {
+        0
     }
 }
 

@@ -273,8 +273,6 @@ pub(crate) fn must_propagate(py: Python<'_>, e: &PyErr) -> bool {
         || e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py)
 }
 
-/// Warns (DeprecationWarning, at the caller's line) that `old` is an old name of `new`, kept
-/// for one release.
 /// A keyword renamed for one release: the value given as `new` or as its old name `old`
 /// (which warns, naming the calls `old_call` and `new_call`), and the name it came under, so
 /// that errors about the value name what the caller wrote. Both given is a ParameterError.
@@ -298,6 +296,8 @@ pub(crate) fn renamed<'py>(
     }
 }
 
+/// Warns (DeprecationWarning, at the caller's line) that `old` is an old name of `new`, kept
+/// for one release.
 pub(crate) fn deprecated(py: Python<'_>, old: &str, new: &str) -> PyResult<()> {
     let message = format!(
         "`{old}` is deprecated and will be removed in the next release: use `{new}` (the same \
