@@ -16,6 +16,9 @@
 //!    Euclidean distance: no path to the cell is shorter than a straight line, nor is
 //!    another robot's, so the label is final. On a map without occluding cells this is the
 //!    whole labelling, and the cells are exactly the Voronoi cells of the convex partition.
+//!    Each robot's [`Horizon`] (module `horizon`: per direction bin, how near the occluding
+//!    cells come and how far the solid ones end) answers almost every one of these tests
+//!    in O(1) with the walk's own answer; the few near a shadow's edge are walked.
 //! 2. **Around corners.** The other cells are labelled by a multi-source label-correcting
 //!    search seeded with the final cells, over cells and *convex corners* (grid points
 //!    where exactly one of the four cells around occludes, where shortest paths around
@@ -45,6 +48,7 @@
 
 use rayon::prelude::*;
 
+use super::horizon::{Horizon, Sight};
 use super::{ConvexPartition, MotionLimits, Partition};
 use crate::density::Density;
 use crate::frontier::FrontierCache;
@@ -217,6 +221,9 @@ pub struct GeodesicPartition {
     corner_kind: Vec<u8>,
     /// The search's queue (kept between updates for its memory).
     queue: Buckets,
+    /// Per robot: its horizon over the box of the cells it is Euclidean-nearest to (the
+    /// straight-sight pass's certain answers), per update.
+    horizons: Vec<Horizon>,
 }
 
 impl GeodesicPartition {
@@ -256,6 +263,7 @@ impl GeodesicPartition {
             offset: CORNER_OFFSET,
             padded: false,
             queue: Buckets::default(),
+            horizons: Vec::new(),
             corner_kind: Vec::new(),
         }
     }
@@ -766,6 +774,9 @@ impl GeodesicPartition {
         } else {
             inner.assign(&spec, &labelled, None)
         };
+        if self.occluders > 0 {
+            self.build_horizons(&spec, &labelled, &nearest);
+        }
         let this = &*self;
         // Neighbouring cells behind one wall are mostly hidden by the same occluding cell:
         // each run of cells keeps the last blockers of its robot's tests, and a segment
@@ -777,6 +788,12 @@ impl GeodesicPartition {
             }
             let (ix, iy) = (c as usize % spec.nx, c as usize / spec.nx);
             let (from, to) = (this.at[o as usize], cell_centre(c as usize, spec.nx));
+            // Most cells are well inside the robot's sight or well inside a shadow.
+            match this.horizons[o as usize].sight(to) {
+                Sight::Seen => return true,
+                Sight::Hidden => return false,
+                Sight::Unsure => {}
+            }
             if seen.hides(o, from, to) {
                 return false;
             }
@@ -856,6 +873,50 @@ impl GeodesicPartition {
                 !known_only && voronoi[i] == in_sight_count[i] && owned == in_sight_count[i]
             })
             .collect();
+    }
+
+    /// Each robot's horizon over the box of the `labelled` cells whose Euclidean-nearest
+    /// robot it is (`nearest`), grown by a cell: every segment of the straight-sight pass
+    /// from that robot lies in the box, so the occluding cells outside it do not matter.
+    fn build_horizons(&mut self, spec: &GridSpec, labelled: &[u32], nearest: &[u32]) {
+        let (nx, ny) = (spec.nx, spec.ny);
+        let n = self.at.len();
+        let mut boxes = vec![(usize::MAX, usize::MAX, 0usize, 0usize); n];
+        for (&c, &o) in labelled.iter().zip(nearest) {
+            if let Some(b) = boxes.get_mut(o as usize) {
+                let (x, y) = (c as usize % nx, c as usize / nx);
+                *b = (b.0.min(x), b.1.min(y), b.2.max(x + 1), b.3.max(y + 1));
+            }
+        }
+        let mut horizons = std::mem::take(&mut self.horizons);
+        horizons.resize_with(n, Horizon::default);
+        let (flags, at) = (&self.flags, &self.at);
+        horizons
+            .par_iter_mut()
+            .zip(boxes.par_iter())
+            .enumerate()
+            .for_each(|(i, (h, &(x0, y0, x1, y1)))| {
+                let p = at[i];
+                let inside = p.x >= 0.0 && p.y >= 0.0 && p.x < nx as f64 && p.y < ny as f64;
+                if x0 == usize::MAX || !inside {
+                    // No cells, or a robot off the grid (whose walks' cells block): walk.
+                    h.reset(p, 1.0);
+                    h.set_blind();
+                    return;
+                }
+                let (px, py) = (p.x as usize, p.y as usize);
+                let (x0, y0) = (x0.min(px).saturating_sub(1), y0.min(py).saturating_sub(1));
+                let (x1, y1) = ((x1.max(px + 1) + 1).min(nx), (y1.max(py + 1) + 1).min(ny));
+                let reach = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
+                    .iter()
+                    .map(|&(x, y)| (Vec2::new(x as f64, y as f64) - p).norm())
+                    .fold(0.0, f64::max);
+                h.reset(p, reach);
+                h.add_box((nx, ny), (x0, y0, x1, y1), |c| {
+                    flags[c] & flag::OCCLUDES != 0
+                });
+            });
+        self.horizons = horizons;
     }
 
     /// Forgets the corners of the last update.
@@ -2503,5 +2564,55 @@ mod tests {
             }
         }
         assert!(hidden > 1_000 && tried > 40_000, "{hidden} of {tried}");
+    }
+
+    /// The horizon's certain answers are the exact test's: a seen centre has no blocker,
+    /// a hidden one has one (the end cell left out, as in the straight-sight pass), from
+    /// points anywhere (centres, grid points, grid lines, next to walls), in both path
+    /// spaces (with `known_only` the unknown and frontier cells occlude, the end cell
+    /// among them). And it decides most centres.
+    #[test]
+    fn the_horizon_agrees_with_the_walk() {
+        let mut rng = SplitMix64::new(31);
+        let (mut seen, mut hidden, mut unsure) = (0usize, 0usize, 0usize);
+        for trial in 0..40 {
+            let (nx, ny) = (24 + trial % 19, 18 + (trial * 7) % 29);
+            let belief = cluttered(nx, ny, 0.01 + 0.01 * (trial % 6) as f64, &mut rng);
+            let options = GeodesicOptions {
+                known_only: trial % 3 == 2,
+                ..GeodesicOptions::default()
+            };
+            let mut g = GeodesicPartition::new(options);
+            g.update(&belief, &[belief.spec().centre_of(0, 0)]);
+            for _ in 0..6 {
+                let p = point(nx, ny, &mut rng);
+                let mut h = Horizon::default();
+                h.reset(p, ((nx * nx + ny * ny) as f64).sqrt());
+                h.add_box((nx, ny), (0, 0, nx, ny), |c| {
+                    g.flags[c] & flag::OCCLUDES != 0
+                });
+                for c in 0..nx * ny {
+                    let to = cell_centre(c, nx);
+                    let walk = g.first_blocker(p, to, false);
+                    match h.sight(to) {
+                        Sight::Seen => {
+                            seen += 1;
+                            assert_eq!(walk, None, "trial {trial}: {p} -> {to} seen");
+                        }
+                        Sight::Hidden => {
+                            hidden += 1;
+                            assert!(walk.is_some(), "trial {trial}: {p} -> {to} hidden");
+                        }
+                        Sight::Unsure => unsure += 1,
+                    }
+                }
+            }
+        }
+        let all = seen + hidden + unsure;
+        assert!(
+            seen > all / 6 && hidden > all / 3,
+            "{seen} {hidden} {unsure}"
+        );
+        assert!(unsure < all / 2, "{seen} {hidden} {unsure}");
     }
 }

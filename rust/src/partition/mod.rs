@@ -17,6 +17,7 @@
 
 mod convex;
 mod geodesic;
+mod horizon;
 mod voronoi;
 
 pub use convex::ConvexPartition;
