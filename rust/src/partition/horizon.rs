@@ -312,36 +312,45 @@ impl Horizon {
         };
         let edge = |x: usize, y: usize| occludes(y * nx + x) && open(x, y);
         for y in y0..y1 {
-            let mut x = x0;
-            while x < x1 {
-                if !edge(x, y) {
-                    x += 1;
-                    continue;
-                }
-                let start = x;
-                while x < x1 && edge(x, y) {
-                    x += 1;
-                }
-                self.add_run(start as f64, y as f64, x as f64, (y + 1) as f64);
-            }
+            runs(
+                x0,
+                x1,
+                |x| edge(x, y),
+                |a, b| self.add_run(a as f64, y as f64, b as f64, (y + 1) as f64),
+            );
         }
         for x in x0..x1 {
-            let mut y = y0;
-            while y < y1 {
-                if !edge(x, y) {
-                    y += 1;
-                    continue;
-                }
-                let start = y;
-                while y < y1 && edge(x, y) {
-                    y += 1;
-                }
-                // A single cell is already in as a row.
-                if y - start > 1 {
-                    self.add_run(x as f64, start as f64, (x + 1) as f64, y as f64);
-                }
-            }
+            runs(
+                y0,
+                y1,
+                |y| edge(x, y),
+                |a, b| {
+                    // A single cell is already in as a row.
+                    if b - a > 1 {
+                        self.add_run(x as f64, a as f64, (x + 1) as f64, b as f64);
+                    }
+                },
+            );
         }
+    }
+}
+
+/// Calls `run(start, end)` for each maximal run `start..end` of `lo..hi` where `keep`
+/// holds, in order (`keep` asked once per index).
+fn runs(lo: usize, hi: usize, keep: impl Fn(usize) -> bool, mut run: impl FnMut(usize, usize)) {
+    let mut start = None;
+    for i in lo..hi {
+        match (keep(i), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                run(s, i);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        run(s, hi);
     }
 }
 
@@ -381,6 +390,17 @@ mod tests {
         assert_eq!(h.sight(edge), Sight::Unsure);
         assert_eq!(h.sight(edge + Vec2::new(0.0, -8.0)), Sight::Hidden);
         assert_eq!(h.sight(edge + Vec2::new(0.0, 8.0)), Sight::Seen);
+    }
+
+    #[test]
+    fn runs_are_the_maximal_stretches_where_the_predicate_holds() {
+        let keep = |i: usize| [1, 2, 3, 6, 8, 9].contains(&i);
+        let mut found = Vec::new();
+        runs(0, 10, keep, |a, b| found.push((a, b)));
+        assert_eq!(found, vec![(1, 4), (6, 7), (8, 10)]);
+        found.clear();
+        runs(2, 9, keep, |a, b| found.push((a, b)));
+        assert_eq!(found, vec![(2, 4), (6, 7), (8, 9)]);
     }
 
     #[test]
