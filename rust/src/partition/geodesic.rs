@@ -116,6 +116,9 @@ mod flag {
     pub const SEED: u8 = 32;
     /// One of the cell's four grid points is a convex corner (per update).
     pub const CORNERED: u8 = 64;
+    /// The search remembers a blocked straight line to the cell's centre
+    /// (`GeodesicPartition::blocked`; per update).
+    pub const BLOCKED: u8 = 128;
 }
 
 /// A cell's label: its path's length, owner and apex, together (the search reads and
@@ -224,6 +227,17 @@ pub struct GeodesicPartition {
     /// Per robot: its horizon over the box of the cells it is Euclidean-nearest to (the
     /// straight-sight pass's certain answers), per update.
     horizons: Vec<Horizon>,
+    /// Per cell with `flag::BLOCKED`, the last apex whose straight line to the cell's
+    /// centre the search found blocked, and the blocking cell: a neighbour relaxing the
+    /// cell with the same apex asks the same question (per update, as the flags).
+    blocked: Vec<Blocked>,
+}
+
+/// A blocked straight line from an apex to a cell's centre (`GeodesicPartition::blocked`).
+#[derive(Clone, Copy, Debug, Default)]
+struct Blocked {
+    apex: u32,
+    at: (i32, i32),
 }
 
 impl GeodesicPartition {
@@ -264,6 +278,7 @@ impl GeodesicPartition {
             padded: false,
             queue: Buckets::default(),
             horizons: Vec::new(),
+            blocked: Vec::new(),
             corner_kind: Vec::new(),
         }
     }
@@ -678,6 +693,27 @@ impl GeodesicPartition {
         self.first_blocker(from, to, false)
     }
 
+    /// [`GeodesicPartition::blocker`] of the line from `apex` (at `from`) to the centre `to`
+    /// of cell `m`, remembered per cell where blocked (`flag::BLOCKED`):
+    /// the answer is the same. (The flag keeps the look-up to the cells that have one: the
+    /// flags are in the cache, a second array at random cells is not.)
+    #[inline]
+    fn direct_blocker(&mut self, m: usize, apex: u32, from: Vec2, to: Vec2) -> Option<(i64, i64)> {
+        if self.flags[m] & flag::BLOCKED != 0 {
+            let k = self.blocked[m];
+            if k.apex == apex {
+                return Some((k.at.0 as i64, k.at.1 as i64));
+            }
+        }
+        let b = self.blocker(from, to)?;
+        // (Cells beyond i32 are beyond any grid; such a blocker is not remembered.)
+        if let (Ok(x), Ok(y)) = (i32::try_from(b.0), i32::try_from(b.1)) {
+            self.blocked[m] = Blocked { apex, at: (x, y) };
+            self.flags[m] |= flag::BLOCKED;
+        }
+        Some(b)
+    }
+
     /// The occluding cell nearest to `from` on the segment from `from` to `to` (grid
     /// units), the cell at `from` left out (it is the segment's end cell, `from` its
     /// centre), walked cell by cell; `None` where the segment is clear.
@@ -954,6 +990,8 @@ impl GeodesicPartition {
         let cells = spec.len() as u32;
         let mut queue = std::mem::take(&mut self.queue);
         queue.reset(BUCKET_CELLS * spec.resolution);
+        // (Remembered blocked lines: read only where the cell's flag says so.)
+        self.blocked.resize(spec.len(), Blocked::default());
         // Seeds: the final cells next to a pending one ...
         for &c in labelled {
             let c = c as usize;
@@ -1111,7 +1149,7 @@ impl GeodesicPartition {
             let end = f & (flag::EXPANDS | flag::OCCLUDES) == flag::OCCLUDES;
             // (A bend of c's path is never shorter than its straight line.)
             if self.improves(m, direct, owner) {
-                choice = match self.blocker(a_grid, centre) {
+                choice = match self.direct_blocker(m, apex, a_grid, centre) {
                     None => Some((direct, apex)),
                     // The path bends at a convex corner already reached around the obstacle
                     // cell that blocks the straight line (where a shadow starts, however
@@ -2564,6 +2602,44 @@ mod tests {
             }
         }
         assert!(hidden > 1_000 && tried > 40_000, "{hidden} of {tried}");
+    }
+
+    /// A blocked straight line the search remembers for a cell is the walk's own answer
+    /// for that apex and centre (so a second neighbour relaxing the cell with the same
+    /// apex gets the same blocker without walking), in both path spaces.
+    #[test]
+    fn a_remembered_blocked_line_is_the_walks_answer() {
+        let mut rng = SplitMix64::new(37);
+        let mut remembered = 0usize;
+        for trial in 0..24 {
+            let (nx, ny) = (20 + trial % 13, 16 + (trial * 5) % 17);
+            let belief = cluttered(nx, ny, 0.05 + 0.01 * (trial % 4) as f64, &mut rng);
+            let options = GeodesicOptions {
+                known_only: trial % 2 == 1,
+                ..GeodesicOptions::default()
+            };
+            let robots: Vec<Vec2> = (0..3)
+                .map(|_| belief.spec().origin + point(nx, ny, &mut rng) * belief.spec().resolution)
+                .collect();
+            let mut g = GeodesicPartition::new(options);
+            g.update(&belief, &robots);
+            for c in 0..nx * ny {
+                let k = g.blocked[c];
+                if g.flags[c] & flag::BLOCKED == 0 {
+                    continue;
+                }
+                remembered += 1;
+                let (a, _, _) = g.apex_geometry(k.apex, &robots);
+                let walk = g.first_blocker(a, cell_centre(c, nx), false);
+                assert_eq!(
+                    walk,
+                    Some((k.at.0 as i64, k.at.1 as i64)),
+                    "trial {trial}: cell {c} from apex {}",
+                    k.apex
+                );
+            }
+        }
+        assert!(remembered > 500, "{remembered}");
     }
 
     /// The horizon's certain answers are the exact test's: a seen centre has no blocker,
