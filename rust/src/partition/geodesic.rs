@@ -2624,10 +2624,10 @@ mod tests {
             let mut g = GeodesicPartition::new(options);
             g.update(&belief, &robots);
             for c in 0..nx * ny {
-                let k = g.blocked[c];
                 if g.flags[c] & flag::BLOCKED == 0 {
                     continue;
                 }
+                let k = g.blocked[c];
                 remembered += 1;
                 let (a, _, _) = g.apex_geometry(k.apex, &robots);
                 let walk = g.first_blocker(a, cell_centre(c, nx), false);
