@@ -220,8 +220,11 @@ def test_the_presets_on_maps_are_listed_and_run() -> None:
         "explore-maze-1",
         "explore-obstacles-1",
         "explore-hall",
+        "explore-hall-full",
         "explore-campus",
+        "explore-campus-full",
     ]
+    assert {f"explore-{m}" for m, _ in dc.maps()} == set(names)
     sim = dc.Simulation(dc.Scenario.preset("explore-maze-1"))
     for _ in range(20):
         sim.step()

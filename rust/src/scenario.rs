@@ -160,8 +160,16 @@ pub const PRESETS: &[(&str, &str)] = &[
         "the hall laser map (28 x 26 m, 0.08 m cells): 4 robots, line of sight 4 m",
     ),
     (
+        "explore-hall-full",
+        "the hall at its own 0.04 m cells (28 x 26 m): 4 robots, line of sight 4 m",
+    ),
+    (
         "explore-campus",
         "the campus laser map (151 x 219 m, 0.16 m cells): 12 robots, line of sight 4 m",
+    ),
+    (
+        "explore-campus-full",
+        "the campus at its own 0.08 m cells (151 x 219 m): 12 robots, line of sight 4 m",
     ),
 ];
 
@@ -244,8 +252,26 @@ const MAP_PRESETS: &[MapPreset] = &[
         max_iterations: 3000,
     },
     MapPreset {
+        name: "explore-hall-full",
+        map: "hall-full",
+        robots: 4,
+        at: [0.5, 0.5],
+        vision_radius: 4.0,
+        speed: 0.3,
+        max_iterations: 3000,
+    },
+    MapPreset {
         name: "explore-campus",
         map: "campus",
+        robots: 12,
+        at: [0.5, 0.5],
+        vision_radius: 4.0,
+        speed: 0.4,
+        max_iterations: 6000,
+    },
+    MapPreset {
+        name: "explore-campus-full",
+        map: "campus-full",
         robots: 12,
         at: [0.5, 0.5],
         vision_radius: 4.0,

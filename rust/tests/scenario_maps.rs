@@ -3,7 +3,7 @@
 
 use discoverage::grid::state;
 use discoverage::scenario::{CellKind, MapSource, PathSpace, SensorKind};
-use discoverage::{Error, Scenario, Simulation, Truth, Vec2, PRESETS};
+use discoverage::{Error, Scenario, Simulation, Truth, Vec2, MAPS, PRESETS};
 
 /// The key a scenario document's error names.
 fn key_of(text: &str) -> String {
@@ -95,7 +95,16 @@ fn every_preset_on_a_map_validates_and_reads_back_equal() {
         .map(|p| p.0)
         .filter(|n| n.starts_with("explore-"))
         .collect();
-    assert_eq!(on_maps.len(), 8);
+    assert_eq!(on_maps.len(), 10);
+    // Every built-in map has its preset (`discoverage compare --maps NAME` takes it).
+    for (map, _) in MAPS {
+        let preset = format!("explore-{map}");
+        assert!(on_maps.contains(&preset.as_str()), "{map} has no preset");
+        assert_eq!(
+            Scenario::preset(&preset).unwrap().map.unwrap().source,
+            MapSource::Builtin(map.to_string())
+        );
+    }
     for name in on_maps {
         let s = Scenario::preset(name).unwrap();
         s.validate().unwrap();
