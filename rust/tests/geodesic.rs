@@ -984,3 +984,141 @@ fn nothing_panics_before_an_update_nor_for_robots_outside_the_grid() {
     let all: Vec<u32> = (0..spec.len() as u32).collect();
     assert_eq!(g.assign(&spec, &all, None).len(), spec.len());
 }
+
+/// `truth` with every cell unknown where `unknown` says so, and its frontier marked.
+fn partly_known(truth: &GridMap, unknown: impl Fn(usize) -> bool) -> GridMap {
+    let spec = *truth.spec();
+    let states = (0..spec.len())
+        .map(|c| {
+            if unknown(c) {
+                state::UNKNOWN
+            } else {
+                truth.state(c)
+            }
+        })
+        .collect();
+    let mut belief = GridMap::from_states(spec, states).unwrap();
+    discoverage::frontier::Frontier::scan(&mut belief, Neighbourhood::Eight);
+    belief
+}
+
+/// One robot's path to one cell, searched until that cell and the corners of its path are
+/// final, is to the bit what labelling every cell from that robot gives the cell: on block
+/// maps and on rooms with doors, partly unknown, in both path spaces, with and without a
+/// corner clearance; and the stopped search leaves no label behind.
+#[test]
+fn a_path_searched_to_one_cell_is_what_labelling_every_cell_gives_it() {
+    let (mut compared, mut searched, mut unreached) = (0usize, 0usize, 0usize);
+    for seed in 0..24u64 {
+        let mut rng = SplitMix64::new(301 + seed);
+        let truth = if seed % 2 == 0 {
+            blocks(
+                16 + seed as usize % 7,
+                12 + seed as usize % 5,
+                8 + seed as usize % 9,
+                &mut rng,
+            )
+        } else {
+            rooms(40, 32, 0.25, 10, 3, &mut rng)
+        };
+        let nx = truth.spec().nx;
+        let belief = if seed % 4 < 2 {
+            partly_known(&truth, |c| c % nx > nx * 2 / 3)
+        } else {
+            let draws: Vec<f64> = (0..truth.spec().len()).map(|_| rng.next_f64()).collect();
+            partly_known(&truth, |c| draws[c] < 0.12)
+        };
+        let robot = free_starts(&truth, 1, &mut rng)[0] + Vec2::new(0.013, -0.007);
+        let (rx, ry) = belief.spec().clamped_cell_of(robot);
+        if belief.state(ry * nx + rx) != state::FREE {
+            continue;
+        }
+        for (known_only, clearance) in [(false, 0.0), (true, 0.0), (false, 0.05), (true, 0.05)] {
+            let options = GeodesicOptions {
+                known_only,
+                clearance,
+            };
+            let mut all = GeodesicPartition::new(options);
+            all.label_from(&belief, robot);
+            let mut one = GeodesicPartition::new(options);
+            for c in 0..belief.spec().len() {
+                if (c as u64 + seed) % 3 != 0 {
+                    continue;
+                }
+                let expected = all.path_length(c).zip(all.first_waypoint(c));
+                let got = one.path_from(&belief, robot, c);
+                assert_eq!(
+                    got.map(|(l, w)| (l.to_bits(), w.x.to_bits(), w.y.to_bits())),
+                    expected.map(|(l, w)| (l.to_bits(), w.x.to_bits(), w.y.to_bits())),
+                    "seed {seed}, known_only {known_only}, clearance {clearance}: cell {c}"
+                );
+                match expected {
+                    Some((_, w)) if w != belief.spec().centre(c) => searched += 1,
+                    Some(_) => {}
+                    None => unreached += 1,
+                }
+                compared += 1;
+                assert_eq!(one.owner_of(c), None);
+                assert_eq!(one.path_length(c), None);
+            }
+        }
+    }
+    // Paths that bend and cells no path reaches are both among them.
+    assert!(
+        compared > 15_000 && searched > 3_000 && unreached > 1_000,
+        "{compared} {searched} {unreached}"
+    );
+}
+
+/// Labelling every cell from one robot (label-setting) gives real paths within 2 % of the
+/// shortest, as the partition's update does.
+#[test]
+fn one_robots_label_setting_paths_are_within_two_percent_of_the_shortest() {
+    let (mut compared, mut worst) = (0usize, 0.0f64);
+    for seed in 0..40u64 {
+        let mut rng = SplitMix64::new(77 + seed);
+        let (nx, ny) = (14 + seed as usize % 5, 10 + seed as usize % 4);
+        let truth = blocks(nx, ny, 6 + seed as usize % 8, &mut rng);
+        let robot = free_starts(&truth, 1, &mut rng)[0]
+            + Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * 0.6;
+        let oracle = Oracle::new(&truth);
+        let from = oracle.from(robot);
+        let mut g = GeodesicPartition::new(GeodesicOptions::default());
+        g.label_from(&truth, robot);
+        let spec = truth.spec();
+        for c in 0..spec.len() {
+            if truth.state(c) != state::FREE {
+                assert_eq!(
+                    g.path_length(c),
+                    None,
+                    "seed {seed}: wall cell {c} labelled"
+                );
+                continue;
+            }
+            let best = oracle.to(robot, &from, spec.centre(c));
+            match g.path_length(c) {
+                None => assert!(
+                    best.is_infinite(),
+                    "seed {seed}: cell {c} reachable but unlabelled"
+                ),
+                Some(length) => {
+                    assert!(
+                        length >= best - 1e-9,
+                        "seed {seed}: cell {c}: {length} < {best}"
+                    );
+                    assert!(
+                        length <= best * 1.02 + 1e-6,
+                        "seed {seed}: cell {c}: {length} vs {best}"
+                    );
+                    worst = worst.max((length - best) / best.max(1e-12));
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert!(compared > 4_000, "{compared}");
+    eprintln!(
+        "label-setting paths: {compared} cells, worst {:.3} % over the shortest",
+        100.0 * worst
+    );
+}

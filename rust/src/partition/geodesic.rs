@@ -82,11 +82,26 @@ const CORNER_OFFSET: f64 = 1e-3;
 /// How far short of a cell it may not enter a cut stops, grid units (along the axis
 /// crossed), so that rounding never puts a robot inside it.
 const MOTION_MARGIN: f64 = 1e-6;
-/// Bucket width of the search queue, cells.
 /// The clearance (cells, Chebyshev, to the nearest occluding cell) at which a sight test's
 /// walk stops to jump again.
 const RESUME_CLEARANCE: u8 = 3;
+/// Bucket width of the search queue, cells.
 const BUCKET_CELLS: f64 = 0.5;
+
+/// How the search around corners treats a node taken from its queue
+/// ([`GeodesicPartition::search`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Settle {
+    /// Label-correcting, to the end: a node improved after its expansion is queued and
+    /// expanded again (the partition's update).
+    Correcting,
+    /// Label-setting, to the end: a node is final once taken from the queue with its
+    /// label, and later offers to it are dropped (single-robot paths).
+    Setting,
+    /// Label-setting, stopped once this cell and every corner of its path are final: what
+    /// `Setting` gives that cell, without the rest of the map.
+    Until(usize),
+}
 
 /// How a cell-by-cell stretch of a sight test ended ([`GeodesicPartition::stretch`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -174,6 +189,9 @@ struct Corner {
     owner: u32,
     /// The path's first corner after the robot (index into the corner table).
     first: u32,
+    /// Final: taken from the queue in a label-setting search (an end cell's bend, never
+    /// queued nor offered again, is final when made).
+    settled: bool,
 }
 
 /// The geodesic cells of the robots on the belief grid, with any-angle path lengths and
@@ -362,6 +380,36 @@ impl GeodesicPartition {
     /// one of its cells in straight sight (then its centroid is the convex partition's).
     pub fn is_voronoi_cell(&self, i: usize) -> bool {
         self.euclidean.get(i).copied().unwrap_or(false)
+    }
+
+    /// Labels every cell from one robot at `position` (metres), as
+    /// [`Partition::update`] with that robot alone but *label-setting*: a node of the
+    /// search around corners is final once taken from its queue, where the update queues a
+    /// node improved after its expansion again (rare: no cell of the bench's office maps,
+    /// about one in 10⁴ on `campus`). Then [`Self::path_length`] and
+    /// [`Self::first_waypoint`] give that robot's paths, and [`Self::path_from`] gives
+    /// the same answers one cell at a time (`docs/algorithm.md` section 11).
+    pub fn label_from(&mut self, belief: &GridMap, position: Vec2) {
+        self.rank = vec![0];
+        self.prepare(belief.spec());
+        self.label(belief, &[position], Settle::Setting);
+    }
+
+    /// The path from one robot at `position` (metres) to the centre of `cell` (a linear
+    /// index of `belief`): its length, metres, and first waypoint, exactly what
+    /// [`Self::label_from`] gives the cell (`None` where no path reaches it), with the
+    /// search stopped once the cell and the corners of its path are final: a run of
+    /// [`Self::label_from`] cut short, the cells farther along never expanded. Afterwards
+    /// the partition holds no labels (no cell has a path) until the next update.
+    pub fn path_from(
+        &mut self,
+        belief: &GridMap,
+        position: Vec2,
+        cell: usize,
+    ) -> Option<(f64, Vec2)> {
+        self.rank = vec![0];
+        self.prepare(belief.spec());
+        self.label(belief, &[position], Settle::Until(cell))
     }
 
     /// Sets up the per-grid state when the grid is new.
@@ -757,11 +805,11 @@ impl GeodesicPartition {
     }
 
     /// The straight-sight pass and the search (module documentation).
-    fn label(&mut self, belief: &GridMap, positions: &[Vec2]) {
-        let Some(spec) = self.spec else { return };
-        let Some(inner) = self.inner.as_mut() else {
-            return;
-        };
+    /// Labels every cell (`Correcting`, `Setting`), or (`Until(cell)`) that one cell, then
+    /// forgets every label: its length and first waypoint, as `Setting` gives them.
+    fn label(&mut self, belief: &GridMap, positions: &[Vec2], mode: Settle) -> Option<(f64, Vec2)> {
+        let spec = self.spec?;
+        let inner = self.inner.as_mut()?;
         inner.update(belief, positions);
         let n = positions.len();
         let len = spec.len();
@@ -799,9 +847,7 @@ impl GeodesicPartition {
         let labelled: Vec<u32> = (0..len as u32)
             .filter(|&c| self.flags[c as usize] & flag::LABELLED != 0)
             .collect();
-        let Some(inner) = self.inner.as_ref() else {
-            return;
-        };
+        let inner = self.inner.as_ref()?;
         // Whole row runs at once where every labelled cell lies in the region (always on a
         // map of its own, whose region is the grid's rectangle): the same owners.
         let nearest = if labelled.iter().all(|&c| !self.border[c as usize]) {
@@ -873,8 +919,17 @@ impl GeodesicPartition {
             }
         }
         // 2. Around corners.
+        if let Settle::Until(target) = mode {
+            let f = self.flags.get(target).copied().unwrap_or(0);
+            if f & flag::LABELLED != 0 && f & flag::FINAL == 0 {
+                self.search(&spec, positions, &labelled, mode);
+            }
+            let answer = self.answer(&spec, target);
+            self.forget(&spec, n);
+            return answer;
+        }
         if pending > 0 {
-            self.search(&spec, positions, &labelled);
+            self.search(&spec, positions, &labelled, mode);
         }
         self.settle_owners();
         // The cells of each robot (a counting sort), and which cells are Voronoi cells.
@@ -909,6 +964,43 @@ impl GeodesicPartition {
                 !known_only && voronoi[i] == in_sight_count[i] && owned == in_sight_count[i]
             })
             .collect();
+        None
+    }
+
+    /// The length and first waypoint of the path found to `cell` (its first vertex after
+    /// the robot, from the parent chain as [`Self::settle_owners`] makes it).
+    fn answer(&self, spec: &GridSpec, cell: usize) -> Option<(f64, Vec2)> {
+        let label = self.labels.get(cell)?;
+        if !label.dist.is_finite() || label.apex == NONE {
+            return None;
+        }
+        let mut a = label.apex;
+        let mut first = None;
+        for _ in 0..=self.corners.len() {
+            if a & ROBOT != 0 {
+                break;
+            }
+            first = Some(a);
+            a = self.corners[a as usize].parent;
+        }
+        let waypoint = match first {
+            None => spec.centre(cell),
+            Some(k) => self.corners[k as usize].metres,
+        };
+        Some((label.dist, waypoint))
+    }
+
+    /// Forgets the labels and corners of a stopped search: no cell has a path, no robot
+    /// a cell, until the next update.
+    fn forget(&mut self, spec: &GridSpec, n: usize) {
+        self.labels.clear();
+        self.labels.resize(spec.len(), Label::NONE);
+        self.reset_corners(spec);
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        self.by_owner.clear();
+        self.euclidean.clear();
+        self.euclidean.resize(n, false);
     }
 
     /// Each robot's horizon over the box of the `labelled` cells whose Euclidean-nearest
@@ -985,7 +1077,7 @@ impl GeodesicPartition {
     /// The label-correcting search from the final cells into the others. Its nodes are the
     /// cells and the convex corners; a queue entry below `len` is a cell, at or above it the
     /// corner `entry - len`.
-    fn search(&mut self, spec: &GridSpec, positions: &[Vec2], labelled: &[u32]) {
+    fn search(&mut self, spec: &GridSpec, positions: &[Vec2], labelled: &[u32], mode: Settle) {
         let (nx, ny) = (spec.nx, spec.ny);
         let cells = spec.len() as u32;
         let mut queue = std::mem::take(&mut self.queue);
@@ -1072,6 +1164,13 @@ impl GeodesicPartition {
             }
         }
         let mut popped = 0u32;
+        // Label-setting: a cell is final once taken from the queue with its label (marked
+        // with `flag::SEED`, which the seeds, all final already, carry too), a corner
+        // once taken with its length; the relaxations skip final nodes.
+        let setting = mode != Settle::Correcting;
+        // `Until(target)`: whether the target is final (then the search ends as soon as
+        // the corners of its path are too).
+        let mut target_final = false;
         while let Some((node, length)) = queue.pop() {
             // A cancelled step drops this partition (`crate::cancel`): stop early.
             popped = popped.wrapping_add(1);
@@ -1080,21 +1179,58 @@ impl GeodesicPartition {
             }
             if node >= cells {
                 let slot = (node - cells) as usize;
-                if length == self.corners[slot].length {
+                if length == self.corners[slot].length && !self.corners[slot].settled {
+                    self.corners[slot].settled = setting;
                     self.expand_corner(spec, positions, slot, &mut queue);
+                    if let (Settle::Until(target), true) = (mode, target_final) {
+                        if self.path_settled(target) {
+                            break;
+                        }
+                    }
                 }
                 continue;
             }
             let c = node as usize;
-            if length != self.labels[c].dist || self.flags[c] & flag::EXPANDS == 0 {
-                continue; // superseded, or the end of a path
+            let f = self.flags[c];
+            if length != self.labels[c].dist
+                || (setting && f & (flag::SEED | flag::FINAL) == flag::SEED)
+            {
+                continue; // superseded, or final already
             }
-            self.expand(spec, positions, c, &mut queue);
+            if setting {
+                self.flags[c] |= flag::SEED;
+            }
+            if f & flag::EXPANDS != 0 {
+                self.expand(spec, positions, c, &mut queue);
+            }
+            if mode == Settle::Until(c) {
+                target_final = true;
+                if self.path_settled(c) {
+                    break;
+                }
+            }
         }
         for f in &mut self.flags {
             *f &= !flag::SEED;
         }
         self.queue = queue;
+    }
+
+    /// Whether every corner of the path to `cell` is final (label-setting search).
+    fn path_settled(&self, cell: usize) -> bool {
+        let mut a = self.labels[cell].apex;
+        // A parent is always shorter, so the chain ends; bounded anyway.
+        for _ in 0..=self.corners.len() {
+            if a == NONE || a & ROBOT != 0 {
+                return true;
+            }
+            let k = &self.corners[a as usize];
+            if !k.settled {
+                return false;
+            }
+            a = k.parent;
+        }
+        true
     }
 
     #[inline]
@@ -1121,7 +1257,8 @@ impl GeodesicPartition {
             }
             let m = y as usize * nx + x as usize;
             let f = self.flags[m];
-            if f & flag::LABELLED == 0 || f & flag::FINAL != 0 {
+            // (`SEED` outside the final cells: final in a label-setting search.)
+            if f & flag::LABELLED == 0 || f & (flag::FINAL | flag::SEED) != 0 {
                 continue;
             }
             let m_metres = spec.centre_of(x as usize, y as usize);
@@ -1340,6 +1477,7 @@ impl GeodesicPartition {
             parent,
             owner,
             first,
+            settled: true,
         });
         slot
     }
@@ -1365,7 +1503,9 @@ impl GeodesicPartition {
         let key = y as usize * (spec.nx + 1) + x as usize;
         if let Some(&slot) = self.corner_slot.get(key).filter(|&&s| s != NONE) {
             let k = &self.corners[slot as usize];
-            if !(length < k.length || (length == k.length && self.before(owner, k.owner))) {
+            if k.settled
+                || !(length < k.length || (length == k.length && self.before(owner, k.owner)))
+            {
                 return;
             }
         }
@@ -1466,7 +1606,7 @@ impl GeodesicPartition {
             }
             let m = y as usize * spec.nx + x as usize;
             let f = self.flags[m];
-            if f & flag::LABELLED == 0 || f & (flag::FINAL | flag::OCCLUDES) != 0 {
+            if f & flag::LABELLED == 0 || f & (flag::FINAL | flag::SEED | flag::OCCLUDES) != 0 {
                 continue;
             }
             let via = k.length + (spec.centre(m) - k.metres).norm();
@@ -1632,6 +1772,7 @@ impl GeodesicPartition {
                 parent: NONE,
                 owner: NONE,
                 first: NONE,
+                settled: false,
             });
         }
         self.corner_slot[key]
@@ -2189,7 +2330,7 @@ impl Partition for GeodesicPartition {
             self.rank[i as usize] = r as u32;
         }
         self.prepare(belief.spec());
-        self.label(belief, positions);
+        self.label(belief, positions, Settle::Correcting);
     }
 
     fn positions(&self) -> &[Vec2] {

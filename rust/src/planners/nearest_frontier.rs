@@ -204,22 +204,6 @@ fn decide_one(
             .iter()
             .any(|b| (b.x - q.x).abs() < tolerance && (b.y - q.y).abs() < tolerance)
     };
-    // The path to the k-th frontier cell: the straight line where the partition says so,
-    // else from one labelling of the map from this robot.
-    let straight = view.partition.is_euclidean();
-    let found = if straight {
-        Vec::new()
-    } else {
-        paths.from_robot(scratch, view, i, view.frontier)
-    };
-    let path = |k: usize| -> Option<(f64, Vec2)> {
-        if straight {
-            let q = spec.centre(view.frontier[k] as usize);
-            Some(((q - p).norm(), q))
-        } else {
-            found[k]
-        }
-    };
     let kept = robot
         .goal
         .and_then(|g| view.frontier.binary_search(&g).ok());
@@ -228,7 +212,8 @@ fn decide_one(
     }
     if let Some(k) = kept {
         let q = spec.centre(view.frontier[k] as usize);
-        match path(k) {
+        // The path to the goal alone: the same answer as from labelling every cell.
+        match paths.to_cell(scratch, view, i, view.frontier[k]) {
             None => {
                 robot.blacklist.push(q);
                 robot.goal = None;
@@ -250,6 +235,22 @@ fn decide_one(
             }
         }
     }
+    // The path to the k-th frontier cell: the straight line where the partition says so,
+    // else from one labelling of the map from this robot.
+    let straight = view.partition.is_euclidean();
+    let found = if straight {
+        Vec::new()
+    } else {
+        paths.from_robot(scratch, view, i, view.frontier)
+    };
+    let path = |k: usize| -> Option<(f64, Vec2)> {
+        if straight {
+            let q = spec.centre(view.frontier[k] as usize);
+            Some(((q - p).norm(), q))
+        } else {
+            found[k]
+        }
+    };
     // A new goal: the cheapest frontier not blacklisted that a path reaches (ties: the
     // lowest frontier). Frontiers are tried in the order of a lower bound of their cost
     // (the distance to their bounding box), and the search stops once that bound exceeds

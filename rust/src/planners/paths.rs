@@ -3,16 +3,18 @@
 //!
 //! Where the view's partition says straight lines are paths ([`Partition::is_euclidean`]:
 //! the convex partition, a region without walls) a path is the straight line to the cell
-//! centre. Otherwise a [`GeodesicPartition`] of the same kind as the simulation's is updated
-//! with that one robot on the belief: every cell's any-angle path around the known walls
-//! (`docs/algorithm.md` section 11) is then that robot's, and its first vertex is the
-//! waypoint the robot drives toward (section 13).
+//! centre. Otherwise a [`GeodesicPartition`] of the same kind as the simulation's labels the
+//! belief from that one robot ([`GeodesicPartition::label_from`], label-setting): every
+//! cell's any-angle path around the known walls (`docs/algorithm.md` section 11) is then
+//! that robot's, and its first vertex is the waypoint the robot drives toward (section 13).
+//! The path to a single cell ([`RobotPaths::to_cell`]) is the same answer from a search
+//! stopped at that cell ([`GeodesicPartition::path_from`]).
 //!
 //! [`Partition::is_euclidean`]: crate::partition::Partition::is_euclidean
 
 use crate::error::Result;
 use crate::geometry::{ConvexRegion, Vec2};
-use crate::partition::{GeodesicOptions, GeodesicPartition, Partition};
+use crate::partition::{GeodesicOptions, GeodesicPartition};
 use crate::planner::View;
 use crate::scenario::{PathSpace, Scenario};
 
@@ -75,7 +77,7 @@ impl RobotPaths {
                 .collect();
         }
         let g = scratch.get_or_insert_with(|| self.template.clone());
-        g.update(view.belief, &[p]);
+        g.label_from(view.belief, p);
         cells
             .iter()
             .map(|&c| {
@@ -83,5 +85,25 @@ impl RobotPaths {
                 Some((g.path_length(c)?, g.first_waypoint(c)?))
             })
             .collect()
+    }
+
+    /// Robot `i`'s shortest path to the centre of `cell` (a linear index of the belief):
+    /// what [`RobotPaths::from_robot`] gives that cell, to the bit, from a search that
+    /// stops once the cell's path is final (a planner keeping its goal needs no other).
+    pub fn to_cell(
+        &self,
+        scratch: &mut Scratch,
+        view: &View<'_>,
+        i: usize,
+        cell: u32,
+    ) -> Option<(f64, Vec2)> {
+        let spec = view.belief.spec();
+        let p = view.positions[i];
+        if view.partition.is_euclidean() {
+            let q = spec.centre(cell as usize);
+            return Some(((q - p).norm(), q));
+        }
+        let g = scratch.get_or_insert_with(|| self.template.clone());
+        g.path_from(view.belief, p, cell as usize)
     }
 }
