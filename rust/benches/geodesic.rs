@@ -17,7 +17,10 @@
 //!   last, a new run when one ends);
 //! - `decide`: what `Controller.decide` with geodesic cells costs on a 2000 x 2000 office
 //!   half known with 10 robots: `GeodesicPartition::update` and `assign` of the frontier
-//!   cells.
+//!   cells;
+//! - `paths`: a target planner's paths from one robot on the 512² office:
+//!   `GeodesicPartition::label_from` (every cell) against `path_from` (one cell, the search
+//!   stopped there) for cells whose path is longer than 5 %, 25 % and 50 % of the others.
 //!
 //! Inputs are built outside the timed part. Timings are measured, never asserted in tests.
 
@@ -388,11 +391,40 @@ fn bench_decide(c: &mut Criterion) {
     group.finish();
 }
 
+fn bench_paths(c: &mut Criterion) {
+    let mut group = c.benchmark_group("paths");
+    group.sample_size(10);
+    let mut rng = SplitMix64::new(7);
+    let truth = office(512, &mut rng);
+    let belief = half_known(&truth);
+    let robot = robots(&truth, 1, &mut rng)[0];
+    let mut g = GeodesicPartition::new(GeodesicOptions::default());
+    group.bench_function(BenchmarkId::new("label_from", "512"), |b| {
+        b.iter(|| g.label_from(black_box(&belief), black_box(robot)))
+    });
+    // Cells around corners (not in straight sight), by path length.
+    let spec = *belief.spec();
+    let mut bent: Vec<(f64, usize)> = (0..spec.len())
+        .filter(|&c| g.first_waypoint(c).is_some_and(|w| w != spec.centre(c)))
+        .filter_map(|c| g.path_length(c).map(|l| (l, c)))
+        .collect();
+    bent.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for q in [5, 25, 50] {
+        let cell = bent[bent.len() * q / 100].1;
+        let mut one = GeodesicPartition::new(GeodesicOptions::default());
+        group.bench_function(BenchmarkId::new("path_from", format!("512/p{q}")), |b| {
+            b.iter(|| one.path_from(black_box(&belief), black_box(robot), cell))
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_labelling,
     bench_iteration,
     bench_campus,
-    bench_decide
+    bench_decide,
+    bench_paths
 );
 criterion_main!(benches);
