@@ -1122,3 +1122,66 @@ fn one_robots_label_setting_paths_are_within_two_percent_of_the_shortest() {
         100.0 * worst
     );
 }
+
+/// The paths to the cells within a radius of the first path found final, from a search
+/// stopped once they are final, are to the bit what labelling every cell gives them; the
+/// radius is that path's length plus the extra, and no cell beyond it is answered.
+#[test]
+fn paths_near_a_robot_are_what_labelling_every_cell_gives_them() {
+    let (mut compared, mut beyond) = (0usize, 0usize);
+    for seed in 0..16u64 {
+        let mut rng = SplitMix64::new(401 + seed);
+        let truth = if seed % 2 == 0 {
+            blocks(18 + seed as usize % 5, 14, 10 + seed as usize % 7, &mut rng)
+        } else {
+            rooms(40, 32, 0.25, 10, 3, &mut rng)
+        };
+        let nx = truth.spec().nx;
+        let belief = partly_known(&truth, |c| c % nx > nx / 2);
+        let robot = free_starts(&truth, 1, &mut rng)[0] + Vec2::new(0.013, -0.007);
+        let (rx, ry) = belief.spec().clamped_cell_of(robot);
+        if belief.state(ry * nx + rx) != state::FREE {
+            continue;
+        }
+        // Targets: every fifth cell (any state), increasing.
+        let cells: Vec<u32> = (0..belief.spec().len() as u32)
+            .filter(|c| (c + seed as u32) % 5 == 0)
+            .collect();
+        for known_only in [false, true] {
+            let options = GeodesicOptions {
+                known_only,
+                clearance: 0.0,
+            };
+            let mut all = GeodesicPartition::new(options);
+            all.label_from(&belief, robot);
+            let spec = belief.spec();
+            for extra in [0.0, 1.5, 4.0, 10.0] {
+                let mut near = GeodesicPartition::new(options);
+                let (got, radius) = near.paths_near(&belief, robot, &cells, extra);
+                // The radius: the shortest path to any of the cells, plus `extra`, at most.
+                let shortest = cells
+                    .iter()
+                    .filter_map(|&c| all.path_length(c as usize))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(radius >= shortest + extra - 1e-12, "seed {seed}");
+                for (k, &c) in cells.iter().enumerate() {
+                    let within = (spec.centre(c as usize) - robot).norm() <= radius;
+                    let bits = |a: Option<(f64, Vec2)>| {
+                        a.map(|(l, w)| (l.to_bits(), w.x.to_bits(), w.y.to_bits()))
+                    };
+                    if within {
+                        let expected = all
+                            .path_length(c as usize)
+                            .zip(all.first_waypoint(c as usize));
+                        assert_eq!(bits(got[k]), bits(expected), "seed {seed}, cell {c}");
+                        compared += 1;
+                    } else {
+                        assert_eq!(got[k], None, "seed {seed}, cell {c} beyond the radius");
+                        beyond += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(compared > 2_500 && beyond > 3_000, "{compared} {beyond}");
+}

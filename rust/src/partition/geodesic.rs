@@ -101,6 +101,24 @@ enum Settle {
     /// Label-setting, stopped once this cell and every corner of its path are final: what
     /// `Setting` gives that cell, without the rest of the map.
     Until(usize),
+    /// Label-setting, stopped once the cells of [`Near`] within its radius and the corners
+    /// of their paths are final.
+    Near,
+}
+
+/// The targets of a [`Settle::Near`] search: `cells` (increasing linear indices), of which
+/// those whose centre lies within `radius` of the robot are wanted, `radius` the length of
+/// the first of them to become final plus `extra`.
+#[derive(Clone, Debug, Default)]
+struct Near {
+    cells: Vec<u32>,
+    extra: f64,
+    /// Infinite until the first of `cells` is final.
+    radius: f64,
+    /// The robot, metres.
+    from: Vec2,
+    /// Wanted cells not final yet (once `radius` is set).
+    remaining: usize,
 }
 
 /// How a cell-by-cell stretch of a sight test ended ([`GeodesicPartition::stretch`]).
@@ -249,6 +267,8 @@ pub struct GeodesicPartition {
     /// centre the search found blocked, and the blocking cell: a neighbour relaxing the
     /// cell with the same apex asks the same question (per update, as the flags).
     blocked: Vec<Blocked>,
+    /// The targets of a [`Settle::Near`] search ([`GeodesicPartition::paths_near`]).
+    near: Near,
 }
 
 /// A blocked straight line from an apex to a cell's centre (`GeodesicPartition::blocked`).
@@ -298,6 +318,7 @@ impl GeodesicPartition {
             horizons: Vec::new(),
             blocked: Vec::new(),
             corner_kind: Vec::new(),
+            near: Near::default(),
         }
     }
 
@@ -410,6 +431,38 @@ impl GeodesicPartition {
         self.rank = vec![0];
         self.prepare(belief.spec());
         self.label(belief, &[position], Settle::Until(cell))
+            .pop()
+            .flatten()
+    }
+
+    /// The paths from one robot at `position` (metres) to those of `cells` (increasing
+    /// linear indices of `belief`) whose centre lies within `radius` of it, exactly as
+    /// [`Self::label_from`] gives them (`None` where no path reaches), and `None` for the
+    /// others; `radius` is `extra` (metres) plus the length of the first path among `cells`
+    /// found final, and is returned (infinite where none is: then every cell is answered).
+    /// The search stops once the cells within it and the corners of their paths are final.
+    /// A planner that can show that no target farther than a known path plus `extra` can
+    /// win needs no other (Burgard et al.'s assignment, `planners::utility`). Afterwards the
+    /// partition holds no labels until the next update.
+    pub fn paths_near(
+        &mut self,
+        belief: &GridMap,
+        position: Vec2,
+        cells: &[u32],
+        extra: f64,
+    ) -> (Vec<Option<(f64, Vec2)>>, f64) {
+        self.rank = vec![0];
+        self.prepare(belief.spec());
+        self.near = Near {
+            cells: cells.to_vec(),
+            extra,
+            radius: f64::INFINITY,
+            from: position,
+            remaining: 0,
+        };
+        let answers = self.label(belief, &[position], Settle::Near);
+        let near = std::mem::take(&mut self.near);
+        (answers, near.radius)
     }
 
     /// Sets up the per-grid state when the grid is new.
@@ -805,11 +858,21 @@ impl GeodesicPartition {
     }
 
     /// The straight-sight pass and the search (module documentation).
-    /// Labels every cell (`Correcting`, `Setting`), or (`Until(cell)`) that one cell, then
-    /// forgets every label: its length and first waypoint, as `Setting` gives them.
-    fn label(&mut self, belief: &GridMap, positions: &[Vec2], mode: Settle) -> Option<(f64, Vec2)> {
-        let spec = self.spec?;
-        let inner = self.inner.as_mut()?;
+    /// Labels every cell (`Correcting`, `Setting`: no answers), or (`Until(cell)`, `Near`)
+    /// the cells asked for, answers their lengths and first waypoints as `Setting` gives
+    /// them, and forgets every label.
+    fn label(
+        &mut self,
+        belief: &GridMap,
+        positions: &[Vec2],
+        mode: Settle,
+    ) -> Vec<Option<(f64, Vec2)>> {
+        let Some(spec) = self.spec else {
+            return Vec::new();
+        };
+        let Some(inner) = self.inner.as_mut() else {
+            return Vec::new();
+        };
         inner.update(belief, positions);
         let n = positions.len();
         let len = spec.len();
@@ -847,7 +910,9 @@ impl GeodesicPartition {
         let labelled: Vec<u32> = (0..len as u32)
             .filter(|&c| self.flags[c as usize] & flag::LABELLED != 0)
             .collect();
-        let inner = self.inner.as_ref()?;
+        let Some(inner) = self.inner.as_ref() else {
+            return Vec::new();
+        };
         // Whole row runs at once where every labelled cell lies in the region (always on a
         // map of its own, whose region is the grid's rectangle): the same owners.
         let nearest = if labelled.iter().all(|&c| !self.border[c as usize]) {
@@ -926,7 +991,41 @@ impl GeodesicPartition {
             }
             let answer = self.answer(&spec, target);
             self.forget(&spec, n);
-            return answer;
+            return vec![answer];
+        }
+        if mode == Settle::Near {
+            // The targets in straight sight are final already: the shortest of them sets
+            // the radius before the search.
+            let first = self
+                .near
+                .cells
+                .iter()
+                .filter(|&&t| {
+                    self.flags
+                        .get(t as usize)
+                        .is_some_and(|f| f & flag::FINAL != 0)
+                })
+                .map(|&t| self.labels[t as usize].dist)
+                .fold(f64::INFINITY, f64::min);
+            self.set_near_radius(&spec, first);
+            if pending > 0 && !self.near_done(&spec) {
+                self.search(&spec, positions, &labelled, mode);
+            }
+            let near = &self.near;
+            let answers = near
+                .cells
+                .iter()
+                .map(|&t| {
+                    let within = (spec.centre(t as usize) - near.from).norm() <= near.radius;
+                    if within {
+                        self.answer(&spec, t as usize)
+                    } else {
+                        None
+                    }
+                })
+                .collect();
+            self.forget(&spec, n);
+            return answers;
         }
         if pending > 0 {
             self.search(&spec, positions, &labelled, mode);
@@ -964,7 +1063,7 @@ impl GeodesicPartition {
                 !known_only && voronoi[i] == in_sight_count[i] && owned == in_sight_count[i]
             })
             .collect();
-        None
+        Vec::new()
     }
 
     /// The length and first waypoint of the path found to `cell` (its first vertex after
@@ -1187,6 +1286,9 @@ impl GeodesicPartition {
                             break;
                         }
                     }
+                    if mode == Settle::Near && self.near_done(spec) {
+                        break;
+                    }
                 }
                 continue;
             }
@@ -1209,11 +1311,65 @@ impl GeodesicPartition {
                     break;
                 }
             }
+            if mode == Settle::Near && f & flag::FINAL == 0 && self.near_final(spec, c) {
+                break;
+            }
         }
         for f in &mut self.flags {
             *f &= !flag::SEED;
         }
         self.queue = queue;
+    }
+
+    /// In a [`Settle::Near`] search, after cell `c` became final: counts it, sets the radius
+    /// at the first of the targets, and says whether the search may stop.
+    fn near_final(&mut self, spec: &GridSpec, c: usize) -> bool {
+        let near = &self.near;
+        if near.cells.binary_search(&(c as u32)).is_err() {
+            return false;
+        }
+        if near.radius.is_infinite() {
+            self.set_near_radius(spec, self.labels[c].dist);
+        } else if (spec.centre(c) - near.from).norm() <= near.radius {
+            self.near.remaining -= 1;
+        }
+        self.near_done(spec)
+    }
+
+    /// Sets a [`Settle::Near`] search's radius from the length `first` of a final path to
+    /// one of its cells (nothing where that is infinite, or the radius is set), and counts
+    /// the wanted cells that may still become final (labelled, not final yet).
+    fn set_near_radius(&mut self, spec: &GridSpec, first: f64) {
+        let radius = first + self.near.extra;
+        if self.near.radius.is_finite() || !radius.is_finite() {
+            return;
+        }
+        let from = self.near.from;
+        let remaining = self
+            .near
+            .cells
+            .iter()
+            .filter(|&&t| {
+                let f = self.flags.get(t as usize).copied().unwrap_or(0);
+                (spec.centre(t as usize) - from).norm() <= radius
+                    && f & flag::LABELLED != 0
+                    && f & (flag::FINAL | flag::SEED) == 0
+            })
+            .count();
+        self.near.radius = radius;
+        self.near.remaining = remaining;
+    }
+
+    /// Whether every wanted cell of a [`Settle::Near`] search and the corners of its path
+    /// are final.
+    fn near_done(&self, spec: &GridSpec) -> bool {
+        let near = &self.near;
+        near.radius.is_finite()
+            && near.remaining == 0
+            && near.cells.iter().all(|&t| {
+                (spec.centre(t as usize) - near.from).norm() > near.radius
+                    || self.path_settled(t as usize)
+            })
     }
 
     /// Whether every corner of the path to `cell` is final (label-setting search).

@@ -87,6 +87,25 @@ impl RobotPaths {
             .collect()
     }
 
+    /// Robot `i`'s shortest paths to those of `cells` (increasing linear indices) whose
+    /// centre lies within `extra` metres plus the shortest path found to one of them: what
+    /// [`RobotPaths::from_robot`] gives them, to the bit, and `None` for the others (from
+    /// [`GeodesicPartition::paths_near`]; every cell where `extra` is infinite).
+    pub fn near(
+        &self,
+        scratch: &mut Scratch,
+        view: &View<'_>,
+        i: usize,
+        cells: &[u32],
+        extra: f64,
+    ) -> Vec<Option<(f64, Vec2)>> {
+        if view.partition.is_euclidean() || !extra.is_finite() {
+            return self.from_robot(scratch, view, i, cells);
+        }
+        let g = scratch.get_or_insert_with(|| self.template.clone());
+        g.paths_near(view.belief, view.positions[i], cells, extra).0
+    }
+
     /// Robot `i`'s shortest path to the centre of `cell` (a linear index of the belief):
     /// what [`RobotPaths::from_robot`] gives that cell, to the bit, from a search that
     /// stops once the cell's path is final (a planner keeping its goal needs no other).

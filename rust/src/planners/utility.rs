@@ -95,22 +95,32 @@ impl Planner for Utility {
         let centres = spec.centres(frontier);
         let grid = TargetGrid::new(&centres, spec.resolution * BUCKET_CELLS);
         let straight = view.partition.is_euclidean();
-        // V(i, t): with walls, every robot's path to every frontier cell (one labelling per
-        // robot); without, the straight line, computed where it is needed.
+        let beta = self.params.beta;
+        // V(i, t): with walls, each robot's paths to the frontier cells (one labelling per
+        // robot); without, the straight line, computed where it is needed. A robot is
+        // paired while at most n - 1 others are, so every utility is then at least
+        // 2 - n: its nearest target t0 is worth at least 2 - n - beta V(i, t0), and a
+        // target farther than V(i, t0) + (n - 1) / beta is worth less than that (utilities
+        // are at most 1). Beyond a known path plus that much no target can win (nor tie),
+        // so the labelling stops there (`RobotPaths::near`: the same paths to the bit).
+        let extra = if beta > 0.0 {
+            n.saturating_sub(1) as f64 / beta
+        } else {
+            f64::INFINITY
+        };
         let costs: Vec<Vec<Option<(f64, Vec2)>>> = if straight {
             Vec::new()
         } else if super::in_parallel(view) {
             (0..n)
                 .into_par_iter()
-                .map_init(|| None, |s, i| paths.from_robot(s, view, i, frontier))
+                .map_init(|| None, |s, i| paths.near(s, view, i, frontier, extra))
                 .collect()
         } else {
             let mut s = None;
             (0..n)
-                .map(|i| paths.from_robot(&mut s, view, i, frontier))
+                .map(|i| paths.near(&mut s, view, i, frontier, extra))
                 .collect()
         };
-        let beta = self.params.beta;
         let mut utility = vec![1.0f64; frontier.len()];
         // The largest U(t) - beta V(i, t), ties to the lowest t.
         let better = |value: f64, t: usize, best: Option<(f64, usize)>| {
