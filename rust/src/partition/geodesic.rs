@@ -411,8 +411,7 @@ impl GeodesicPartition {
     /// [`Self::first_waypoint`] give that robot's paths, and [`Self::path_from`] gives
     /// the same answers one cell at a time (`docs/algorithm.md` section 11).
     pub fn label_from(&mut self, belief: &GridMap, position: Vec2) {
-        self.rank = vec![0];
-        self.prepare(belief.spec());
+        self.prepare_single(belief.spec());
         self.label(belief, &[position], Settle::Setting);
     }
 
@@ -428,8 +427,7 @@ impl GeodesicPartition {
         position: Vec2,
         cell: usize,
     ) -> Option<(f64, Vec2)> {
-        self.rank = vec![0];
-        self.prepare(belief.spec());
+        self.prepare_single(belief.spec());
         self.label(belief, &[position], Settle::Until(cell))
             .pop()
             .flatten()
@@ -451,8 +449,7 @@ impl GeodesicPartition {
         cells: &[u32],
         extra: f64,
     ) -> (Vec<Option<(f64, Vec2)>>, f64) {
-        self.rank = vec![0];
-        self.prepare(belief.spec());
+        self.prepare_single(belief.spec());
         self.near = Near {
             cells: cells.to_vec(),
             extra,
@@ -463,6 +460,12 @@ impl GeodesicPartition {
         let answers = self.label(belief, &[position], Settle::Near);
         let near = std::mem::take(&mut self.near);
         (answers, near.radius)
+    }
+
+    /// [`Self::prepare`] for one robot's labelling (its rank 0).
+    fn prepare_single(&mut self, spec: &GridSpec) {
+        self.rank = vec![0];
+        self.prepare(spec);
     }
 
     /// Sets up the per-grid state when the grid is new.
@@ -989,7 +992,7 @@ impl GeodesicPartition {
             if f & flag::LABELLED != 0 && f & flag::FINAL == 0 {
                 self.search(&spec, positions, &labelled, mode);
             }
-            let answer = self.answer(&spec, target);
+            let answer = self.answer(target);
             self.forget(&spec, n);
             return vec![answer];
         }
@@ -1018,7 +1021,7 @@ impl GeodesicPartition {
                 .map(|&t| {
                     let within = (spec.centre(t as usize) - near.from).norm() <= near.radius;
                     if within {
-                        self.answer(&spec, t as usize)
+                        self.answer(t as usize)
                     } else {
                         None
                     }
@@ -1066,27 +1069,12 @@ impl GeodesicPartition {
         Vec::new()
     }
 
-    /// The length and first waypoint of the path found to `cell` (its first vertex after
-    /// the robot, from the parent chain as [`Self::settle_owners`] makes it).
-    fn answer(&self, spec: &GridSpec, cell: usize) -> Option<(f64, Vec2)> {
-        let label = self.labels.get(cell)?;
-        if !label.dist.is_finite() || label.apex == NONE {
-            return None;
-        }
-        let mut a = label.apex;
-        let mut first = None;
-        for _ in 0..=self.corners.len() {
-            if a & ROBOT != 0 {
-                break;
-            }
-            first = Some(a);
-            a = self.corners[a as usize].parent;
-        }
-        let waypoint = match first {
-            None => spec.centre(cell),
-            Some(k) => self.corners[k as usize].metres,
-        };
-        Some((label.dist, waypoint))
+    /// The length and first waypoint of the path found to `cell`: its first vertex after
+    /// the robot along the parent chain ([`Self::path`]; a stopped search has no
+    /// [`Self::settle_owners`] to make the corners' first vertices).
+    fn answer(&self, cell: usize) -> Option<(f64, Vec2)> {
+        let length = self.path_length(cell)?;
+        self.path(cell).get(1).map(|&w| (length, w))
     }
 
     /// Forgets the labels and corners of a stopped search: no cell has a path, no robot
