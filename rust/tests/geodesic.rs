@@ -1185,3 +1185,66 @@ fn paths_near_a_robot_are_what_labelling_every_cell_gives_them() {
     }
     assert!(compared > 2_500 && beyond > 3_000, "{compared} {beyond}");
 }
+
+/// On a thousand maps of wall blocks (the oracle test's generator), every cell a path
+/// reaches in the oracle has one, within 2 % of the shortest, from the update (one to three
+/// robots) and from one robot's label-setting search: a line blocked first by a far
+/// obstacle and last by the wall at the cell bends at a corner around the last one.
+#[test]
+fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent() {
+    let (mut cells, mut worst) = (0usize, 0.0f64);
+    for seed in 0..1000u64 {
+        let mut rng = SplitMix64::new(77 + seed);
+        let (nx, ny) = (14 + seed as usize % 5, 10 + seed as usize % 4);
+        let truth = blocks(nx, ny, 6 + seed as usize % 8, &mut rng);
+        let robots: Vec<Vec2> = free_starts(&truth, 1 + seed as usize % 3, &mut rng)
+            .into_iter()
+            .map(|p| p + Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * 0.6)
+            .collect();
+        let oracle = Oracle::new(&truth);
+        let from: Vec<Vec<f64>> = robots.iter().map(|&r| oracle.from(r)).collect();
+        let mut all = GeodesicPartition::new(GeodesicOptions::default());
+        all.update(&truth, &robots);
+        let mut one = GeodesicPartition::new(GeodesicOptions::default());
+        one.label_from(&truth, robots[0]);
+        let spec = truth.spec();
+        for c in 0..spec.len() {
+            if truth.state(c) != state::FREE {
+                continue;
+            }
+            let q = spec.centre(c);
+            let exact: Vec<f64> = (0..robots.len())
+                .map(|i| oracle.to(robots[i], &from[i], q))
+                .collect();
+            let best = exact.iter().copied().fold(f64::INFINITY, f64::min);
+            for (name, got, shortest) in [
+                ("update", all.path_length(c), best),
+                ("one robot", one.path_length(c), exact[0]),
+            ] {
+                if !shortest.is_finite() {
+                    continue;
+                }
+                let Some(length) = got else {
+                    panic!(
+                        "{name}, seed {seed}: cell ({}, {}) reachable ({shortest}) but unlabelled",
+                        c % nx,
+                        c / nx
+                    );
+                };
+                assert!(
+                    length <= shortest * 1.02 + 1e-6,
+                    "{name}, seed {seed}: cell ({}, {}): {length} vs shortest {shortest}",
+                    c % nx,
+                    c / nx
+                );
+                worst = worst.max((length - shortest) / shortest);
+                cells += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{cells} paths, worst {:.3} % over the shortest",
+        100.0 * worst
+    );
+    assert!(cells > 300_000, "{cells}");
+}

@@ -1438,10 +1438,13 @@ impl GeodesicPartition {
                     Some(b) => {
                         let beat = (self.labels[m].dist, self.labels[m].owner);
                         let mut bend = self.best_bend(spec, Some(b), &extra(), target, apex, beat);
-                        if end {
-                            // An end cell passes no corner's label on, and its neighbours
-                            // may all see the apex: the corner it bends at can lie around
-                            // the blocking cell nearest to it rather than the first one.
+                        if end || bend.is_none() {
+                            // The corner the path bends at can lie around the blocking cell
+                            // nearest to m rather than the first one, where the line is
+                            // blocked twice (a far obstacle, then the wall at m): m's
+                            // neighbours may all see the apex, so none carries that corner
+                            // (tried where the first blocker gives nothing; always for an
+                            // end cell, which passes no corner's label on).
                             if let Some(last) = self.last_blocker(centre, a_grid) {
                                 if last != b {
                                     let beat = bend.map_or(beat, |(l, a)| (l, self.apex_owner(a)));
@@ -1490,6 +1493,22 @@ impl GeodesicPartition {
                 if let Some(e) = end {
                     let slot = self.end_corner(spec, e.point, e.at, e.length, e.parent);
                     choice = Some((e.via, slot));
+                }
+            }
+            if choice.is_none() && self.labels[m].dist.is_infinite() {
+                // Nothing above reaches m and nothing has yet: an earlier vertex of c's path
+                // that sees m's centre still gives it a real path.
+                let mut a = apex;
+                while a & ROBOT == 0 {
+                    a = self.corners[a as usize].parent;
+                    if a == NONE {
+                        break;
+                    }
+                    let (g, w, l) = self.apex_geometry(a, positions);
+                    if self.sees(g, centre, false) {
+                        choice = Some((l + (m_metres - w).norm(), a));
+                        break;
+                    }
                 }
             }
             if let Some((via, a)) = choice {
