@@ -1232,7 +1232,7 @@ fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent()
                     );
                 };
                 assert!(
-                    length <= shortest * 1.02 + 1e-6,
+                    length >= shortest - 1e-9 && length <= shortest * 1.02 + 1e-6,
                     "{name}, seed {seed}: cell ({}, {}): {length} vs shortest {shortest}",
                     c % nx,
                     c / nx

@@ -1691,7 +1691,15 @@ impl GeodesicPartition {
                 };
                 let target = (at, metres, true);
                 let exclude = self.corner_slot[key];
-                match self.best_bend(spec, Some(blocker), &[], target, exclude, beat) {
+                let mut bend = self.best_bend(spec, Some(blocker), &[], target, exclude, beat);
+                // And around the blocking cell nearest to the corner where the first gives
+                // none (a line blocked twice, as for a cell).
+                if bend.is_none() {
+                    if let Some(last) = self.last_blocker(at, a_grid).filter(|&l| l != blocker) {
+                        bend = self.best_bend(spec, Some(last), &[], target, exclude, beat);
+                    }
+                }
+                match bend {
                     Some((length, slot)) => (slot, length, self.corners[slot as usize].owner),
                     None => return,
                 }
