@@ -533,17 +533,24 @@ fn blocks(nx: usize, ny: usize, count: usize, rng: &mut SplitMix64) -> GridMap {
     GridMap::from_states(spec, s).unwrap()
 }
 
+/// Map `seed` of the oracle tests: a grid of 14-18 x 10-13 cells with 6-13 wall blocks and
+/// one to three robots in free cells, off their centres.
+fn block_map_case(seed: u64) -> (GridMap, Vec<Vec2>) {
+    let mut rng = SplitMix64::new(77 + seed);
+    let (nx, ny) = (14 + seed as usize % 5, 10 + seed as usize % 4);
+    let truth = blocks(nx, ny, 6 + seed as usize % 8, &mut rng);
+    let robots = free_starts(&truth, 1 + seed as usize % 3, &mut rng)
+        .into_iter()
+        .map(|p| p + Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * 0.6)
+        .collect();
+    (truth, robots)
+}
+
 #[test]
 fn path_lengths_are_within_two_percent_of_the_visibility_graph_shortest_paths() {
     let (mut compared, mut worst, mut over_half_percent) = (0usize, 0.0f64, 0usize);
     for seed in 0..40u64 {
-        let mut rng = SplitMix64::new(77 + seed);
-        let (nx, ny) = (14 + seed as usize % 5, 10 + seed as usize % 4);
-        let truth = blocks(nx, ny, 6 + seed as usize % 8, &mut rng);
-        let robots: Vec<Vec2> = free_starts(&truth, 1 + seed as usize % 3, &mut rng)
-            .into_iter()
-            .map(|p| p + Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * 0.6)
-            .collect();
+        let (truth, robots) = block_map_case(seed);
         let oracle = Oracle::new(&truth);
         let from: Vec<Vec<f64>> = robots.iter().map(|&r| oracle.from(r)).collect();
         let mut g = GeodesicPartition::new(GeodesicOptions::default());
@@ -1194,13 +1201,8 @@ fn paths_near_a_robot_are_what_labelling_every_cell_gives_them() {
 fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent() {
     let (mut cells, mut worst) = (0usize, 0.0f64);
     for seed in 0..1000u64 {
-        let mut rng = SplitMix64::new(77 + seed);
-        let (nx, ny) = (14 + seed as usize % 5, 10 + seed as usize % 4);
-        let truth = blocks(nx, ny, 6 + seed as usize % 8, &mut rng);
-        let robots: Vec<Vec2> = free_starts(&truth, 1 + seed as usize % 3, &mut rng)
-            .into_iter()
-            .map(|p| p + Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * 0.6)
-            .collect();
+        let (truth, robots) = block_map_case(seed);
+        let nx = truth.spec().nx;
         let oracle = Oracle::new(&truth);
         let from: Vec<Vec<f64>> = robots.iter().map(|&r| oracle.from(r)).collect();
         let mut all = GeodesicPartition::new(GeodesicOptions::default());
