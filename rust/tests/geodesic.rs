@@ -1250,3 +1250,142 @@ fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent()
     );
     assert!(cells > 300_000, "{cells}");
 }
+
+/// 8-connected grid path lengths (metres) from the nearest of `robots` to every cell of
+/// `passable`, with a diagonal step only where both cells beside it are passable too: each is
+/// the length of a real path through passable cells, so it bounds the shortest any-angle
+/// path from above (by at most 8.3 % where the path runs at 22.5 degrees).
+fn grid_path_lengths(spec: &GridSpec, passable: &[bool], robots: &[Vec2]) -> Vec<f64> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+    let mut dist = vec![f64::INFINITY; spec.len()];
+    let mut heap = BinaryHeap::new();
+    for &r in robots {
+        let (x, y) = spec.clamped_cell_of(r);
+        let c = y * spec.nx + x;
+        let d = (spec.centre(c) - r).norm();
+        if d < dist[c] {
+            dist[c] = d;
+            heap.push(Reverse((d.to_bits(), c)));
+        }
+    }
+    while let Some(Reverse((bits, c))) = heap.pop() {
+        let d = f64::from_bits(bits);
+        if d > dist[c] {
+            continue;
+        }
+        let (x, y) = ((c % spec.nx) as i64, (c / spec.nx) as i64);
+        for (dx, dy) in [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ] {
+            let (u, v) = (x + dx, y + dy);
+            let open = |u: i64, v: i64| {
+                u >= 0 && v >= 0 && u < nx && v < ny && passable[(v * nx + u) as usize]
+            };
+            if !open(u, v) || (dx != 0 && dy != 0 && !(open(x + dx, y) && open(x, y + dy))) {
+                continue;
+            }
+            let m = (v * nx + u) as usize;
+            let via = d + spec.resolution * if dx != 0 && dy != 0 { 2f64.sqrt() } else { 1.0 };
+            if via < dist[m] {
+                dist[m] = via;
+                heap.push(Reverse((via.to_bits(), m)));
+            }
+        }
+    }
+    dist
+}
+
+/// The university map with its right half unknown and 12 robots at seeded cells of the part
+/// the first reaches: a large real map whose walls block lines twice over and over.
+fn half_known_campus() -> (GridMap, Vec<Vec2>) {
+    let map = discoverage::map::OccupancyMap::builtin("campus").unwrap();
+    let spec = *map.spec();
+    let mut rng = SplitMix64::new(11);
+    let mut draw = || (rng.next_f64() * spec.len() as f64) as usize;
+    let at = |c: usize| spec.centre(c) + Vec2::new(0.011, -0.009);
+    let first = loop {
+        let c = draw();
+        if map.states()[c] == state::FREE {
+            break at(c);
+        }
+    };
+    let reach = map.world_maps(&[first], Neighbourhood::Four).unwrap();
+    let Truth::Map(ground) = &reach.truth else {
+        unreachable!("a map's truth is a map")
+    };
+    let mut robots = vec![first];
+    while robots.len() < 12 {
+        let c = draw();
+        if ground.state(c) == state::FREE && !robots.contains(&at(c)) {
+            robots.push(at(c));
+        }
+    }
+    let states = map
+        .states()
+        .iter()
+        .enumerate()
+        .map(|(c, &s)| {
+            if c % spec.nx < spec.nx / 2 {
+                s
+            } else {
+                state::UNKNOWN
+            }
+        })
+        .collect();
+    (GridMap::from_states(spec, states).unwrap(), robots)
+}
+
+#[test]
+fn every_reachable_cell_of_half_known_campus_has_a_path_no_longer_than_the_grid_path() {
+    let (belief, robots) = half_known_campus();
+    let spec = *belief.spec();
+    // Free space: the known free cells and the unknown ones (the freespace assumption).
+    let passable: Vec<bool> = (0..spec.len())
+        .map(|c| belief.state(c) != state::OBSTACLE)
+        .collect();
+    let grid = grid_path_lengths(&spec, &passable, &robots);
+    let mut g = GeodesicPartition::new(GeodesicOptions::default());
+    g.update(&belief, &robots);
+    let (mut paths, mut worst, mut shorter) = (0usize, 0.0f64, 0usize);
+    for (c, &bound) in grid.iter().enumerate() {
+        let (x, y) = (c % spec.nx, c / spec.nx);
+        if !bound.is_finite() {
+            assert!(
+                g.path_length(c).is_none(),
+                "cell ({x}, {y}) unreachable but labelled"
+            );
+            continue;
+        }
+        let Some(length) = g.path_length(c) else {
+            panic!("cell ({x}, {y}) reachable (grid path {bound:.3} m) but unlabelled");
+        };
+        let nearest = robots
+            .iter()
+            .map(|&r| (spec.centre(c) - r).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            length >= nearest - 1e-9 && length <= bound * 1.02 + 1e-9,
+            "cell ({x}, {y}): path {length} m, straight line {nearest} m, grid path {bound} m"
+        );
+        worst = worst.max(length / bound - 1.0);
+        shorter += usize::from(length < bound * 0.99);
+        paths += 1;
+    }
+    eprintln!(
+        "{paths} paths; worst {:.3} % over the grid path; {shorter} at least 1 % shorter than it",
+        100.0 * worst
+    );
+    assert!(
+        paths > 100_000 && shorter > paths / 2,
+        "{paths} paths, {shorter} shorter"
+    );
+}
