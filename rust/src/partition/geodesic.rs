@@ -1495,22 +1495,6 @@ impl GeodesicPartition {
                     choice = Some((e.via, slot));
                 }
             }
-            if choice.is_none() && self.labels[m].dist.is_infinite() {
-                // Nothing above reaches m and nothing has yet: an earlier vertex of c's path
-                // that sees m's centre still gives it a real path.
-                let mut a = apex;
-                while a & ROBOT == 0 {
-                    a = self.corners[a as usize].parent;
-                    if a == NONE {
-                        break;
-                    }
-                    let (g, w, l) = self.apex_geometry(a, positions);
-                    if self.sees(g, centre, false) {
-                        choice = Some((l + (m_metres - w).norm(), a));
-                        break;
-                    }
-                }
-            }
             if let Some((via, a)) = choice {
                 self.set(m, via, a);
                 queue.push(m as u32, via);
