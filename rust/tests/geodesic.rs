@@ -1304,7 +1304,7 @@ fn grid_path_lengths(spec: &GridSpec, passable: &[bool], robots: &[Vec2]) -> Vec
     dist
 }
 
-/// The university map with its right half unknown and 12 robots at seeded cells of the part
+/// The university map with its right half unknown (its frontier marked) and 12 robots at seeded cells of the part
 /// the first reaches: a large real map whose walls block lines twice over and over.
 fn half_known_campus() -> (GridMap, Vec<Vec2>) {
     let map = discoverage::map::OccupancyMap::builtin("campus").unwrap();
@@ -1329,19 +1329,8 @@ fn half_known_campus() -> (GridMap, Vec<Vec2>) {
             robots.push(at(c));
         }
     }
-    let states = map
-        .states()
-        .iter()
-        .enumerate()
-        .map(|(c, &s)| {
-            if c % spec.nx < spec.nx / 2 {
-                s
-            } else {
-                state::UNKNOWN
-            }
-        })
-        .collect();
-    (GridMap::from_states(spec, states).unwrap(), robots)
+    let truth = GridMap::from_states(spec, map.states().to_vec()).unwrap();
+    (partly_known(&truth, |c| c % spec.nx >= spec.nx / 2), robots)
 }
 
 #[test]
