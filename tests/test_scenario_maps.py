@@ -250,8 +250,8 @@ def test_map_presets_give_robots_a_fifth_of_a_cell_so_the_maze_is_finished() -> 
     done = dc.Simulation(maze).run()
     assert (done.end_reason, done.iterations, done.summary["iterations_to_98"]) == (
         "complete",
-        509,
-        486,
+        511,
+        488,
     )
     points = dc.Simulation(maze.replace(robot_radius=0.0)).run()
     assert points.end_reason == "stalled" and points.explored_fraction[-1] < 0.98

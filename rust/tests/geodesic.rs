@@ -1199,7 +1199,7 @@ fn paths_near_a_robot_are_what_labelling_every_cell_gives_them() {
 /// obstacle and last by the wall at the cell bends at a corner around the last one.
 #[test]
 fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent() {
-    let (mut cells, mut worst) = (0usize, 0.0f64);
+    let (mut cells, mut worst) = (0usize, [0.0f64; 2]);
     for seed in 0..1000u64 {
         let (truth, robots) = block_map_case(seed);
         let nx = truth.spec().nx;
@@ -1219,9 +1219,9 @@ fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent()
                 .map(|i| oracle.to(robots[i], &from[i], q))
                 .collect();
             let best = exact.iter().copied().fold(f64::INFINITY, f64::min);
-            for (name, got, shortest) in [
-                ("update", all.path_length(c), best),
-                ("one robot", one.path_length(c), exact[0]),
+            for (k, name, got, shortest) in [
+                (0, "update", all.path_length(c), best),
+                (1, "one robot", one.path_length(c), exact[0]),
             ] {
                 if !shortest.is_finite() {
                     continue;
@@ -1239,14 +1239,15 @@ fn every_reachable_cell_of_a_thousand_block_maps_has_a_path_within_two_percent()
                     c % nx,
                     c / nx
                 );
-                worst = worst.max((length - shortest) / shortest);
+                worst[k] = worst[k].max((length - shortest) / shortest);
                 cells += 1;
             }
         }
     }
     eprintln!(
-        "{cells} paths, worst {:.3} % over the shortest",
-        100.0 * worst
+        "{cells} paths, worst {:.3} % (update) and {:.3} % (one robot) over the shortest",
+        100.0 * worst[0],
+        100.0 * worst[1]
     );
     assert!(cells > 300_000, "{cells}");
 }

@@ -19,25 +19,33 @@
 //!    Each robot's [`Horizon`] (module `horizon`: per direction bin, how near the occluding
 //!    cells come and how far the solid ones end) answers almost every one of these tests
 //!    in O(1) with the walk's own answer; the few near a shadow's edge are walked.
-//! 2. **Around corners.** The other cells are labelled by a multi-source label-correcting
-//!    search seeded with the final cells, over cells and *convex corners* (grid points
-//!    where exactly one of the four cells around occludes, where shortest paths around
-//!    squares bend), in a bucket queue on path length (buckets of half a cell). Each node
-//!    keeps an *apex* (the last vertex of its path: a robot or a corner), the length and
-//!    the owner. A cell passes its apex to a neighbour whose centre the apex sees (the
-//!    line-of-sight parent relaxation of Theta*) and offers it to its convex corners that
-//!    the apex sees; a settled corner is the apex of the cells around it and offers the
-//!    path along each wall face it starts to the corner at the face's far end; a blocked
-//!    neighbour bends at a labelled corner around the blocking cell or of the two cells.
-//!    Into an end cell that occludes (a frontier cell with `known_only`) a path may also
-//!    bend at one of the cell's own grid points that is a convex corner once the cell is
-//!    left out, and a blocked one at a labelled corner around the blocking cell nearest to
-//!    the end cell.
-//!    An improved node is queued again. The queue keeps the exact order of its buckets
-//!    (one per half cell of length, however far apart the seeds' lengths are), so nodes
-//!    come out nearly in order of length and most are expanded once. The order is part of
-//!    the algorithm: a corner's label reaches only the cells relaxed after it, so another
-//!    order can give a few cells other (valid) paths.
+//! 2. **Around corners.** The other cells are labelled by the wavefront of module
+//!    `wavefront`: a Dijkstra over *roots*, the robots and the *convex corners* (grid
+//!    points where exactly one of the four cells around occludes, where shortest paths
+//!    around squares bend), each root taken in order of its path length sweeping the
+//!    cells it sees row by row (shadow casting), labelling the centres it beats and
+//!    offering the silhouette corners it sees as roots; a corner root sweeps only the
+//!    shadow it bends around. A sweep stops at occluding cells and at cells whose label
+//!    is shorter than the root's by more than a cell's diagonal (no shortest path from the
+//!    root passes there), so the final cells of step 1 confine each robot's sweep to about
+//!    its own region. Into an end cell that occludes (a frontier cell with `known_only`) a
+//!    path may also bend at one of the cell's own grid points that is a convex corner once
+//!    the cell is left out ([`GeodesicPartition::end_bends`]).
+//!
+//! One robot's paths ([`GeodesicPartition::label_from`], `path_from`, `paths_near`) take a
+//! label-setting search in place of step 2, over cells and convex corners in a bucket
+//! queue on path length (buckets of half a cell), which can stop as soon as the cells
+//! asked for are final. Each node keeps an *apex* (the last vertex of its path: a robot or
+//! a corner), the length and the owner. A cell passes its apex to a neighbour whose centre
+//! the apex sees (the line-of-sight parent relaxation of Theta*) and offers it to its
+//! convex corners that the apex sees; a settled corner is the apex of the cells around it
+//! and offers the path along each wall face it starts to the corner at the face's far
+//! end; a blocked neighbour bends at a labelled corner around the blocking cell or of the
+//! two cells. Into an end cell that occludes a path may also bend at one of the cell's own
+//! grid points, and a blocked one at a labelled corner around the blocking cell nearest to
+//! the end cell. The queue keeps the exact order of its buckets, so nodes come out nearly
+//! in order of length; the order is part of the algorithm: a corner's label reaches only
+//! the cells relaxed after it.
 //!
 //! Sight tests jump through open space (a Chebyshev distance-to-occluder map per update)
 //! and walk cell by cell only near walls. A corner apex sits `CORNER_OFFSET` (a thousandth
@@ -49,6 +57,7 @@
 use rayon::prelude::*;
 
 use super::horizon::{Horizon, Sight};
+use super::wavefront::{self, Wavefront};
 use super::{ConvexPartition, MotionLimits, Partition};
 use crate::density::Density;
 use crate::frontier::FrontierCache;
@@ -88,15 +97,14 @@ const RESUME_CLEARANCE: u8 = 3;
 /// Bucket width of the search queue, cells.
 const BUCKET_CELLS: f64 = 0.5;
 
-/// How the search around corners treats a node taken from its queue
-/// ([`GeodesicPartition::search`]).
+/// How a labelling goes around corners: the wavefront ([`GeodesicPartition::sweep`]), or
+/// the label-setting search ([`GeodesicPartition::search`]), to the end or stopped early.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Settle {
-    /// Label-correcting, to the end: a node improved after its expansion is queued and
-    /// expanded again (the partition's update).
-    Correcting,
-    /// Label-setting, to the end: a node is final once taken from the queue with its
-    /// label, and later offers to it are dropped (single-robot paths).
+    /// The wavefront, to the end (the partition's update).
+    Sweep,
+    /// The search, to the end: a node is final once taken from the queue with its label,
+    /// and later offers to it are dropped (single-robot paths).
     Setting,
     /// Label-setting, stopped once this cell and every corner of its path are final: what
     /// `Setting` gives that cell, without the rest of the map.
@@ -269,6 +277,9 @@ pub struct GeodesicPartition {
     blocked: Vec<Blocked>,
     /// The targets of a [`Settle::Near`] search ([`GeodesicPartition::paths_near`]).
     near: Near,
+    /// The update's labeller around corners, and its cell kinds (kept for their memory).
+    wave: Wavefront,
+    kinds: Vec<u8>,
 }
 
 /// A blocked straight line from an apex to a cell's centre (`GeodesicPartition::blocked`).
@@ -319,6 +330,8 @@ impl GeodesicPartition {
             blocked: Vec::new(),
             corner_kind: Vec::new(),
             near: Near::default(),
+            wave: Wavefront::default(),
+            kinds: Vec::new(),
         }
     }
 
@@ -403,13 +416,14 @@ impl GeodesicPartition {
         self.euclidean.get(i).copied().unwrap_or(false)
     }
 
-    /// Labels every cell from one robot at `position` (metres), as
-    /// [`Partition::update`] with that robot alone but *label-setting*: a node of the
-    /// search around corners is final once taken from its queue, where the update queues a
-    /// node improved after its expansion again (rare: no cell of the bench's office maps,
-    /// about one in 10⁴ on `campus`). Then [`Self::path_length`] and
-    /// [`Self::first_waypoint`] give that robot's paths, and [`Self::path_from`] gives
-    /// the same answers one cell at a time (`docs/algorithm.md` section 11).
+    /// Labels every cell from one robot at `position` (metres) with the label-setting
+    /// search (module documentation) where [`Partition::update`] takes the wavefront: a
+    /// node of the search is final once taken from its queue, so that [`Self::path_from`]
+    /// and [`Self::paths_near`], which stop the same search early, give the same answers.
+    /// The lengths differ from the update's with that robot alone in their last digits
+    /// mostly, by up to 2 % where the search's rules miss a shorter bend
+    /// (`docs/algorithm.md` section 11). Then [`Self::path_length`] and
+    /// [`Self::first_waypoint`] give that robot's paths.
     pub fn label_from(&mut self, belief: &GridMap, position: Vec2) {
         self.prepare_single(belief.spec());
         self.label(belief, &[position], Settle::Setting);
@@ -861,7 +875,7 @@ impl GeodesicPartition {
     }
 
     /// The straight-sight pass and the search (module documentation).
-    /// Labels every cell (`Correcting`, `Setting`: no answers), or (`Until(cell)`, `Near`)
+    /// Labels every cell (`Sweep`, `Setting`: no answers), or (`Until(cell)`, `Near`)
     /// the cells asked for, answers their lengths and first waypoints as `Setting` gives
     /// them, and forgets every label.
     fn label(
@@ -1031,7 +1045,11 @@ impl GeodesicPartition {
             return answers;
         }
         if pending > 0 {
-            self.search(&spec, positions, &labelled, mode);
+            if mode == Settle::Sweep {
+                self.sweep(&spec);
+            } else {
+                self.search(&spec, positions, &labelled, mode);
+            }
         }
         self.settle_owners();
         // The cells of each robot (a counting sort), and which cells are Voronoi cells.
@@ -1067,6 +1085,174 @@ impl GeodesicPartition {
             })
             .collect();
         Vec::new()
+    }
+
+    /// The update's labelling around corners (module documentation, step 2): the
+    /// wavefront of module `wavefront` from the robots and the convex corners, the final
+    /// cells fixed; its corner roots become the corner table, its roots the cells' apexes.
+    fn sweep(&mut self, spec: &GridSpec) {
+        let res = spec.resolution;
+        let mut wave = std::mem::take(&mut self.wave);
+        let mut kinds = std::mem::take(&mut self.kinds);
+        wave.reset(spec.nx, spec.ny);
+        kinds.clear();
+        kinds.extend(self.flags.iter().map(|&f| {
+            let mut k = 0;
+            if f & flag::OCCLUDES != 0 {
+                k |= wavefront::kind::OCCLUDES;
+                if f & flag::LABELLED != 0 {
+                    k |= wavefront::kind::END;
+                }
+            }
+            if f & flag::FINAL != 0 {
+                k |= wavefront::kind::FIXED;
+            }
+            k
+        }));
+        for (c, &k) in kinds.iter().enumerate() {
+            if k & wavefront::kind::FIXED != 0 {
+                wave.fix(c, self.labels[c].dist / res, self.labels[c].owner);
+            }
+        }
+        let robots: Vec<(f64, f64)> = self.at.iter().map(|p| (p.x, p.y)).collect();
+        // (Cancelled, the labels are partial: the step that asked is dropped.)
+        let _ = wave.label(&kinds, &robots, &self.rank, self.offset);
+        // The corner roots, then the paths to them and to the cells.
+        let mut slot = vec![NONE; wave.roots.len()];
+        for (id, r) in wave.roots.iter().enumerate() {
+            if !r.robot && r.g.is_finite() {
+                let at = Vec2::new(r.x, r.y);
+                slot[id] = self.corner(spec, r.point.0, r.point.1, at, spec.origin + at * res);
+            }
+        }
+        let apex = |id: u32| -> u32 {
+            let r = &wave.roots[id as usize];
+            if r.robot {
+                ROBOT | r.owner
+            } else {
+                slot[id as usize]
+            }
+        };
+        for (id, r) in wave.roots.iter().enumerate() {
+            if slot[id] != NONE {
+                let k = &mut self.corners[slot[id] as usize];
+                k.length = r.g * res;
+                k.parent = apex(r.parent);
+                k.owner = r.owner;
+                k.settled = true;
+            }
+        }
+        for (c, &k) in kinds.iter().enumerate() {
+            let root = wave.root[c];
+            if k & wavefront::kind::FIXED == 0
+                && root != NONE
+                && self.flags[c] & flag::LABELLED != 0
+            {
+                self.labels[c] = Label {
+                    dist: wave.length[c] * res,
+                    owner: wave.owner[c],
+                    apex: apex(root),
+                };
+            }
+        }
+        self.wave = wave;
+        self.kinds = kinds;
+        if self.options.known_only {
+            self.end_bends(spec);
+        }
+    }
+
+    /// Paths into the end cells (frontier cells with `known_only`, which occlude) that bend
+    /// last at one of the cell's own grid points, convex once the cell is left out
+    /// ([`Self::end_corner_away`]): to the bend's apex from the apex of a labelled
+    /// neighbour sharing that point where it sees it, else bent at a labelled corner around
+    /// the cell that blocks it, or from a labelled corner near the end cell. Each end cell
+    /// keeps the shortest.
+    fn end_bends(&mut self, spec: &GridSpec) {
+        let (nx, ny) = (spec.nx as i64, spec.ny as i64);
+        let positions = match &self.inner {
+            Some(inner) => inner.positions().to_vec(),
+            None => return,
+        };
+        let mut near = Vec::with_capacity(36);
+        for m in 0..spec.len() {
+            let f = self.flags[m];
+            if f & (flag::OCCLUDES | flag::LABELLED) != flag::OCCLUDES | flag::LABELLED
+                || f & flag::FINAL != 0
+            {
+                continue;
+            }
+            let (mx, my) = ((m % spec.nx) as i64, (m / spec.nx) as i64);
+            let centre = spec.centre(m);
+            near.clear();
+            near.extend((my - 2..=my + 3).flat_map(|y| (mx - 2..=mx + 3).map(move |x| (x, y))));
+            let mut best: Option<EndBend> = None;
+            let beat = (self.labels[m].dist, self.labels[m].owner);
+            for g in [(mx, my), (mx + 1, my), (mx, my + 1), (mx + 1, my + 1)] {
+                let Some(away) = self.end_corner_away((mx, my), g) else {
+                    continue;
+                };
+                let at = Vec2::new(g.0 as f64, g.1 as f64) + away * self.offset;
+                let metres = spec.origin + at * spec.resolution;
+                let leg = (centre - metres).norm();
+                let target = (at, metres, true);
+                // The best path to the bend's apex: from the corners near the end cell ...
+                let mut to = self.best_bend(spec, None, &near, target, NONE, (f64::INFINITY, NONE));
+                // ... and from the apexes of the labelled cells sharing the point.
+                for (cx, cy) in [(g.0 - 1, g.1 - 1), (g.0, g.1 - 1), (g.0 - 1, g.1), g] {
+                    if cx < 0 || cy < 0 || cx >= nx || cy >= ny {
+                        continue;
+                    }
+                    let c = (cy * nx + cx) as usize;
+                    let apex = self.labels[c].apex;
+                    if self.flags[c] & flag::EXPANDS == 0 || apex == NONE {
+                        continue;
+                    }
+                    let (a_grid, a_metres, a_length) = self.apex_geometry(apex, &positions);
+                    let beat = to.map_or((f64::INFINITY, NONE), |(l, a)| (l, self.apex_owner(a)));
+                    let direct = a_length + (metres - a_metres).norm();
+                    let found = match self.first_blocker(a_grid, at, true) {
+                        None => Some((direct, apex)),
+                        // Around the first blocking cell, else the one nearest the bend.
+                        Some(b) => self
+                            .best_bend(spec, Some(b), &[], target, NONE, beat)
+                            .or_else(|| {
+                                let last = self.last_blocker(at, a_grid).filter(|&l| l != b)?;
+                                self.best_bend(spec, Some(last), &[], target, NONE, beat)
+                            }),
+                    };
+                    if let Some((l, a)) = found {
+                        if l < beat.0 || (l == beat.0 && self.before(self.apex_owner(a), beat.1)) {
+                            to = Some((l, a));
+                        }
+                    }
+                }
+                let Some((length, parent)) = to else { continue };
+                let via = length + leg;
+                let owner = self.apex_owner(parent);
+                let (b, o) = match &best {
+                    Some(e) => (e.via, self.apex_owner(e.parent)),
+                    None => beat,
+                };
+                if via < b || (via == b && self.before(owner, o)) {
+                    best = Some(EndBend {
+                        via,
+                        point: g,
+                        at,
+                        length,
+                        parent,
+                    });
+                }
+            }
+            if let Some(e) = best {
+                let slot = self.end_corner(spec, e.point, e.at, e.length, e.parent);
+                self.labels[m] = Label {
+                    dist: e.via,
+                    owner: self.apex_owner(e.parent),
+                    apex: slot,
+                };
+            }
+        }
     }
 
     /// The length and first waypoint of the path found to `cell`: its first vertex after
@@ -1161,9 +1347,9 @@ impl GeodesicPartition {
         rank(a) < rank(b)
     }
 
-    /// The label-correcting search from the final cells into the others. Its nodes are the
-    /// cells and the convex corners; a queue entry below `len` is a cell, at or above it the
-    /// corner `entry - len`.
+    /// The label-setting search from the final cells into the others (one robot's paths).
+    /// Its nodes are the cells and the convex corners; a queue entry below `len` is a cell,
+    /// at or above it the corner `entry - len`.
     fn search(&mut self, spec: &GridSpec, positions: &[Vec2], labelled: &[u32], mode: Settle) {
         let (nx, ny) = (spec.nx, spec.ny);
         let cells = spec.len() as u32;
@@ -1254,7 +1440,6 @@ impl GeodesicPartition {
         // Label-setting: a cell is final once taken from the queue with its label (marked
         // with `flag::SEED`, which the seeds, all final already, carry too), a corner
         // once taken with its length; the relaxations skip final nodes.
-        let setting = mode != Settle::Correcting;
         // `Until(target)`: whether the target is final (then the search ends as soon as
         // the corners of its path are too).
         let mut target_final = false;
@@ -1267,7 +1452,7 @@ impl GeodesicPartition {
             if node >= cells {
                 let slot = (node - cells) as usize;
                 if length == self.corners[slot].length && !self.corners[slot].settled {
-                    self.corners[slot].settled = setting;
+                    self.corners[slot].settled = true;
                     self.expand_corner(spec, positions, slot, &mut queue);
                     if let (Settle::Until(target), true) = (mode, target_final) {
                         if self.path_settled(target) {
@@ -1282,14 +1467,10 @@ impl GeodesicPartition {
             }
             let c = node as usize;
             let f = self.flags[c];
-            if length != self.labels[c].dist
-                || (setting && f & (flag::SEED | flag::FINAL) == flag::SEED)
-            {
+            if length != self.labels[c].dist || f & (flag::SEED | flag::FINAL) == flag::SEED {
                 continue; // superseded, or final already
             }
-            if setting {
-                self.flags[c] |= flag::SEED;
-            }
+            self.flags[c] |= flag::SEED;
             if f & flag::EXPANDS != 0 {
                 self.expand(spec, positions, c, &mut queue);
             }
@@ -2485,7 +2666,7 @@ impl Partition for GeodesicPartition {
             self.rank[i as usize] = r as u32;
         }
         self.prepare(belief.spec());
-        self.label(belief, positions, Settle::Correcting);
+        self.label(belief, positions, Settle::Sweep);
     }
 
     fn positions(&self) -> &[Vec2] {
@@ -2900,9 +3081,9 @@ mod tests {
         assert!(hidden > 1_000 && tried > 40_000, "{hidden} of {tried}");
     }
 
-    /// A blocked straight line the search remembers for a cell is the walk's own answer
-    /// for that apex and centre (so a second neighbour relaxing the cell with the same
-    /// apex gets the same blocker without walking), in both path spaces.
+    /// A blocked straight line the search (one robot's labelling) remembers for a cell is
+    /// the walk's own answer for that apex and centre (so a second neighbour relaxing the
+    /// cell with the same apex gets the same blocker without walking), in both path spaces.
     #[test]
     fn a_remembered_blocked_line_is_the_walks_answer() {
         let mut rng = SplitMix64::new(37);
@@ -2918,21 +3099,23 @@ mod tests {
                 .map(|_| belief.spec().origin + point(nx, ny, &mut rng) * belief.spec().resolution)
                 .collect();
             let mut g = GeodesicPartition::new(options);
-            g.update(&belief, &robots);
-            for c in 0..nx * ny {
-                if g.flags[c] & flag::BLOCKED == 0 {
-                    continue;
+            for &robot in &robots {
+                g.label_from(&belief, robot);
+                for c in 0..nx * ny {
+                    if g.flags[c] & flag::BLOCKED == 0 {
+                        continue;
+                    }
+                    let k = g.blocked[c];
+                    remembered += 1;
+                    let (a, _, _) = g.apex_geometry(k.apex, &[robot]);
+                    let walk = g.first_blocker(a, cell_centre(c, nx), false);
+                    assert_eq!(
+                        walk,
+                        Some((k.at.0 as i64, k.at.1 as i64)),
+                        "trial {trial}: cell {c} from apex {}",
+                        k.apex
+                    );
                 }
-                let k = g.blocked[c];
-                remembered += 1;
-                let (a, _, _) = g.apex_geometry(k.apex, &robots);
-                let walk = g.first_blocker(a, cell_centre(c, nx), false);
-                assert_eq!(
-                    walk,
-                    Some((k.at.0 as i64, k.at.1 as i64)),
-                    "trial {trial}: cell {c} from apex {}",
-                    k.apex
-                );
             }
         }
         assert!(remembered > 500, "{remembered}");

@@ -19,6 +19,7 @@ mod convex;
 mod geodesic;
 mod horizon;
 mod voronoi;
+mod wavefront;
 
 pub use convex::ConvexPartition;
 pub use geodesic::{GeodesicOptions, GeodesicPartition};
