@@ -63,13 +63,6 @@ pub(crate) struct Root {
     done: bool,
 }
 
-/// Work counters of the last labelling.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct WavefrontStats {
-    pub roots_cast: usize,
-    pub writes: usize,
-}
-
 /// The labeller; reuse it across updates to keep its buffers.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Wavefront {
@@ -92,7 +85,8 @@ pub(crate) struct Wavefront {
     next: Vec<(f64, f64)>,
     blocked: Vec<(f64, f64)>,
     corners: Vec<(i64, i64)>,
-    pub stats: WavefrontStats,
+    /// Roots cast in the current labelling.
+    roots_cast: usize,
 }
 
 /// The four sweep frames: up, left, down, right. A frame maps grid coordinates to `(a, b)`,
@@ -181,7 +175,7 @@ impl Wavefront {
         self.corner_root.resize((self.nx + 1) * (self.ny + 1), NONE);
         self.roots.clear();
         self.heap.clear();
-        self.stats = WavefrontStats::default();
+        self.roots_cast = 0;
         for (i, &(x, y)) in robots.iter().enumerate() {
             let inside = x.is_finite()
                 && y.is_finite()
@@ -210,8 +204,8 @@ impl Wavefront {
                 continue;
             }
             self.roots[id as usize].done = true;
-            self.stats.roots_cast += 1;
-            if self.stats.roots_cast % CANCEL_EVERY == 0 && crate::cancel::requested() {
+            self.roots_cast += 1;
+            if self.roots_cast % CANCEL_EVERY == 0 && crate::cancel::requested() {
                 return false;
             }
             for f in 0..4u8 {
@@ -290,15 +284,18 @@ impl Wavefront {
                         corners.push(o);
                     }
                     let mut blocking = occludes;
-                    if cy > 0.0 && (!occludes || kind & kind::END != 0) {
+                    // (A root exactly at the centre, `cy` 0 in every frame: seen.)
+                    let at_centre = cy == 0.0 && p as f64 + 0.5 == oa;
+                    if (cy > 0.0 || at_centre) && (!occludes || kind & kind::END != 0) {
                         let sc = (p as f64 + 0.5 - oa) / cy;
                         // (On an interval's end, to rounding, the line may pass exactly
                         // between two diagonal occluding cells: walked.)
-                        let seen = match within(sc, (s0, s1)) {
-                            Within::Inside => true,
-                            Within::OnEnd => self.sees_centre(&r, x, y),
-                            Within::Outside => false,
-                        };
+                        let seen = at_centre
+                            || match within(sc, (s0, s1)) {
+                                Within::Inside => true,
+                                Within::OnEnd => self.sees_centre(&r, x, y),
+                                Within::Outside => false,
+                            };
                         if seen {
                             let dx = x as f64 + 0.5 - r.x;
                             let dy = y as f64 + 0.5 - r.y;
@@ -310,7 +307,6 @@ impl Wavefront {
                                 self.length[c] = d;
                                 self.owner[c] = r.owner;
                                 self.root[c] = id;
-                                self.stats.writes += 1;
                             } else if l < d - MARGIN {
                                 blocking = true;
                             }
@@ -593,4 +589,103 @@ fn frame_slopes(r: &Root, f: u8) -> Option<(f64, f64)> {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labelled(nx: usize, ny: usize, kinds: &[u8], robots: &[(f64, f64)]) -> Wavefront {
+        let mut w = Wavefront::default();
+        w.reset(nx, ny);
+        let rank: Vec<u32> = (0..robots.len() as u32).collect();
+        assert!(w.label(kinds, robots, &rank, 1e-3));
+        w
+    }
+
+    /// Without occluding cells every cell has the straight line from its nearest robot,
+    /// exactly, ties to the smaller rank.
+    #[test]
+    fn an_open_grid_gets_the_straight_lines_from_the_nearest_robot() {
+        let (nx, ny) = (23, 17);
+        let robots = [(3.3, 4.1), (15.7, 11.2), (9.5, 9.5)];
+        let w = labelled(nx, ny, &vec![0; nx * ny], &robots);
+        for c in 0..nx * ny {
+            let (x, y) = ((c % nx) as f64 + 0.5, (c / nx) as f64 + 0.5);
+            let d: Vec<f64> = robots
+                .iter()
+                .map(|&(rx, ry)| ((x - rx).powi(2) + (y - ry).powi(2)).sqrt())
+                .collect();
+            let best = d.iter().copied().fold(f64::INFINITY, f64::min);
+            let owner = d.iter().position(|&v| v == best).unwrap() as u32;
+            assert_eq!((w.length[c], w.owner[c]), (best, owner), "cell {c}");
+            assert!(w.roots[w.root[c] as usize].robot);
+        }
+    }
+
+    /// A wall with a gap: the cells behind it are reached around the wall's end, through a
+    /// corner root, with the length of the path bent there.
+    #[test]
+    fn cells_behind_a_wall_are_reached_around_its_end() {
+        let (nx, ny) = (12, 8);
+        let mut kinds = vec![0u8; nx * ny];
+        for y in 0..=5 {
+            kinds[y * nx + 6] = kind::OCCLUDES;
+        }
+        let w = labelled(nx, ny, &kinds, &[(5.5, 1.5)]);
+        let c = nx + 7; // (7, 1), behind the wall
+        let last = w.roots[w.root[c] as usize];
+        // Over the wall's top: bent at its two top corners, (6, 6) then (7, 6), each root
+        // a thousandth of a cell off its point, away from the wall.
+        assert_eq!(last.point, (7, 6));
+        let first = w.roots[last.parent as usize];
+        assert_eq!(first.point, (6, 6));
+        assert!(w.roots[first.parent as usize].robot);
+        let leg = |(ax, ay): (f64, f64), (bx, by): (f64, f64)| (ax - bx).hypot(ay - by);
+        let (a, b) = ((5.999, 6.001), (7.001, 6.001));
+        let expect = leg((5.5, 1.5), a) + leg(a, b) + leg(b, (7.5, 1.5));
+        assert!(
+            (w.length[c] - expect).abs() < 1e-9,
+            "{} vs {expect}",
+            w.length[c]
+        );
+        assert!((last.g - leg((5.5, 1.5), a) - leg(a, b)).abs() < 1e-9);
+        // The wall's own cells get nothing.
+        assert!(w.length[3 * nx + 6].is_infinite());
+    }
+
+    /// A cell behind the point where two occluding cells touch diagonally is not seen
+    /// through it (section 10's rule), though the line to its centre passes exactly there.
+    #[test]
+    fn no_line_passes_between_two_diagonal_occluding_cells() {
+        let (nx, ny) = (8, 8);
+        let mut kinds = vec![0u8; nx * ny];
+        kinds[1..6].fill(kind::OCCLUDES);
+        for y in 1..4 {
+            kinds[y * nx] = kind::OCCLUDES;
+        }
+        let w = labelled(nx, ny, &kinds, &[(3.5, 3.5)]);
+        assert!(w.length[0].is_infinite(), "{}", w.length[0]);
+        // A cell the robot does see, for contrast.
+        assert_eq!(w.length[nx + 1], (2.0f64 * 2.0 * 2.0).sqrt());
+    }
+
+    /// A cell dominated by a fixed label stops a root's sweep: behind it the root writes
+    /// nothing, though it sees the cells there.
+    #[test]
+    fn a_dominated_cell_stops_the_sweep() {
+        let (nx, ny) = (20, 3);
+        let mut kinds = vec![0u8; nx * ny];
+        let mut w = Wavefront::default();
+        w.reset(nx, ny);
+        // Row 1: cell (5, 1) fixed at length 0 (as if a robot stood there), owner 1.
+        w.fix(nx + 5, 0.0, 1);
+        kinds[nx + 5] = kind::FIXED;
+        assert!(w.label(&kinds, &[(0.5, 1.5)], &[0, 1], 1e-3));
+        // Cells right behind it along the row are not written by robot 0 ...
+        assert!(w.length[nx + 7].is_infinite());
+        // ... while cells before it are, and the fixed cell keeps its label.
+        assert_eq!(w.length[nx + 3], 3.0);
+        assert_eq!((w.length[nx + 5], w.owner[nx + 5]), (0.0, 1));
+    }
 }
