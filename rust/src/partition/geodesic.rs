@@ -1046,7 +1046,7 @@ impl GeodesicPartition {
         }
         if pending > 0 {
             if mode == Settle::Sweep {
-                self.sweep(&spec);
+                self.sweep(&spec, positions);
             } else {
                 self.search(&spec, positions, &labelled, mode);
             }
@@ -1090,13 +1090,13 @@ impl GeodesicPartition {
     /// The update's labelling around corners (module documentation, step 2): the
     /// wavefront of module `wavefront` from the robots and the convex corners, the final
     /// cells fixed; its corner roots become the corner table, its roots the cells' apexes.
-    fn sweep(&mut self, spec: &GridSpec) {
+    fn sweep(&mut self, spec: &GridSpec, positions: &[Vec2]) {
         let res = spec.resolution;
         let mut wave = std::mem::take(&mut self.wave);
         let mut kinds = std::mem::take(&mut self.kinds);
         wave.reset(spec.nx, spec.ny);
         kinds.clear();
-        kinds.extend(self.flags.iter().map(|&f| {
+        for (c, &f) in self.flags.iter().enumerate() {
             let mut k = 0;
             if f & flag::OCCLUDES != 0 {
                 k |= wavefront::kind::OCCLUDES;
@@ -1106,13 +1106,9 @@ impl GeodesicPartition {
             }
             if f & flag::FINAL != 0 {
                 k |= wavefront::kind::FIXED;
-            }
-            k
-        }));
-        for (c, &k) in kinds.iter().enumerate() {
-            if k & wavefront::kind::FIXED != 0 {
                 wave.fix(c, self.labels[c].dist / res, self.labels[c].owner);
             }
+            kinds.push(k);
         }
         let robots: Vec<(f64, f64)> = self.at.iter().map(|p| (p.x, p.y)).collect();
         // (Cancelled, the labels are partial: the step that asked is dropped.)
@@ -1158,7 +1154,7 @@ impl GeodesicPartition {
         self.wave = wave;
         self.kinds = kinds;
         if self.options.known_only {
-            self.end_bends(spec);
+            self.end_bends(spec, positions);
         }
     }
 
@@ -1168,12 +1164,8 @@ impl GeodesicPartition {
     /// neighbour sharing that point where it sees it, else bent at a labelled corner around
     /// the cell that blocks it, or from a labelled corner near the end cell. Each end cell
     /// keeps the shortest.
-    fn end_bends(&mut self, spec: &GridSpec) {
+    fn end_bends(&mut self, spec: &GridSpec, positions: &[Vec2]) {
         let (nx, ny) = (spec.nx as i64, spec.ny as i64);
-        let positions = match &self.inner {
-            Some(inner) => inner.positions().to_vec(),
-            None => return,
-        };
         let mut near = Vec::with_capacity(36);
         for m in 0..spec.len() {
             let f = self.flags[m];
@@ -1208,7 +1200,7 @@ impl GeodesicPartition {
                     if self.flags[c] & flag::EXPANDS == 0 || apex == NONE {
                         continue;
                     }
-                    let (a_grid, a_metres, a_length) = self.apex_geometry(apex, &positions);
+                    let (a_grid, a_metres, a_length) = self.apex_geometry(apex, positions);
                     let beat = to.map_or((f64::INFINITY, NONE), |(l, a)| (l, self.apex_owner(a)));
                     let direct = a_length + (metres - a_metres).norm();
                     let found = match self.first_blocker(a_grid, at, true) {
@@ -1222,27 +1214,20 @@ impl GeodesicPartition {
                             }),
                     };
                     if let Some((l, a)) = found {
-                        if l < beat.0 || (l == beat.0 && self.before(self.apex_owner(a), beat.1)) {
+                        if self.beats((l, self.apex_owner(a)), beat) {
                             to = Some((l, a));
                         }
                     }
                 }
                 let Some((length, parent)) = to else { continue };
-                let via = length + leg;
-                let owner = self.apex_owner(parent);
-                let (b, o) = match &best {
-                    Some(e) => (e.via, self.apex_owner(e.parent)),
-                    None => beat,
+                let bend = EndBend {
+                    via: length + leg,
+                    point: g,
+                    at,
+                    length,
+                    parent,
                 };
-                if via < b || (via == b && self.before(owner, o)) {
-                    best = Some(EndBend {
-                        via,
-                        point: g,
-                        at,
-                        length,
-                        parent,
-                    });
-                }
+                self.keep_better(&mut best, beat, bend);
             }
             if let Some(e) = best {
                 let slot = self.end_corner(spec, e.point, e.at, e.length, e.parent);
@@ -1335,8 +1320,30 @@ impl GeodesicPartition {
     /// Whether a candidate `(length, owner)` beats the label of `cell`.
     #[inline]
     fn improves(&self, cell: usize, length: f64, owner: u32) -> bool {
-        length < self.labels[cell].dist
-            || (length == self.labels[cell].dist && self.before(owner, self.labels[cell].owner))
+        self.beats(
+            (length, owner),
+            (self.labels[cell].dist, self.labels[cell].owner),
+        )
+    }
+
+    /// Whether a path of `(length, owner)` beats one of `(length, owner)` `b`: shorter, or
+    /// as long and its owner takes the tie ([`Self::before`]).
+    #[inline]
+    fn beats(&self, (length, owner): (f64, u32), (b_length, b_owner): (f64, u32)) -> bool {
+        length < b_length || (length == b_length && self.before(owner, b_owner))
+    }
+
+    /// Keeps in `best` whichever of it and `bend` is the shorter path into an end cell
+    /// (ties by owner); where `best` is empty, `bend` only if it beats `beat`, the end
+    /// cell's label.
+    fn keep_better(&self, best: &mut Option<EndBend>, beat: (f64, u32), bend: EndBend) {
+        let against = match best {
+            Some(e) => (e.via, self.apex_owner(e.parent)),
+            None => beat,
+        };
+        if self.beats((bend.via, self.apex_owner(bend.parent)), against) {
+            *best = Some(bend);
+        }
     }
 
     /// Whether robot `a` takes an exact tie of length from robot `b` (`NONE`: no robot):
@@ -1734,21 +1741,14 @@ impl GeodesicPartition {
                 to = Some(better);
             }
             let Some((length, parent)) = to else { continue };
-            let via = length + leg;
-            let owner = self.apex_owner(parent);
-            let (b, o) = match &best {
-                Some(e) => (e.via, self.apex_owner(e.parent)),
-                None => beat,
+            let bend = EndBend {
+                via: length + leg,
+                point: g,
+                at,
+                length,
+                parent,
             };
-            if via < b || (via == b && self.before(owner, o)) {
-                best = Some(EndBend {
-                    via,
-                    point: g,
-                    at,
-                    length,
-                    parent,
-                });
-            }
+            self.keep_better(&mut best, beat, bend);
         }
         best
     }
